@@ -1,0 +1,98 @@
+cmake_minimum_required(VERSION 3.25)
+project(tandem VERSION 0.1.0 LANGUAGES C CXX)
+
+# Why these options: the firmware (app, hal, control, estimator) must build for the robot
+# computer without libtorch or the host's CAN-less kernel getting in the way; the trainer and
+# the hardware-in-loop harness are host-only extras.
+option(TANDEM_WITH_TORCH "Build the libtorch trainer (tandem-lab train)" ON)
+option(TANDEM_WITH_BENCH "Build the Google Benchmark binary" ON)
+option(TANDEM_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" OFF)
+option(TANDEM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(TANDEM_WITH_HIL "Register the QEMU + vcan hardware-in-loop tests" ON)
+option(TANDEM_WITH_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
+                    -Wold-style-cast -Wcast-align -Wnull-dereference -Wdouble-promotion
+                    -Wimplicit-fallthrough)
+if(TANDEM_NATIVE_ARCH AND NOT CMAKE_CROSSCOMPILING)
+  add_compile_options(-march=native)
+endif()
+if(TANDEM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+enable_testing()
+
+# One static library per module folder. Sources are globbed so that each module owns its
+# folder without editing shared build files.
+function(tandem_module name dir)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  list(FILTER _src EXCLUDE REGEX ".*/main_[^/]*\\.cpp$")
+  if(_src)
+    add_library(${name} STATIC ${_src})
+    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
+endfunction()
+
+function(tandem_link name)
+  get_target_property(_type ${name} TYPE)
+  if(_type STREQUAL "INTERFACE_LIBRARY")
+    target_link_libraries(${name} INTERFACE ${ARGN})
+  else()
+    target_link_libraries(${name} PUBLIC ${ARGN})
+  endif()
+endfunction()
+
+tandem_module(tandem_hal hal)
+tandem_module(tandem_estimator estimator)
+tandem_link(tandem_estimator Eigen3::Eigen)
+tandem_module(tandem_control control)
+tandem_link(tandem_control tandem_estimator Eigen3::Eigen)
+tandem_module(tandem_canopen hal/canopen)
+tandem_link(tandem_canopen tandem_hal)
+tandem_module(tandem_sim hal/sim)
+tandem_link(tandem_sim tandem_hal tandem_canopen tandem_control)
+tandem_module(tandem_socketcan hal/socketcan)
+tandem_link(tandem_socketcan tandem_hal)
+tandem_module(tandem_app app)
+tandem_link(tandem_app tandem_hal tandem_canopen tandem_sim tandem_socketcan tandem_control
+            tandem_estimator yaml-cpp Threads::Threads)
+
+# The firmware process and the offline lab; each folder's main_*.cpp becomes one executable.
+function(tandem_executables dir)
+  file(GLOB _mains CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/main_*.cpp)
+  foreach(_m ${_mains})
+    get_filename_component(_n ${_m} NAME_WE)
+    string(REPLACE "main_" "" _n ${_n})
+    string(REPLACE "_" "-" _n ${_n})
+    add_executable(${_n} ${_m})
+    target_link_libraries(${_n} PRIVATE ${ARGN})
+  endforeach()
+endfunction()
+
+tandem_executables(app tandem_app)
+
+add_subdirectory(tools)
+add_subdirectory(tests)

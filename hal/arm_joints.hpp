@@ -1,0 +1,35 @@
+#pragma once
+#include <array>
+#include <cstdint>
+
+#include "hal/status.hpp"
+
+namespace tandem::hal {
+
+inline constexpr int kArms = 2;           // 0 = left, 1 = right
+inline constexpr int kJointsPerArm = 7;   // s0 s1 e0 e1 w0 w1 w2 (Baxter)
+
+using JointArray = std::array<double, kJointsPerArm>;
+
+struct JointState {
+  std::int64_t stamp_ns = 0;  // when the backend sampled the joints (HAL clock)
+  JointArray position_rad{};
+  JointArray velocity_radps{};
+  JointArray effort_nm{};
+};
+
+// Low-impedance joint position set-point: tau = K (q_set - q) - D qdot (+ backend gravity comp).
+struct JointCommand {
+  JointArray position_rad{};
+  JointArray stiffness_nm_per_rad{};
+  JointArray damping_nms_per_rad{};
+};
+
+class ArmJoints {
+ public:
+  virtual ~ArmJoints() = default;
+  virtual Status read(int arm, JointState& out) = 0;
+  virtual Status write(int arm, const JointCommand& cmd) = 0;
+};
+
+}  // namespace tandem::hal

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The one test command: installs what is missing, then builds and tests every preset.
+# Usage: tools/test.sh [PRESET ...]   (default: release asan aarch64)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+presets=("$@")
+(( ${#presets[@]} )) || presets=(release asan aarch64)
+for p in "${presets[@]}"; do
+  case $p in
+    release) tools/deps.sh base torch hil timing plot ;;
+    asan|debug) tools/deps.sh base ;;
+    aarch64) tools/deps.sh base cross ;;
+    fuzz) tools/deps.sh base fuzz ;;
+    *) echo "test.sh: unknown preset '$p' (release, debug, asan, aarch64, fuzz)" >&2; exit 2 ;;
+  esac
+  echo "== test.sh: preset $p"
+  cmake --preset "$p" >/dev/null
+  cmake --build --preset "$p"
+  ctest --preset "$p"
+done
+echo "== test.sh: all presets passed: ${presets[*]}"
