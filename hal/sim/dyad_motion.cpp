@@ -1,0 +1,407 @@
+#include "hal/sim/dyad_motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hal/sim/rng.hpp"
+
+namespace tandem::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+// Peak of s'(tau) = 30 tau^2 (1 - tau)^2, at tau = 1/2: peak speed = 1.875 D / T.
+constexpr double kMinJerkPeak = 1.875;
+
+constexpr std::array<std::string_view, kTaskCount> kTaskNames = {
+    "lateral_left", "lateral_right", "forward",      "backward",     "rotate_ccw",  "rotate_cw",
+    "hallway_left", "hallway_right", "lift_forward", "lift_lateral", "open_short", "open_long"};
+
+// Value and first two time derivatives of one scalar; lets oscillation envelopes use the
+// product rule without hand-expanding every term.
+struct Jet {
+  double p = 0, v = 0, a = 0;
+};
+
+Jet operator*(const Jet& f, const Jet& g) {
+  return {f.p * g.p, f.v * g.p + f.p * g.v, f.a * g.p + 2.0 * f.v * g.v + f.p * g.a};
+}
+
+// Third derivative of the minimum-jerk profile, for the envelope's second derivative.
+double min_jerk_jerk(double tau) {
+  if (tau <= 0.0 || tau >= 1.0) return 0.0;
+  return 60.0 - 360.0 * tau + 360.0 * tau * tau;
+}
+
+// Integral of s over [0, u]: 2.5 u^4 - 3 u^5 + u^6 (used for the cruise ramps).
+double min_jerk_integral(double u) {
+  const double u4 = u * u * u * u;
+  return u4 * (2.5 - 3.0 * u + u * u);
+}
+
+// Progress of a sub-movement as a fraction of its displacement, and the gait envelope
+// (its speed relative to its peak, 0..1), both with time derivatives.
+void progress(const SubMovement& m, double t, Jet& frac, Jet& envelope) {
+  frac = {};
+  envelope = {};
+  const double T = m.duration_s;
+  if (t <= m.t0_s) return;
+  if (m.kind == SubMovement::Kind::min_jerk) {
+    if (t >= m.t0_s + T) {
+      frac.p = 1.0;
+      return;
+    }
+    const double tau = (t - m.t0_s) / T;
+    frac = {MinJerk::pos(tau), MinJerk::vel(tau) / T, MinJerk::acc(tau) / (T * T)};
+    envelope = {MinJerk::vel(tau) / kMinJerkPeak, MinJerk::acc(tau) / (kMinJerkPeak * T),
+                min_jerk_jerk(tau) / (kMinJerkPeak * T * T)};
+    return;
+  }
+  // Cruise at unit speed scale: total length Ta + Tc (in "seconds at peak speed").
+  const double Ta = T, Tc = m.cruise_s, total = Ta + Tc;
+  const double dt = t - m.t0_s;
+  if (dt >= 2.0 * Ta + Tc) {
+    frac.p = 1.0;
+    return;
+  }
+  if (dt < Ta) {
+    const double tau = dt / Ta;
+    frac = {Ta * min_jerk_integral(tau), MinJerk::pos(tau), MinJerk::vel(tau) / Ta};
+    envelope = {MinJerk::pos(tau), MinJerk::vel(tau) / Ta, MinJerk::acc(tau) / (Ta * Ta)};
+  } else if (dt < Ta + Tc) {
+    frac = {0.5 * Ta + (dt - Ta), 1.0, 0.0};
+    envelope = {1.0, 0.0, 0.0};
+  } else {
+    const double tau = (dt - Ta - Tc) / Ta;
+    frac = {0.5 * Ta + Tc + Ta * (tau - min_jerk_integral(tau)), 1.0 - MinJerk::pos(tau),
+            -MinJerk::vel(tau) / Ta};
+    envelope = {1.0 - MinJerk::pos(tau), -MinJerk::vel(tau) / Ta, -MinJerk::acc(tau) / (Ta * Ta)};
+  }
+  frac.p /= total;
+  frac.v /= total;
+  frac.a /= total;
+}
+
+Jet sine(double amp, double freq_hz, double phase, double t) {
+  const double w = 2.0 * kPi * freq_hz;
+  const double s = std::sin(w * t + phase), c = std::cos(w * t + phase);
+  return {amp * s, amp * w * c, -amp * w * w * s};
+}
+
+void add(TablePose& out, int dim, const Jet& j, double scale) {
+  double* p[4] = {&out.x_m, &out.y_m, &out.z_m, &out.yaw_rad};
+  double* v[4] = {&out.vx_mps, &out.vy_mps, &out.vz_mps, &out.yaw_rate_rps};
+  double* a[4] = {&out.ax_mps2, &out.ay_mps2, &out.az_mps2, &out.yaw_acc_rps2};
+  *p[dim] += scale * j.p;
+  *v[dim] += scale * j.v;
+  *a[dim] += scale * j.a;
+}
+
+// Builds a trial's sub-movements in time order. `cur` tracks the intended pose after every
+// planned move so that headings (hallway, open-ended) follow the table.
+class Planner {
+ public:
+  Planner(const DyadStyle& style, Follower follower, std::uint64_t seed, TrialPlan& plan)
+      : s_(style), rng_(seed), plan_(plan) {
+    const bool blind = follower == Follower::blindfolded;
+    speed_scale_ = blind ? rng_.uniform(0.7, 0.85) : rng_.uniform(0.92, 1.05);
+    error_scale_ = blind ? 1.4 : 1.0;
+    pause_scale_ = blind ? 1.5 : 1.0;
+    hesitation_ = std::min(0.6, s_.hesitation + (blind ? 0.25 : 0.0));
+    plan_.lag_s = blind ? s_.lag_s * rng_.uniform(1.3, 1.7) + 0.05 : s_.lag_s;
+  }
+
+  Rng& rng() { return rng_; }
+  double t() const { return t_; }
+  double heading() const { return cur_[3]; }
+  void rest(double seconds) { t_ += seconds; }
+
+  void pause() {
+    // Smooth dyads sometimes blend straight into the next move (overlap instead of a stop).
+    if (rng_.chance(0.3 * s_.smoothness)) {
+      t_ = overlap_from_;
+      return;
+    }
+    t_ += pause_scale_ * s_.pause_s * rng_.uniform(0.5, 1.5);
+  }
+
+  // Move the table by (dx, dy, dz, dyaw) in the world frame, as one planned action with its
+  // corrections, possible hesitation and, for long walks, a cruise phase.
+  void move(std::array<double, 4> d) {
+    const double dist = std::hypot(d[0], d[1], d[2]);
+    if (dist > 0.3 && rng_.chance(hesitation_)) {
+      // The move stalls part-way (follower unsure), then completes.
+      const double f = rng_.uniform(0.3, 0.6);
+      std::array<double, 4> first{}, second{};
+      for (int i = 0; i < 4; ++i) {
+        first[static_cast<std::size_t>(i)] = f * d[static_cast<std::size_t>(i)];
+        second[static_cast<std::size_t>(i)] = (1.0 - f) * d[static_cast<std::size_t>(i)];
+      }
+      single_move(first);
+      t_ += pause_scale_ * rng_.uniform(0.2, 0.7);
+      single_move(second);
+      return;
+    }
+    single_move(d);
+  }
+
+ private:
+  void single_move(std::array<double, 4> d) {
+    const double dist = std::hypot(d[0], d[1], d[2]);
+    const double horiz = std::hypot(d[0], d[1]);
+    const double v_peak = s_.peak_speed_mps * speed_scale_;
+    const double w_peak = s_.peak_yaw_rate_rps * speed_scale_;
+    SubMovement m;
+    m.t0_s = t_;
+    m.walking = horiz > 0.3;
+    if (m.walking) {
+      m.side_x = -d[1] / horiz;
+      m.side_y = d[0] / horiz;
+      m.phase_rad = rng_.uniform(0.0, 2.0 * kPi);
+    }
+    const double a_peak = rng_.uniform(0.8, 1.5);
+    const double ramp_s = kMinJerkPeak * v_peak / a_peak;
+    double end_s = 0;
+    if (dist > 1.2 && dist > 1.3 * v_peak * ramp_s) {
+      // Long walk: ramp up to walking speed, cruise, ramp down. Length = V (Ta + Tc).
+      m.kind = SubMovement::Kind::cruise;
+      m.duration_s = ramp_s;
+      m.cruise_s = dist / v_peak - ramp_s;
+      end_s = t_ + 2.0 * ramp_s + m.cruise_s;
+    } else {
+      m.kind = SubMovement::Kind::min_jerk;
+      // Short moves are made slower than walking pace.
+      const double v = v_peak * std::min(1.0, 0.45 + 0.45 * dist);
+      m.duration_s = std::max({kMinJerkPeak * dist / v, kMinJerkPeak * std::abs(d[3]) / w_peak, 0.5});
+      end_s = t_ + m.duration_s;
+    }
+    const double main_s = end_s - t_;
+    // The primary movement misses its goal; overlapping corrections remove the error.
+    // Aiming error grows with distance up to ~1.5 m; beyond that people steer continuously.
+    const double sd = error_scale_ * (0.02 + 0.10 * (1.0 - s_.smoothness));
+    const double reach = std::min(dist, 1.5);
+    std::array<double, 4> err = {rng_.normal() * sd * reach, rng_.normal() * sd * reach,
+                                 rng_.normal() * 0.5 * sd * std::abs(d[2]),
+                                 rng_.normal() * sd * (std::abs(d[3]) + 0.1 * reach)};
+    for (int i = 0; i < 4; ++i) m.delta[static_cast<std::size_t>(i)] = d[static_cast<std::size_t>(i)] + err[static_cast<std::size_t>(i)];
+    plan_.moves.push_back(m);
+    double last_end = end_s;
+    double start = t_ + main_s * rng_.uniform(0.55, 0.85);
+    const int corrections = s_.smoothness > 0.7 ? 1 : 2;
+    for (int c = 0; c < corrections; ++c) {
+      SubMovement k;
+      k.kind = SubMovement::Kind::min_jerk;
+      k.t0_s = start;
+      k.duration_s = std::max(0.3, main_s * rng_.uniform(0.3, 0.5));
+      // The last correction lands on the goal; earlier ones leave a smaller residual.
+      const double keep = c + 1 == corrections ? 0.0 : rng_.uniform(-0.3, 0.3);
+      for (int i = 0; i < 4; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        k.delta[u] = -(1.0 - keep) * err[u];
+        err[u] *= keep;
+      }
+      plan_.moves.push_back(k);
+      last_end = std::max(last_end, k.t0_s + k.duration_s);
+      start = k.t0_s + k.duration_s * rng_.uniform(0.6, 0.9);
+    }
+    for (int i = 0; i < 4; ++i) cur_[static_cast<std::size_t>(i)] += d[static_cast<std::size_t>(i)];
+    overlap_from_ = t_ + 0.8 * main_s;
+    t_ = last_end;
+  }
+
+  const DyadStyle& s_;
+  Rng rng_;
+  TrialPlan& plan_;
+  double t_ = 0;
+  double overlap_from_ = 0;
+  std::array<double, 4> cur_{};
+  double speed_scale_ = 1, error_scale_ = 1, pause_scale_ = 1, hesitation_ = 0;
+};
+
+// Primitive actions, expressed in the table's current heading.
+void walk(Planner& p, double along_m, double side_m, double dz_m = 0.0, double dyaw = 0.0) {
+  const double h = p.heading();
+  p.move({along_m * std::cos(h) - side_m * std::sin(h), along_m * std::sin(h) + side_m * std::cos(h),
+          dz_m, dyaw});
+}
+
+void rotate(Planner& p, double dyaw, double pivot_m) {
+  // Turning in place about a point pivot_m along the table's axis: the centre swings on a
+  // chord of that circle.
+  const double h = p.heading();
+  const double rx = -pivot_m * std::cos(h), ry = -pivot_m * std::sin(h);
+  const double c = std::cos(dyaw), s = std::sin(dyaw);
+  p.move({(c * rx - s * ry) - rx, (s * rx + c * ry) - ry, 0.0, dyaw});
+}
+
+void turn_corner(Planner& p, double sign) {
+  Rng& r = p.rng();
+  const double a = r.uniform(0.5, 0.9);
+  walk(p, a, sign * a, 0.0, sign * kPi / 2.0 * r.uniform(0.9, 1.05));
+}
+
+void lift_over(Planner& p, bool lateral, double sign) {
+  Rng& r = p.rng();
+  const double h = r.uniform(0.15, 0.3);
+  const double d = r.uniform(1.0, 2.0);
+  p.move({0, 0, h, 0});  // lift in place before stepping over
+  if (lateral) walk(p, 0.0, sign * d);
+  else walk(p, d, 0.0);
+  p.move({0, 0, -h, 0});
+}
+
+void random_primitive(Planner& p) {
+  Rng& r = p.rng();
+  const double sign = r.chance(0.5) ? 1.0 : -1.0;
+  switch (r.uniform_int(0, 5)) {
+    case 0: walk(p, 0.0, sign * r.uniform(0.5, 1.8)); break;
+    case 1: walk(p, r.uniform(0.8, 3.5), 0.0); break;
+    case 2: walk(p, -r.uniform(0.5, 2.0), 0.0); break;
+    case 3: rotate(p, sign * r.uniform(kPi / 6.0, kPi / 1.5), r.uniform(-0.3, 0.3)); break;
+    case 4: turn_corner(p, sign); break;
+    default: lift_over(p, r.chance(0.5), sign); break;
+  }
+}
+
+}  // namespace
+
+double MinJerk::pos(double tau) {
+  if (tau <= 0.0) return 0.0;
+  if (tau >= 1.0) return 1.0;
+  const double t3 = tau * tau * tau;
+  return t3 * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+}
+double MinJerk::vel(double tau) {
+  if (tau <= 0.0 || tau >= 1.0) return 0.0;
+  const double u = tau * (1.0 - tau);
+  return 30.0 * u * u;
+}
+double MinJerk::acc(double tau) {
+  if (tau <= 0.0 || tau >= 1.0) return 0.0;
+  return 60.0 * tau - 180.0 * tau * tau + 120.0 * tau * tau * tau;
+}
+
+std::string_view task_name(Task t) { return kTaskNames[static_cast<std::size_t>(t)]; }
+std::string_view follower_name(Follower f) {
+  return f == Follower::sighted ? "sighted" : "blindfolded";
+}
+bool parse_task(std::string_view name, Task& out) {
+  for (std::size_t i = 0; i < kTaskNames.size(); ++i) {
+    if (kTaskNames[i] == name) {
+      out = static_cast<Task>(i);
+      return true;
+    }
+  }
+  return false;
+}
+bool parse_follower(std::string_view name, Follower& out) {
+  if (name == "sighted") out = Follower::sighted;
+  else if (name == "blindfolded") out = Follower::blindfolded;
+  else return false;
+  return true;
+}
+
+DyadStyle sample_style(std::uint64_t seed, int dyad) {
+  Rng r(Rng::mix(seed, 0x5157'0000ULL + static_cast<std::uint64_t>(dyad)));
+  DyadStyle s;
+  s.peak_speed_mps = r.uniform(0.3, 1.2);
+  s.peak_yaw_rate_rps = r.uniform(0.4, 1.0);
+  s.smoothness = r.uniform(0.3, 0.95);
+  s.lag_s = r.uniform(0.15, 0.30);
+  s.gait_freq_hz = r.uniform(1.6, 2.1);
+  s.sway_m = r.uniform(0.002, 0.008);
+  s.bounce_m = r.uniform(0.001, 0.004);
+  s.tremor_m = r.uniform(0.00002, 0.00006);
+  s.pause_s = r.uniform(0.5, 1.5);
+  s.hesitation = r.uniform(0.03, 0.15);
+  return s;
+}
+
+TrialPlan plan_trial(Task task, const DyadStyle& style, Follower follower, std::uint64_t seed) {
+  TrialPlan plan;
+  plan.task = task;
+  plan.follower = follower;
+  plan.style = style;
+  Planner p(style, follower, seed, plan);
+  Rng& r = p.rng();
+  plan.start = {r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0), r.uniform(0.70, 0.80),
+                r.uniform(-0.1, 0.1)};
+  for (std::size_t k = 0; k < 3; ++k) {
+    plan.tremor_freq_hz[k] = r.uniform(8.0, 12.0);
+    for (std::size_t a = 0; a < 3; ++a) plan.tremor_phase_rad[a][k] = r.uniform(0.0, 2.0 * kPi);
+  }
+  const double target_s = r.uniform(11.0, 17.0);
+  p.rest(r.uniform(1.0, 2.0));
+  const double pivot_m = r.uniform(-0.3, 0.3);
+  const double turn_sign = task == Task::hallway_right ? -1.0 : 1.0;
+  int step = 0;
+  const int open_moves = task == Task::open_short ? r.uniform_int(3, 4) : r.uniform_int(6, 8);
+  while (p.t() < target_s - 2.0) {
+    switch (task) {
+      case Task::lateral_left: walk(p, r.normal(0.0, 0.05), r.uniform(0.5, 1.8)); break;
+      case Task::lateral_right: walk(p, r.normal(0.0, 0.05), -r.uniform(0.5, 1.8)); break;
+      case Task::forward: walk(p, r.uniform(1.0, 4.0), r.normal(0.0, 0.05)); break;
+      case Task::backward: walk(p, -r.uniform(0.8, 3.0), r.normal(0.0, 0.05)); break;
+      case Task::rotate_ccw: rotate(p, r.uniform(kPi / 3.0, kPi), pivot_m); break;
+      case Task::rotate_cw: rotate(p, -r.uniform(kPi / 3.0, kPi), pivot_m); break;
+      case Task::hallway_left:
+      case Task::hallway_right:
+        // Straight stretches with a corner between; turns alternate after the first so the
+        // path zig-zags down a corridor instead of circling.
+        if (step % 2 == 0) walk(p, r.uniform(1.5, 3.5), 0.0);
+        else turn_corner(p, (step / 2) % 2 == 0 ? turn_sign : -turn_sign);
+        break;
+      case Task::lift_forward: lift_over(p, false, 1.0); break;
+      case Task::lift_lateral: lift_over(p, true, r.chance(0.5) ? 1.0 : -1.0); break;
+      case Task::open_short:
+      case Task::open_long: random_primitive(p); break;
+    }
+    ++step;
+    if ((task == Task::open_short || task == Task::open_long) && step >= open_moves) break;
+    p.pause();
+  }
+  p.rest(r.uniform(1.0, 2.0));
+  plan.duration_s = p.t();
+  return plan;
+}
+
+TablePose leader_at(const TrialPlan& plan, double t_s) {
+  TablePose out;
+  out.x_m = plan.start[0];
+  out.y_m = plan.start[1];
+  out.z_m = plan.start[2];
+  out.yaw_rad = plan.start[3];
+  const DyadStyle& s = plan.style;
+  for (const SubMovement& m : plan.moves) {
+    if (t_s <= m.t0_s) continue;
+    Jet frac, env;
+    progress(m, t_s, frac, env);
+    for (int d = 0; d < 4; ++d) add(out, d, frac, m.delta[static_cast<std::size_t>(d)]);
+    if (m.walking && env.p > 0.0) {
+      const Jet sway = env * sine(s.sway_m, 0.5 * s.gait_freq_hz, m.phase_rad, t_s);
+      add(out, 0, sway, m.side_x);
+      add(out, 1, sway, m.side_y);
+      add(out, 2, env * sine(s.bounce_m, s.gait_freq_hz, 2.0 * m.phase_rad, t_s), 1.0);
+    }
+  }
+  const double amp = s.tremor_m / std::sqrt(3.0);
+  for (int a = 0; a < 3; ++a) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      add(out, a, sine(amp, plan.tremor_freq_hz[k], plan.tremor_phase_rad[static_cast<std::size_t>(a)][k], t_s), 1.0);
+    }
+  }
+  return out;
+}
+
+TablePose pose_at(const TrialPlan& plan, double t_s) {
+  const TablePose a = leader_at(plan, t_s);
+  const TablePose b = leader_at(plan, t_s - plan.lag_s);
+  static constexpr double TablePose::*kFields[] = {
+      &TablePose::x_m,     &TablePose::y_m,     &TablePose::z_m,     &TablePose::yaw_rad,
+      &TablePose::vx_mps,  &TablePose::vy_mps,  &TablePose::vz_mps,  &TablePose::yaw_rate_rps,
+      &TablePose::ax_mps2, &TablePose::ay_mps2, &TablePose::az_mps2, &TablePose::yaw_acc_rps2};
+  TablePose c;
+  for (auto f : kFields) c.*f = 0.5 * (a.*f + b.*f);
+  return c;
+}
+
+}  // namespace tandem::sim
