@@ -1,6 +1,11 @@
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <random>
+#include <string>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -141,6 +146,65 @@ TEST(BaxterKinematics, ToJointVectorKeepsOrder) {
   const std::array<double, kArmJoints> a{1, 2, 3, 4, 5, 6, 7};
   const JointVector v = to_joint_vector(a);
   for (int i = 0; i < kArmJoints; ++i) EXPECT_EQ(v(i), a[static_cast<std::size_t>(i)]);
+}
+
+// `tandem-lab fk` from the outside: the binary sits in <build>/bin, this test in <build>/tests/bin.
+std::string lab_binary() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+  if (n <= 0) return {};
+  std::string self(buf, static_cast<std::size_t>(n));
+  for (int up = 0; up < 3; ++up) self = self.substr(0, self.rfind('/'));
+  return self + "/bin/tandem-lab";
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+};
+
+RunResult run(const std::string& args) {
+  RunResult r;
+  FILE* f = popen((lab_binary() + " " + args + " 2>/dev/null").c_str(), "r");
+  if (f == nullptr) return r;
+  char buf[512];
+  while (std::fgets(buf, sizeof(buf), f) != nullptr) r.out += buf;
+  const int status = pclose(f);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(LabFk, PrintsHandPoseAsJson) {
+  ASSERT_EQ(access(lab_binary().c_str(), X_OK), 0)
+      << lab_binary() << " not found: build the tandem-lab target first";
+  const JointVector q = (JointVector() << 0.3, -0.5, 1.1, 1.2, -0.4, 0.9, 2.0).finished();
+  for (Arm arm : {Arm::left, Arm::right}) {
+    const RunResult r = run(std::string("fk --arm ") + (arm == Arm::left ? "left" : "right") +
+                            " 0.3 -0.5 1.1 1.2 -0.4 0.9 2.0");
+    ASSERT_EQ(r.exit_code, 0);
+    double v[12];
+    const int got = std::sscanf(
+        r.out.c_str(),
+        "{\"position_m\": [%lf, %lf, %lf], \"rotation\": [[%lf, %lf, %lf], [%lf, %lf, %lf], "
+        "[%lf, %lf, %lf]]}",
+        &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8], &v[9], &v[10], &v[11]);
+    ASSERT_EQ(got, 12) << r.out;
+    const ArmPose p = hand_pose(arm, q);
+    // Not bit-exact: the binary and this test may be compiled with different FMA contraction.
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(v[i], p.position_m(i), 1e-12);
+    for (int i = 0; i < 9; ++i) EXPECT_NEAR(v[3 + i], p.rotation(i / 3, i % 3), 1e-12);
+  }
+}
+
+TEST(LabFk, BadArgumentsExitTwo) {
+  ASSERT_EQ(access(lab_binary().c_str(), X_OK), 0) << lab_binary() << " not found";
+  EXPECT_EQ(run("fk --arm middle 0 0 0 0 0 0 0").exit_code, 2);
+  EXPECT_EQ(run("fk --arm left 0 0 0").exit_code, 2);
+  EXPECT_EQ(run("fk --arm left 0 0 0 0 0 0 0 0").exit_code, 2);
+  EXPECT_EQ(run("fk --arm left 0 0 0 zero 0 0 0").exit_code, 2);
+  EXPECT_EQ(run("fk --arm left 0 0 0 nan 0 0 0").exit_code, 2);
+  EXPECT_EQ(run("fk 0 0 0 0 0 0 0").exit_code, 2);
+  EXPECT_EQ(run("fk --arm left 0 0 0 0 0 0 0").exit_code, 0);
 }
 
 }  // namespace
