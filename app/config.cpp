@@ -1,0 +1,408 @@
+#include "app/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <sstream>
+#include <type_traits>
+#include <utility>
+
+namespace tandem::app {
+
+const char* to_string(Backend b) { return b == Backend::sim ? "sim" : "socketcan"; }
+const char* to_string(RealtimePolicy p) {
+  switch (p) {
+    case RealtimePolicy::off: return "off";
+    case RealtimePolicy::best_effort: return "best_effort";
+    case RealtimePolicy::required: return "required";
+  }
+  return "unknown";
+}
+const char* to_string(ControlMode m) { return m == ControlMode::follow ? "follow" : "intent"; }
+const char* to_string(OnRingFull f) { return f == OnRingFull::drop ? "drop" : "wait"; }
+const char* to_string(PredictorKind k) {
+  switch (k) {
+    case PredictorKind::float_mlp: return "float";
+    case PredictorKind::fixed_mlp: return "fixed";
+    case PredictorKind::constant_velocity: return "constant_velocity";
+    case PredictorKind::poly8: return "poly8";
+  }
+  return "unknown";
+}
+
+namespace {
+
+// Whole-string numeric parse: "12abc", "", " 3" and out-of-range values all fail.
+template <typename T>
+bool parse_full(const std::string& s, T& out) {
+  if (s.empty() || s.front() == ' ') return false;
+  std::size_t used = 0;
+  try {
+    if constexpr (std::is_same_v<T, long long>) {
+      out = std::stoll(s, &used, 10);
+    } else if constexpr (std::is_same_v<T, unsigned long long>) {
+      if (s.front() == '-') return false;
+      out = std::stoull(s, &used, 10);
+    } else {
+      out = std::stod(s, &used);
+    }
+  } catch (...) {
+    return false;
+  }
+  return used == s.size();
+}
+
+// Reads one YAML mapping, remembers which keys were consumed, and reports the rest as unknown.
+// Every message carries file, line and the dotted key so a user can jump straight to it.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string prefix, const std::string& file,
+            std::vector<std::string>& errors)
+      : node_(node), prefix_(std::move(prefix)), file_(file), errors_(errors) {}
+
+  void integer(const char* key, std::int64_t& out, std::int64_t lo, std::int64_t hi) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    std::ostringstream want;
+    want << "an integer in [" << lo << ", " << hi << "]";
+    if (!v.IsScalar()) return error(v, key, want.str(), describe(v));
+    const std::string s = v.Scalar();
+    long long parsed = 0;
+    if (!parse_full(s, parsed) || parsed < lo || parsed > hi) {
+      return error(v, key, want.str(), quote(s));
+    }
+    out = parsed;
+  }
+  void integer(const char* key, int& out, int lo, int hi) {
+    std::int64_t tmp = out;
+    integer(key, tmp, lo, hi);
+    out = static_cast<int>(tmp);
+  }
+  void unsigned64(const char* key, std::uint64_t& out) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    const char* want = "an unsigned integer in [0, 18446744073709551615]";
+    if (!v.IsScalar()) return error(v, key, want, describe(v));
+    const std::string s = v.Scalar();
+    unsigned long long parsed = 0;
+    if (!parse_full(s, parsed)) return error(v, key, want, quote(s));
+    out = parsed;
+  }
+  void number(const char* key, double& out, double lo, double hi) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    std::ostringstream want;
+    want << "a number in [" << lo << ", " << hi << "]";
+    if (!v.IsScalar()) return error(v, key, want.str(), describe(v));
+    const std::string s = v.Scalar();
+    double parsed = 0.0;
+    if (!parse_full(s, parsed) || !std::isfinite(parsed) || parsed < lo || parsed > hi) {
+      return error(v, key, want.str(), quote(s));
+    }
+    out = parsed;
+  }
+  void boolean(const char* key, bool& out) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    const std::string s = v.IsScalar() ? v.Scalar() : std::string();
+    if (s == "true") {
+      out = true;
+    } else if (s == "false") {
+      out = false;
+    } else {
+      error(v, key, "true or false", v.IsScalar() ? quote(s) : describe(v));
+    }
+  }
+  void string(const char* key, std::string& out) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    if (!v.IsScalar()) return error(v, key, "a string", describe(v));
+    out = v.Scalar();
+  }
+  template <typename E>
+  void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> options) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    const std::string s = v.IsScalar() ? v.Scalar() : std::string();
+    for (const auto& [name, value] : options) {
+      if (v.IsScalar() && s == name) {
+        out = value;
+        return;
+      }
+    }
+    std::string want = "one of ";
+    bool first = true;
+    for (const auto& o : options) {
+      want += first ? "" : ", ";
+      want += o.first;
+      first = false;
+    }
+    error(v, key, want, v.IsScalar() ? quote(s) : describe(v));
+  }
+  void int_list(const char* key, std::vector<int>& out, std::size_t count, int lo, int hi) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    std::ostringstream want;
+    want << "a list of " << count << " distinct integers in [" << lo << ", " << hi << "]";
+    if (!v.IsSequence() || v.size() != count) return error(v, key, want.str(), describe(v));
+    std::vector<int> parsed;
+    for (const auto& item : v) {
+      long long x = 0;
+      const std::string s = item.IsScalar() ? item.Scalar() : std::string();
+      bool duplicate = false;
+      const bool good = parse_full(s, x);
+      for (int p : parsed) duplicate = duplicate || p == x;
+      if (!good || x < lo || x > hi || duplicate) {
+        return error(item, key, want.str(), item.IsScalar() ? quote(s) : describe(item));
+      }
+      parsed.push_back(static_cast<int>(x));
+    }
+    out = parsed;
+  }
+  // Returns a reader for a nested mapping, or a reader over nothing when the key is absent or
+  // not a mapping (the latter is reported).
+  MapReader section(const char* key) {
+    YAML::Node v = take(key);
+    if (v && !v.IsMap() && !v.IsNull()) {
+      error(v, key, "a mapping", describe(v));
+      v = YAML::Node();
+    }
+    return MapReader(v && v.IsMap() ? v : YAML::Node(), dotted(key), file_, errors_);
+  }
+  // Unknown keys: everything in the mapping that no reader call consumed.
+  void finish() {
+    if (!node_ || !node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+      bool known = false;
+      for (const auto& s : seen_) known = known || s == k;
+      if (known) continue;
+      std::string expected;
+      for (const auto& s : seen_) expected += (expected.empty() ? "" : ", ") + s;
+      errors_.push_back(where(kv.first) + "unknown key '" + dotted(k.c_str()) +
+                        "' (expected one of: " + expected + ")");
+    }
+  }
+
+ private:
+  YAML::Node take(const char* key) {
+    seen_.emplace_back(key);
+    if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    for (const auto& kv : node_) {
+      if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
+    }
+    return YAML::Node(YAML::NodeType::Undefined);
+  }
+  std::string dotted(const char* key) const {
+    return prefix_.empty() ? std::string(key) : prefix_ + "." + key;
+  }
+  std::string where(const YAML::Node& n) const {
+    const YAML::Mark m = n.Mark();
+    if (m.line < 0) return file_ + ": ";
+    return file_ + ":" + std::to_string(m.line + 1) + ": ";
+  }
+  static std::string quote(const std::string& s) { return "\"" + s + "\""; }
+  static std::string describe(const YAML::Node& n) {
+    switch (n.Type()) {
+      case YAML::NodeType::Null: return "nothing (null)";
+      case YAML::NodeType::Scalar: return quote(n.Scalar());
+      case YAML::NodeType::Sequence: return "a list of " + std::to_string(n.size());
+      case YAML::NodeType::Map: return "a mapping";
+      case YAML::NodeType::Undefined: return "nothing";
+    }
+    return "?";
+  }
+  void error(const YAML::Node& n, const char* key, const std::string& want,
+             const std::string& got) {
+    errors_.push_back(where(n) + "'" + dotted(key) + "': expected " + want + ", got " + got);
+  }
+
+  YAML::Node node_;
+  std::string prefix_;
+  const std::string& file_;
+  std::vector<std::string>& errors_;
+  std::vector<std::string> seen_;
+};
+
+void read_config(const YAML::Node& root, const std::string& file, Config& c,
+                 std::vector<std::string>& errors) {
+  MapReader top(root, "", file, errors);
+  top.choice("backend", c.backend, {{"sim", Backend::sim}, {"socketcan", Backend::socketcan}});
+  {
+    MapReader r = top.section("loop");
+    std::int64_t period_us = c.loop.period_ns / 1000;
+    r.integer("period_us", period_us, 500, 100'000);
+    c.loop.period_ns = period_us * 1000;
+    r.choice("realtime", c.loop.realtime,
+             {{"off", RealtimePolicy::off},
+              {"best_effort", RealtimePolicy::best_effort},
+              {"required", RealtimePolicy::required}});
+    r.integer("sched_fifo_priority", c.loop.sched_fifo_priority, 0, 99);
+    r.boolean("lock_memory", c.loop.lock_memory);
+    r.integer("cpu", c.loop.cpu, -1, 1023);
+    r.integer("prefault_stack_kib", c.loop.prefault_stack_kib, 0, 65536);
+    r.integer("max_skipped_periods", c.loop.max_skipped_periods, 0, 1000);
+    r.finish();
+  }
+  {
+    MapReader r = top.section("watchdog");
+    r.boolean("enabled", c.watchdog.enabled);
+    r.integer("missed_periods", c.watchdog.missed_periods, 1, 1000);
+    std::int64_t poll_us = c.watchdog.poll_period_ns / 1000;
+    r.integer("poll_period_us", poll_us, 100, 1'000'000);
+    c.watchdog.poll_period_ns = poll_us * 1000;
+    std::int64_t lockstep_ms = c.watchdog.lockstep_timeout_ns / 1'000'000;
+    r.integer("lockstep_timeout_ms", lockstep_ms, 10, 600'000);
+    c.watchdog.lockstep_timeout_ns = lockstep_ms * 1'000'000;
+    r.finish();
+  }
+  {
+    MapReader r = top.section("telemetry");
+    r.string("log", c.telemetry.log_path);
+    r.integer("ring_rows", c.telemetry.ring_rows, 16, 1 << 22);
+    r.choice("on_full", c.telemetry.on_full, {{"drop", OnRingFull::drop}, {"wait", OnRingFull::wait}});
+    r.number("status_period_s", c.telemetry.status_period_s, 0.0, 3600.0);
+    r.finish();
+  }
+  {
+    MapReader r = top.section("sim");
+    r.unsigned64("seed", c.sim.seed);
+    r.string("task", c.sim.task);
+    r.number("duration_s", c.sim.duration_s, 0.0, 86400.0);
+    std::int64_t substep_us = c.sim.substep_ns / 1000;
+    r.integer("substep_us", substep_us, 10, 5000);
+    c.sim.substep_ns = substep_us * 1000;
+    r.finish();
+  }
+  {
+    MapReader r = top.section("can");
+    r.string("interface", c.can.interface);
+    r.int_list("node_ids", c.can.node_ids, 4, 1, 127);
+    r.integer("heartbeat_consumer_ms", c.can.heartbeat_consumer_ms, 10, 10'000);
+    r.finish();
+  }
+  {
+    MapReader r = top.section("model");
+    r.string("path", c.model.path);
+    r.choice("predictor", c.model.predictor,
+             {{"float", PredictorKind::float_mlp},
+              {"fixed", PredictorKind::fixed_mlp},
+              {"constant_velocity", PredictorKind::constant_velocity},
+              {"poly8", PredictorKind::poly8}});
+    r.finish();
+  }
+  {
+    MapReader r = top.section("control");
+    ControlConfig& k = c.control;
+    r.choice("mode", k.mode, {{"follow", ControlMode::follow}, {"intent", ControlMode::intent}});
+    r.number("base_gain_per_s", k.base_gain_per_s, 0.0, 50.0);
+    r.number("base_max_speed_mps", k.base_max_speed_mps, 0.0, 3.0);
+    r.number("base_max_accel_mps2", k.base_max_accel_mps2, 0.0, 10.0);
+    r.number("base_max_yaw_rate_radps", k.base_max_yaw_rate_radps, 0.0, 5.0);
+    r.number("joint_stiffness_nm_per_rad", k.joint_stiffness_nm_per_rad, 0.0, 2000.0);
+    r.number("joint_damping_nms_per_rad", k.joint_damping_nms_per_rad, 0.0, 200.0);
+    r.number("feedforward_gain", k.feedforward_gain, 0.0, 2.0);
+    r.integer("feedforward_horizon_steps", k.feedforward_horizon_steps, 1, 50);
+    r.number("max_prediction_disagreement_mps", k.max_prediction_disagreement_mps, 0.0, 5.0);
+    r.finish();
+  }
+  {
+    MapReader r = top.section("safety");
+    SafetyConfig& s = c.safety;
+    r.number("max_base_speed_mps", s.max_base_speed_mps, 0.0, 5.0);
+    r.number("max_base_accel_mps2", s.max_base_accel_mps2, 0.0, 20.0);
+    r.number("max_joint_velocity_radps", s.max_joint_velocity_radps, 0.0, 10.0);
+    r.number("max_effort_nm", s.max_effort_nm, 0.0, 500.0);
+    r.number("max_interaction_force_n", s.max_interaction_force_n, 0.0, 1000.0);
+    std::int64_t age_ms = s.max_sensor_age_ns / 1'000'000;
+    r.integer("max_sensor_age_ms", age_ms, 1, 1000);
+    s.max_sensor_age_ns = age_ms * 1'000'000;
+    r.number("safe_stop_ramp_s", s.safe_stop_ramp_s, 0.0, 10.0);
+    r.number("max_predicted_speed_mps", s.max_predicted_speed_mps, 0.0, 10.0);
+    r.finish();
+  }
+  top.finish();
+}
+
+}  // namespace
+
+void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
+  const std::string& f = c.source;
+  const int rows = c.telemetry.ring_rows;
+  if (rows <= 0 || (rows & (rows - 1)) != 0) {
+    errors.push_back(f + ": 'telemetry.ring_rows': expected a power of two, got " +
+                     std::to_string(rows));
+  }
+  if (c.telemetry.on_full == OnRingFull::wait && c.backend != Backend::sim) {
+    errors.push_back(f + ": 'telemetry.on_full': expected drop with backend socketcan "
+                         "(only a lockstep simulation may wait for the logger), got wait");
+  }
+  if (c.loop.realtime == RealtimePolicy::off &&
+      (c.loop.sched_fifo_priority != 0 || c.loop.lock_memory || c.loop.cpu >= 0)) {
+    errors.push_back(f + ": 'loop.realtime': expected best_effort or required when "
+                         "sched_fifo_priority, lock_memory or cpu are set, got off");
+  }
+  if (c.sim.substep_ns > c.loop.period_ns || c.loop.period_ns % c.sim.substep_ns != 0) {
+    errors.push_back(f + ": 'sim.substep_us': expected a divisor of loop.period_us (" +
+                     std::to_string(c.loop.period_ns / 1000) + "), got " +
+                     std::to_string(c.sim.substep_ns / 1000));
+  }
+  if (c.loop.period_ns != 5'000'000 && !c.model.path.empty()) {
+    // The network was trained on 200 Hz samples; a different period silently breaks it.
+    errors.push_back(f + ": 'loop.period_us': expected 5000 when a model is loaded (the "
+                         "estimator's window is 150 samples at 200 Hz), got " +
+                     std::to_string(c.loop.period_ns / 1000));
+  }
+  if (c.control.base_max_speed_mps > c.safety.max_base_speed_mps) {
+    errors.push_back(f + ": 'control.base_max_speed_mps': expected at most "
+                         "safety.max_base_speed_mps, got a larger value");
+  }
+}
+
+ConfigResult load_config_string(const std::string& text, const std::string& name) {
+  ConfigResult r;
+  r.config.source = name;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    r.errors.push_back(name + ":" + std::to_string(e.mark.line + 1) + ":" +
+                       std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+    return r;
+  }
+  if (!root || root.IsNull()) {
+    r.errors.push_back(name + ": expected a mapping of sections (backend, loop, ...), got an "
+                              "empty document");
+    return r;
+  }
+  if (!root.IsMap()) {
+    r.errors.push_back(name + ":" + std::to_string(root.Mark().line + 1) +
+                       ": expected a mapping of sections at the top level");
+    return r;
+  }
+  try {
+    read_config(root, name, r.config, r.errors);
+  } catch (const YAML::Exception& e) {
+    r.errors.push_back(name + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  if (r.errors.empty()) validate_cross_fields(r.config, r.errors);
+  return r;
+}
+
+ConfigResult load_config_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    ConfigResult r;
+    r.config.source = path;
+    r.errors.push_back(path + ": cannot open the config file (expected a readable YAML file)");
+    return r;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return load_config_string(ss.str(), path);
+}
+
+}  // namespace tandem::app

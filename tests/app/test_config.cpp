@@ -1,0 +1,163 @@
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "app/config.hpp"
+
+using tandem::app::load_config_file;
+using tandem::app::load_config_string;
+
+namespace {
+
+std::string only_error(const std::string& yaml) {
+  const auto r = load_config_string(yaml, "t.yaml");
+  EXPECT_EQ(r.errors.size(), 1u) << (r.errors.empty() ? "" : r.errors[0]);
+  return r.errors.empty() ? std::string() : r.errors[0];
+}
+
+}  // namespace
+
+TEST(Config, ShippedSimConfigIsValid) {
+  const auto r = load_config_file("config/sim.yaml");
+  for (const auto& e : r.errors) ADD_FAILURE() << e;
+  EXPECT_EQ(r.config.backend, tandem::app::Backend::sim);
+  EXPECT_EQ(r.config.loop.period_ns, 5'000'000);
+  EXPECT_EQ(r.config.watchdog.missed_periods, 3);
+}
+
+TEST(Config, DefaultsWhenSectionsAbsent) {
+  const auto r = load_config_string("backend: sim\n", "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_EQ(r.config.telemetry.ring_rows, 16384);
+  EXPECT_EQ(r.config.control.mode, tandem::app::ControlMode::follow);
+}
+
+TEST(Config, ValuesAreRead) {
+  const auto r = load_config_string(
+      "backend: sim\nloop:\n  period_us: 4000\nsim:\n  seed: 77\n  task: turn\n"
+      "control:\n  mode: intent\n  feedforward_gain: 0.5\n",
+      "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_EQ(r.config.loop.period_ns, 4'000'000);
+  EXPECT_EQ(r.config.sim.seed, 77u);
+  EXPECT_EQ(r.config.sim.task, "turn");
+  EXPECT_EQ(r.config.control.mode, tandem::app::ControlMode::intent);
+  EXPECT_DOUBLE_EQ(r.config.control.feedforward_gain, 0.5);
+}
+
+TEST(Config, UnknownTopLevelKeyNamesKeyLineAndAlternatives) {
+  const std::string e = only_error("backend: sim\nlooop:\n  period_us: 5000\n");
+  EXPECT_NE(e.find("t.yaml:2: unknown key 'looop'"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected one of: backend, loop"), std::string::npos) << e;
+}
+
+TEST(Config, UnknownNestedKey) {
+  const std::string e = only_error("loop:\n  period_us: 5000\n  perod_us: 3\n");
+  EXPECT_NE(e.find("t.yaml:3: unknown key 'loop.perod_us'"), std::string::npos) << e;
+}
+
+TEST(Config, IntegerNotANumber) {
+  const std::string e = only_error("loop:\n  period_us: fast\n");
+  EXPECT_NE(e.find("t.yaml:2: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, IntegerOutOfRange) {
+  const std::string e = only_error("loop:\n  sched_fifo_priority: 120\n  realtime: required\n");
+  EXPECT_NE(e.find("'loop.sched_fifo_priority': expected an integer in [0, 99], got \"120\""),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, FractionalWhereIntegerExpected) {
+  const std::string e = only_error("watchdog:\n  missed_periods: 2.5\n");
+  EXPECT_NE(e.find("'watchdog.missed_periods': expected an integer"), std::string::npos) << e;
+}
+
+TEST(Config, NumberOutOfRangeAndNotFinite) {
+  EXPECT_NE(only_error("control:\n  feedforward_gain: 7\n")
+                .find("'control.feedforward_gain': expected a number in [0, 2], got \"7\""),
+            std::string::npos);
+  EXPECT_NE(only_error("safety:\n  max_effort_nm: .nan\n").find("'safety.max_effort_nm'"),
+            std::string::npos);
+}
+
+TEST(Config, BadChoiceListsTheChoices) {
+  const std::string e = only_error("control:\n  mode: lead\n");
+  EXPECT_NE(e.find("t.yaml:2: 'control.mode': expected one of follow, intent, got \"lead\""),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, BadBoolean) {
+  const std::string e = only_error("loop:\n  realtime: best_effort\n  lock_memory: yes\n");
+  EXPECT_NE(e.find("'loop.lock_memory': expected true or false, got \"yes\""), std::string::npos)
+      << e;
+}
+
+TEST(Config, SectionMustBeAMapping) {
+  const std::string e = only_error("loop: 5000\n");
+  EXPECT_NE(e.find("t.yaml:1: 'loop': expected a mapping, got \"5000\""), std::string::npos) << e;
+}
+
+TEST(Config, StringWhereListExpected) {
+  const std::string e = only_error("can:\n  node_ids: [1, 2, 2, 4]\n");
+  EXPECT_NE(e.find("'can.node_ids': expected a list of 4 distinct integers in [1, 127]"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, SyntaxErrorHasLineAndColumn) {
+  const auto r = load_config_string("loop:\n  period_us: [1, 2\n", "t.yaml");
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_NE(r.errors[0].find("t.yaml:"), std::string::npos);
+  EXPECT_NE(r.errors[0].find("YAML syntax error"), std::string::npos) << r.errors[0];
+}
+
+TEST(Config, EmptyDocument) {
+  const std::string e = only_error("");
+  EXPECT_NE(e.find("empty document"), std::string::npos) << e;
+}
+
+TEST(Config, MissingFileNamesThePath) {
+  const auto r = load_config_file("/nonexistent/x.yaml");
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_NE(r.errors[0].find("/nonexistent/x.yaml: cannot open"), std::string::npos);
+}
+
+TEST(Config, AllErrorsAreReportedNotJustTheFirst) {
+  const auto r = load_config_string("loop:\n  period_us: x\n  cpu: y\nfoo: 1\n", "t.yaml");
+  EXPECT_EQ(r.errors.size(), 3u);
+}
+
+TEST(Config, CrossFieldRingNotPowerOfTwo) {
+  const std::string e = only_error("telemetry:\n  ring_rows: 1000\n");
+  EXPECT_NE(e.find("'telemetry.ring_rows': expected a power of two, got 1000"), std::string::npos)
+      << e;
+}
+
+TEST(Config, CrossFieldWaitOnlyInSimulation) {
+  const std::string e = only_error("backend: socketcan\ntelemetry:\n  on_full: wait\n");
+  EXPECT_NE(e.find("'telemetry.on_full': expected drop with backend socketcan"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, CrossFieldRealtimeSettingsNeedAPolicy) {
+  const std::string e = only_error("loop:\n  sched_fifo_priority: 80\n");
+  EXPECT_NE(e.find("'loop.realtime': expected best_effort or required"), std::string::npos) << e;
+}
+
+TEST(Config, CrossFieldModelNeeds200Hz) {
+  const std::string e = only_error("loop:\n  period_us: 4000\nmodel:\n  path: m.tdm\n");
+  EXPECT_NE(e.find("'loop.period_us': expected 5000 when a model is loaded"), std::string::npos)
+      << e;
+}
+
+TEST(Config, CrossFieldSubstepDividesPeriod) {
+  const std::string e = only_error("sim:\n  substep_us: 3000\n");
+  EXPECT_NE(e.find("'sim.substep_us': expected a divisor of loop.period_us (5000), got 3000"),
+            std::string::npos)
+      << e;
+}
