@@ -1,0 +1,185 @@
+#include "estimator/iterated_predictor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimator/mlp_float.hpp"
+#include "estimator/random_mlp.hpp"
+#include "estimator/scaler.hpp"
+
+namespace tandem::est {
+namespace {
+
+constexpr double kRelTol = 1e-5;
+
+struct Worst {
+  double rel = 0.0;
+  double abs = 0.0;
+};
+
+// |a - b| <= 1e-5 * |b| with a floor of 1e-5 * (the signal's own size) so that values that pass
+// through zero are not held to an impossible relative bound.
+void compare(const Prediction& a, const Prediction& b, int horizon, long tick, Worst& worst) {
+  for (int h = 0; h < horizon; ++h)
+    for (int c = 0; c < kChannels; ++c) {
+      const double x = a[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)];
+      const double y = b[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)];
+      const double err = std::abs(x - y);
+      worst.abs = std::max(worst.abs, err);
+      worst.rel = std::max(worst.rel, err / std::max(std::abs(y), 1e-3));
+      ASSERT_LE(err, kRelTol * std::max(std::abs(y), 0.1))
+          << "tick " << tick << " step " << h << " channel " << c << ": " << x << " vs " << y;
+    }
+}
+
+// Feeds both predictors the same stream and compares the rollouts every tick once full.
+void expect_reuse_equals_plain(const MlpWeights& w, int ticks, int horizon, std::uint64_t seed) {
+  auto reuse = std::make_unique<FloatIteratedPredictor>(w);
+  auto plain = std::make_unique<FloatPlainPredictor>(w);
+  auto a = std::make_unique<Prediction>();
+  auto b = std::make_unique<Prediction>();
+  Worst worst;
+  int compared = 0;
+  for (long t = 0; compared < ticks; ++t) {
+    const Sample x = testing::table_signal(t, seed);
+    reuse->push(x);
+    plain->push(x);
+    ASSERT_EQ(reuse->ready(), plain->ready());
+    if (!reuse->ready()) continue;
+    reuse->predict(horizon, *a);
+    plain->predict(horizon, *b);
+    compare(*a, *b, horizon, t, worst);
+    if (::testing::Test::HasFatalFailure()) return;
+    ++compared;
+  }
+  EXPECT_EQ(compared, ticks);
+  ::testing::Test::RecordProperty("worst_rel", std::to_string(worst.rel));
+  std::printf("  reuse vs plain over %d ticks, horizon %d: worst abs %.3g, worst rel %.3g\n",
+              ticks, horizon, worst.abs, worst.rel);
+}
+
+TEST(FloatIterated, ReuseEqualsPlainRandomReluWeights) {
+  expect_reuse_equals_plain(testing::random_mlp(21, Activation::relu, std::sqrt(2.0)), 1200,
+                            kHorizon, 3);
+}
+
+TEST(FloatIterated, ReuseEqualsPlainRandomTanhWeights) {
+  expect_reuse_equals_plain(testing::random_mlp(22, Activation::tanh, 1.2), 1200, kHorizon, 4);
+}
+
+TEST(FloatIterated, ReuseEqualsPlainAtMaxHorizon) {
+  expect_reuse_equals_plain(testing::random_mlp(23, Activation::tanh, 1.0), 1000, kMaxHorizon, 5);
+}
+
+// The paper's rollout written out with a deque of samples and the network called on a copy of
+// the window: run, append the output, drop the oldest. Guards against both fast predictors
+// sharing an indexing mistake.
+TEST(FloatIterated, PlainIsThePapersRollout) {
+  const MlpWeights w = testing::random_mlp(31, Activation::relu, std::sqrt(2.0));
+  const MlpFloat mlp(w);
+  auto plain = std::make_unique<FloatPlainPredictor>(w);
+  auto reuse = std::make_unique<FloatIteratedPredictor>(w);
+  std::deque<Sample> history;
+  auto out = std::make_unique<Prediction>();
+  auto out_reuse = std::make_unique<Prediction>();
+  for (long t = 0; t < kWindow + 30; ++t) {
+    const Sample x = testing::table_signal(t, 9);
+    plain->push(x);
+    reuse->push(x);
+    history.push_back(normalize(w.scaler, x));
+    if (history.size() > static_cast<std::size_t>(kWindow)) history.pop_front();
+    if (t < kWindow - 1 || t % 10 != 0) continue;
+    ASSERT_TRUE(plain->ready());
+    plain->predict(kHorizon, *out);
+    reuse->predict(kHorizon, *out_reuse);
+    std::deque<Sample> win = history;
+    for (int h = 0; h < kHorizon; ++h) {
+      std::vector<float> in;
+      for (const Sample& s : win) in.insert(in.end(), s.begin(), s.end());
+      Sample z;
+      mlp.forward(in.data(), z.data());
+      const Sample expect = denormalize(w.scaler, z);
+      const auto hs = static_cast<std::size_t>(h);
+      for (std::size_t c = 0; c < static_cast<std::size_t>(kChannels); ++c) {
+        ASSERT_FLOAT_EQ((*out)[hs][c], expect[c]) << "tick " << t << " step " << h;
+        ASSERT_NEAR((*out_reuse)[hs][c], expect[c],
+                    kRelTol * std::max(std::abs(static_cast<double>(expect[c])), 0.1));
+      }
+      win.push_back(z);
+      win.pop_front();
+    }
+  }
+}
+
+TEST(FloatIterated, ReadyOnlyAfterAFullWindowAndAgainAfterReset) {
+  const MlpWeights w = testing::random_mlp(41, Activation::tanh, 1.0);
+  auto reuse = std::make_unique<FloatIteratedPredictor>(w);
+  auto plain = std::make_unique<FloatPlainPredictor>(w);
+  for (Predictor* p : {static_cast<Predictor*>(reuse.get()), static_cast<Predictor*>(plain.get())}) {
+    for (int i = 0; i < kWindow - 1; ++i) p->push(testing::table_signal(i, 1));
+    EXPECT_FALSE(p->ready()) << p->name();
+    p->push(testing::table_signal(kWindow, 1));
+    EXPECT_TRUE(p->ready()) << p->name();
+    p->reset();
+    EXPECT_FALSE(p->ready()) << p->name();
+  }
+}
+
+// After reset the old history must leave no trace: a reset predictor and a fresh one fed the
+// same samples predict the same.
+TEST(FloatIterated, ResetForgetsHistory) {
+  const MlpWeights w = testing::random_mlp(42, Activation::relu, std::sqrt(2.0));
+  auto used = std::make_unique<FloatIteratedPredictor>(w);
+  auto fresh = std::make_unique<FloatIteratedPredictor>(w);
+  for (int i = 0; i < 400; ++i) used->push(testing::table_signal(i, 77));
+  used->reset();
+  for (int i = 0; i < kWindow; ++i) {
+    used->push(testing::table_signal(1000 + i, 2));
+    fresh->push(testing::table_signal(1000 + i, 2));
+  }
+  auto a = std::make_unique<Prediction>();
+  auto b = std::make_unique<Prediction>();
+  used->predict(kHorizon, *a);
+  fresh->predict(kHorizon, *b);
+  for (int h = 0; h < kHorizon; ++h)
+    for (int c = 0; c < kChannels; ++c) EXPECT_EQ((*a)[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)], (*b)[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)]);
+}
+
+// predict() must not change the measured history: predicting twice gives the same answer and
+// predicting or not between pushes gives the same later answer.
+TEST(FloatIterated, PredictLeavesHistoryAlone) {
+  const MlpWeights w = testing::random_mlp(43, Activation::tanh, 1.0);
+  auto busy = std::make_unique<FloatIteratedPredictor>(w);
+  auto quiet = std::make_unique<FloatIteratedPredictor>(w);
+  auto a = std::make_unique<Prediction>();
+  auto b = std::make_unique<Prediction>();
+  for (int i = 0; i < kWindow + 20; ++i) {
+    busy->push(testing::table_signal(i, 8));
+    quiet->push(testing::table_signal(i, 8));
+    if (busy->ready()) busy->predict(kMaxHorizon, *a);
+  }
+  busy->predict(kHorizon, *a);
+  quiet->predict(kHorizon, *b);
+  for (int h = 0; h < kHorizon; ++h)
+    for (int c = 0; c < kChannels; ++c) EXPECT_EQ((*a)[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)], (*b)[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)]);
+}
+
+TEST(FloatIterated, RejectsBadScalerNamingTheField) {
+  MlpWeights w = testing::random_mlp(44, Activation::relu, 1.0);
+  w.scaler.std[2] = 0.0f;
+  try {
+    FloatIteratedPredictor p(w);
+    FAIL() << "accepted std = 0";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("MlpWeights.scaler channel 2"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace tandem::est
