@@ -10,6 +10,10 @@ namespace tandem::canopen {
 
 using hal::DriveState;
 
+// Modes of operation (0x6060 / 0x6061) the wheel drives support.
+enum class OperationMode : std::int8_t { profile_velocity = 3, cyclic_sync_velocity = 9 };
+inline constexpr std::uint16_t kProfileNumber402 = 0x0192;  // low 16 bits of 0x1000
+
 // Statusword 0x6041 bits.
 namespace sw {
 inline constexpr std::uint16_t kReadyToSwitchOn = 1U << 0;

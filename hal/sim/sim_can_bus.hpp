@@ -1,0 +1,143 @@
+#pragma once
+// In-memory CAN network: N endpoints, each a hal::CanBus. A frame sent by one endpoint reaches
+// every other endpoint latency_ns later, in send order (send time, then a global sequence
+// number), so a run is deterministic.
+//
+// Time: the network takes time from a hal::Clock (normally the SimClock) at each call; it is not
+// a SimClock::Listener and needs no registration. Frames are "on the wire" from send() until
+// their due time; they are delivered lazily when any endpoint calls send() or receive() at or
+// after that time, with stamp_ns = due time. Flood frames are generated at their scheduled
+// times on the same lazy path, so eager and lazy evaluation give the same order.
+//
+// Bounds (allocated at construction, nothing at run time): each endpoint has at most
+// tx_capacity frames on the wire (send() then returns queue_full and counts tx_queue_full) and
+// an rx queue of rx_capacity frames (overflow drops the new frame and counts rx_dropped).
+//
+// Faults: drop (every Nth matching frame and/or a seeded probability), corrupt (XOR one payload
+// byte with a non-zero seeded value), flood (frames on given ids at a fixed period), and
+// bus-off per endpoint (send() returns bus_off, nothing is delivered to it). Dropped frames
+// count as sent for the sender (a lost frame on a real bus is invisible to it).
+// Single-threaded: every endpoint is used from the simulation thread.
+#include <array>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "hal/can_bus.hpp"
+#include "hal/clock.hpp"
+
+namespace tandem::sim {
+
+struct SimCanBusConfig {
+  std::int64_t latency_ns = 100'000;
+  int max_endpoints = 8;
+  std::size_t tx_capacity = 64;   // frames on the wire per endpoint
+  std::size_t rx_capacity = 256;  // receive queue per endpoint
+  std::uint64_t seed = 1;
+};
+
+// Which frames a fault applies to: 11-bit id in [id_min, id_max].
+struct IdRange {
+  std::uint32_t id_min = 0x000;
+  std::uint32_t id_max = 0x7FF;
+  bool contains(std::uint32_t id) const { return id >= id_min && id <= id_max; }
+};
+
+struct LossFault {
+  IdRange ids;
+  std::uint32_t every_nth = 0;  // 0 = off; otherwise the Nth, 2Nth, ... matching frame
+  double probability = 0.0;     // seeded, independent per matching frame
+};
+
+struct FloodFault {
+  static constexpr int kMaxIds = 8;
+  std::array<std::uint32_t, kMaxIds> ids{};
+  int id_count = 0;  // ids are used in turn
+  std::uint8_t len = 8;
+  std::int64_t period_ns = 0;  // 0 = off
+  std::int64_t start_ns = 0;
+  std::int64_t stop_ns = INT64_MAX;
+};
+
+struct SimCanBusStats {
+  std::uint64_t delivered = 0;  // frame copies put into rx queues
+  std::uint64_t dropped_by_fault = 0;
+  std::uint64_t corrupted = 0;
+  std::uint64_t flooded = 0;
+};
+
+class SimCanBus {
+ public:
+  class Endpoint final : public hal::CanBus {
+   public:
+    hal::SendResult send(const hal::CanFrame& frame) override;
+    bool receive(hal::CanFrame& out) override;
+    hal::BusState state() const override;
+    hal::BusCounters counters() const override { return counters_; }
+    int index() const { return index_; }
+
+   private:
+    friend class SimCanBus;
+    SimCanBus* net_ = nullptr;
+    int index_ = 0;
+    std::vector<hal::CanFrame> rx_;  // ring
+    std::size_t rx_head_ = 0;
+    std::size_t rx_count_ = 0;
+    std::size_t in_flight_ = 0;
+    bool bus_off_ = false;
+    hal::BusCounters counters_;
+  };
+
+  SimCanBus(const hal::Clock& clock, const SimCanBusConfig& config = {});
+  SimCanBus(const SimCanBus&) = delete;
+  SimCanBus& operator=(const SimCanBus&) = delete;
+
+  // Set-up only; nullptr when max_endpoints are in use.
+  Endpoint* add_endpoint();
+  int endpoint_count() const { return endpoint_count_; }
+  Endpoint& endpoint(int i) { return endpoints_[static_cast<std::size_t>(i)]; }
+
+  void set_drop(const LossFault& f) { drop_ = f; drop_seen_ = 0; }
+  void set_corrupt(const LossFault& f) { corrupt_ = f; corrupt_seen_ = 0; }
+  void set_flood(const FloodFault& f);
+  void set_bus_off(int endpoint_index, bool off);
+  void clear_faults();
+
+  // Delivers everything due at clock.now_ns(); send/receive do this themselves.
+  void pump();
+  const SimCanBusStats& stats() const { return stats_; }
+  const SimCanBusConfig& config() const { return config_; }
+
+ private:
+  struct WireFrame {
+    std::int64_t due_ns;
+    int sender;  // endpoint index, -1 for the flood generator
+    hal::CanFrame frame;
+  };
+
+  hal::SendResult transmit(int sender, const hal::CanFrame& frame, std::int64_t now_ns);
+  void generate_flood(std::int64_t now_ns);
+  void deliver_due(std::int64_t now_ns);
+  bool hit(const LossFault& f, std::uint64_t& seen, std::uint32_t id);
+  double uniform01();
+
+  const hal::Clock& clock_;
+  SimCanBusConfig config_;
+  std::vector<Endpoint> endpoints_;
+  int endpoint_count_ = 0;
+  std::vector<WireFrame> wire_;  // ring, due times non-decreasing
+  std::size_t wire_head_ = 0;
+  std::size_t wire_count_ = 0;
+  LossFault drop_{{}, 0, 0.0};
+  LossFault corrupt_{{}, 0, 0.0};
+  std::uint64_t drop_seen_ = 0;
+  std::uint64_t corrupt_seen_ = 0;
+  FloodFault flood_;
+  std::int64_t next_flood_ns_ = 0;
+  int flood_turn_ = 0;
+  std::uint8_t flood_counter_ = 0;
+  std::mt19937_64 rng_;
+  SimCanBusStats stats_;
+};
+
+}  // namespace tandem::sim
