@@ -1,0 +1,239 @@
+#include "control/controller.hpp"
+
+#include <cmath>
+
+namespace tandem::ctrl {
+namespace {
+
+bool finite_nonneg(double v) { return std::isfinite(v) && v >= 0.0; }
+bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Shrinks a 2-vector by the deadband instead of cutting it, so the command is continuous at the
+// deadband edge (no jump of gain * deadband when the displacement crosses it).
+void deadband2(double& x, double& y, double band) {
+  const double n = std::hypot(x, y);
+  if (n <= band) {
+    x = 0.0;
+    y = 0.0;
+    return;
+  }
+  const double k = (n - band) / n;
+  x *= k;
+  y *= k;
+}
+
+double deadband1(double v, double band) {
+  if (std::fabs(v) <= band) return 0.0;
+  return v > 0.0 ? v - band : v + band;
+}
+
+// Scales (x, y) to norm <= limit; true when it had to.
+bool limit2(double& x, double& y, double limit) {
+  const double n = std::hypot(x, y);
+  if (n <= limit) return false;
+  const double k = limit / n;
+  x *= k;
+  y *= k;
+  return true;
+}
+
+bool limit1(double& v, double limit) {
+  if (v > limit) {
+    v = limit;
+    return true;
+  }
+  if (v < -limit) {
+    v = -limit;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+const char* to_string(ControlMode mode) {
+  switch (mode) {
+    case ControlMode::follow: return "follow";
+    case ControlMode::intent: return "intent";
+  }
+  return "unknown";
+}
+
+const char* to_string(FallbackReason reason) {
+  switch (reason) {
+    case FallbackReason::none: return "none";
+    case FallbackReason::no_prediction: return "no_prediction";
+    case FallbackReason::estimate_invalid: return "estimate_invalid";
+    case FallbackReason::non_finite: return "non_finite";
+    case FallbackReason::out_of_range: return "out_of_range";
+    case FallbackReason::disagreement: return "disagreement";
+  }
+  return "unknown";
+}
+
+const char* validate(const ControllerConfig& c) {
+  for (double k : c.stiffness_nm_per_rad) {
+    if (!finite_nonneg(k)) return "stiffness_nm_per_rad: expected 7 finite numbers >= 0";
+  }
+  for (double d : c.damping_nms_per_rad) {
+    if (!finite_nonneg(d)) return "damping_nms_per_rad: expected 7 finite numbers >= 0";
+  }
+  if (!finite_nonneg(c.gain_xy_per_s)) return "gain_xy_per_s: expected a finite number >= 0";
+  if (!finite_nonneg(c.gain_yaw_per_s)) return "gain_yaw_per_s: expected a finite number >= 0";
+  if (!finite_nonneg(c.deadband_m)) return "deadband_m: expected a finite number >= 0";
+  if (!finite_nonneg(c.deadband_rad)) return "deadband_rad: expected a finite number >= 0";
+  if (!finite_pos(c.max_speed_mps)) return "max_speed_mps: expected a finite number > 0";
+  if (!finite_pos(c.max_yaw_rate_radps)) return "max_yaw_rate_radps: expected a finite number > 0";
+  if (!finite_pos(c.max_accel_mps2)) return "max_accel_mps2: expected a finite number > 0";
+  if (!finite_pos(c.max_yaw_accel_radps2))
+    return "max_yaw_accel_radps2: expected a finite number > 0";
+  if (!finite_pos(c.period_s)) return "period_s: expected a finite number > 0";
+  if (!valid(c.geometry)) return "geometry: expected finite positive wheel radius and half sizes";
+  if (!finite_nonneg(c.ff_gain) || c.ff_gain > 2.0) return "ff_gain: expected a number in [0, 2]";
+  if (c.ff_horizon_steps < 1 || c.ff_horizon_steps > est::kHorizon)
+    return "ff_horizon_steps: expected an integer in [1, 50]";
+  if (c.ff_window_steps < 1 || c.ff_window_steps > c.ff_horizon_steps)
+    return "ff_window_steps: expected an integer in [1, ff_horizon_steps]";
+  if (!finite_pos(c.ff_max_speed_mps)) return "ff_max_speed_mps: expected a finite number > 0";
+  if (!finite_pos(c.ff_max_disagreement_mps))
+    return "ff_max_disagreement_mps: expected a finite number > 0";
+  return nullptr;
+}
+
+bool prediction_finite(const est::Prediction& prediction, int steps) {
+  if (steps > est::kMaxHorizon) steps = est::kMaxHorizon;
+  for (int h = 0; h < steps; ++h) {
+    for (float v : prediction[static_cast<std::size_t>(h)]) {
+      if (!std::isfinite(v)) return false;
+    }
+  }
+  return true;
+}
+
+Controller::Controller(const ControllerConfig& config) : config_(config) { reset(); }
+
+void Controller::reset() {
+  out_ = ControlOutput{};
+  last_cmd_ = BaseTwist{};
+  was_fallback_ = false;
+}
+
+bool Controller::trusted_feedforward(const StateEstimate& estimate,
+                                     const est::Prediction& prediction, int prediction_steps,
+                                     double& vx_world, double& vy_world) {
+  FallbackReason& why = out_.fallback_reason;
+  if (prediction_steps < config_.ff_horizon_steps) {
+    why = FallbackReason::no_prediction;
+    return false;
+  }
+  if (!estimate.valid) {
+    why = FallbackReason::estimate_invalid;
+    return false;
+  }
+  double sx = 0.0;
+  double sy = 0.0;
+  const int first = config_.ff_horizon_steps - config_.ff_window_steps;
+  for (int h = first; h < config_.ff_horizon_steps; ++h) {
+    const est::Sample& row = prediction[static_cast<std::size_t>(h)];
+    for (float v : row) {
+      if (!std::isfinite(v)) {
+        why = FallbackReason::non_finite;
+        return false;
+      }
+    }
+    const double vx = static_cast<double>(row[0]);
+    const double vy = static_cast<double>(row[1]);
+    if (std::hypot(vx, vy) > config_.ff_max_speed_mps) {
+      why = FallbackReason::out_of_range;
+      return false;
+    }
+    sx += vx;
+    sy += vy;
+  }
+  vx_world = sx / config_.ff_window_steps;
+  vy_world = sy / config_.ff_window_steps;
+  const double ex = vx_world - static_cast<double>(estimate.sample[0]);
+  const double ey = vy_world - static_cast<double>(estimate.sample[1]);
+  if (std::hypot(ex, ey) > config_.ff_max_disagreement_mps) {
+    why = FallbackReason::disagreement;
+    return false;
+  }
+  return true;
+}
+
+const ControlOutput& Controller::step(const StateEstimate& estimate,
+                                      const est::Prediction& prediction, int prediction_steps) {
+  // Arms: hold the start pose with the configured (low) impedance.
+  for (std::size_t a = 0; a < hal::kArms; ++a) {
+    hal::JointCommand& j = out_.arm[a];
+    j.damping_nms_per_rad = config_.damping_nms_per_rad;
+    if (estimate.reference_set) {
+      j.position_rad = estimate.reference_q_rad[a];
+      j.stiffness_nm_per_rad = config_.stiffness_nm_per_rad;
+    } else {
+      j.stiffness_nm_per_rad = hal::JointArray{};
+    }
+  }
+
+  // Feedback: the base moves by the displacement the human imposed on the grippers.
+  double dx = 0.0;
+  double dy = 0.0;
+  double dyaw = 0.0;
+  if (estimate.reference_set && estimate.arms_valid) {
+    dx = estimate.mean_displacement_m[0];
+    dy = estimate.mean_displacement_m[1];
+    dyaw = estimate.yaw_displacement_rad;
+  }
+  out_.displacement_m = {dx, dy, estimate.reference_set ? estimate.mean_displacement_m[2] : 0.0};
+  out_.yaw_displacement_rad = dyaw;
+  deadband2(dx, dy, config_.deadband_m);
+  dyaw = deadband1(dyaw, config_.deadband_rad);
+  out_.feedback = BaseTwist{config_.gain_xy_per_s * dx, config_.gain_xy_per_s * dy,
+                            config_.gain_yaw_per_s * dyaw};
+
+  // Feed-forward: the predicted team velocity (world) turned into the base frame.
+  out_.feedforward = BaseTwist{};
+  out_.feedforward_used = false;
+  out_.fallback = false;
+  out_.fallback_reason = FallbackReason::none;
+  if (config_.mode == ControlMode::intent) {
+    double vxw = 0.0;
+    double vyw = 0.0;
+    if (trusted_feedforward(estimate, prediction, prediction_steps, vxw, vyw)) {
+      const double c = std::cos(estimate.base_pose.yaw_rad);
+      const double s = std::sin(estimate.base_pose.yaw_rad);
+      out_.feedforward.vx_mps = config_.ff_gain * (c * vxw + s * vyw);
+      out_.feedforward.vy_mps = config_.ff_gain * (-s * vxw + c * vyw);
+      out_.feedforward_used = true;
+      was_fallback_ = false;
+    } else {
+      out_.fallback = true;
+      ++out_.fallback_ticks;
+      if (!was_fallback_) ++out_.fallback_events;
+      was_fallback_ = true;
+    }
+  }
+
+  BaseTwist want{out_.feedback.vx_mps + out_.feedforward.vx_mps,
+                 out_.feedback.vy_mps + out_.feedforward.vy_mps, out_.feedback.wz_radps};
+  if (!std::isfinite(want.vx_mps) || !std::isfinite(want.vy_mps) ||
+      !std::isfinite(want.wz_radps)) {
+    want = BaseTwist{};  // the inputs were checked; this only keeps a NaN out of the limiter
+  }
+  out_.saturated = limit2(want.vx_mps, want.vy_mps, config_.max_speed_mps);
+  out_.saturated = limit1(want.wz_radps, config_.max_yaw_rate_radps) || out_.saturated;
+
+  double ddx = want.vx_mps - last_cmd_.vx_mps;
+  double ddy = want.vy_mps - last_cmd_.vy_mps;
+  double ddw = want.wz_radps - last_cmd_.wz_radps;
+  out_.rate_limited = limit2(ddx, ddy, config_.max_accel_mps2 * config_.period_s);
+  out_.rate_limited = limit1(ddw, config_.max_yaw_accel_radps2 * config_.period_s) ||
+                      out_.rate_limited;
+  last_cmd_ = BaseTwist{last_cmd_.vx_mps + ddx, last_cmd_.vy_mps + ddy, last_cmd_.wz_radps + ddw};
+  out_.twist_cmd = last_cmd_;
+  out_.wheels.velocity_radps = mecanum_inverse(config_.geometry, last_cmd_);
+  out_.wheels.request = hal::DriveRequest::enable;
+  return out_;
+}
+
+}  // namespace tandem::ctrl

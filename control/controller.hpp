@@ -1,0 +1,113 @@
+#pragma once
+// The control laws. `follow` is the paper's: both arms hold, with low joint impedance, the joint
+// pose they had at the start; the human displaces the grippers through the table, and the base
+// moves by the measured displacement (gain * displacement, saturated and rate-limited) so the
+// arms return to their start pose. `intent` adds the predicted team velocity as a base velocity
+// feed-forward, which removes the steady-state displacement (= interaction force) that a pure
+// feedback law needs to move at all. Untrustworthy predictions fall back to `follow`.
+// Allocation-free; step() never throws.
+#include <array>
+#include <cstdint>
+
+#include "control/mecanum.hpp"
+#include "control/state_estimator.hpp"
+#include "estimator/types.hpp"
+#include "hal/arm_joints.hpp"
+#include "hal/wheel_base.hpp"
+
+namespace tandem::ctrl {
+
+enum class ControlMode : std::uint8_t { follow, intent };
+const char* to_string(ControlMode mode);
+
+enum class FallbackReason : std::uint8_t {
+  none,
+  no_prediction,     // predictor not ready yet (window filling) or no rows given
+  estimate_invalid,  // the measurement to compare against is not valid
+  non_finite,        // a used prediction value is NaN/inf
+  out_of_range,      // predicted speed above ff_max_speed_mps
+  disagreement,      // predicted velocity too far from the measured one
+};
+const char* to_string(FallbackReason reason);
+
+struct ControllerConfig {
+  ControlMode mode = ControlMode::follow;
+  // Joint impedance of the hold, per joint, identical for both arms (hal::JointCommand).
+  hal::JointArray stiffness_nm_per_rad{30.0, 30.0, 20.0, 20.0, 8.0, 8.0, 4.0};
+  hal::JointArray damping_nms_per_rad{3.0, 3.0, 2.0, 2.0, 0.8, 0.8, 0.4};
+  // Base velocity per unit displacement [1/s]: 1/gain is the time constant of the restore.
+  double gain_xy_per_s = 2.0;
+  double gain_yaw_per_s = 2.0;
+  // Displacements smaller than this produce no motion (sensor noise must not creep the base).
+  double deadband_m = 0.002;
+  double deadband_rad = 0.005;
+  double max_speed_mps = 0.8;  // |(vx, vy)| of the base command
+  double max_yaw_rate_radps = 0.8;
+  double max_accel_mps2 = 1.0;  // |change of (vx, vy)| per second
+  double max_yaw_accel_radps2 = 2.0;
+  double period_s = est::kSamplePeriodS;
+  MecanumGeometry geometry{};
+
+  // intent mode: feed-forward = ff_gain * mean of the predicted (vx, vy) over rows
+  // [ff_horizon_steps - ff_window_steps, ff_horizon_steps) (1-based: steps ahead), world frame.
+  double ff_gain = 1.0;
+  int ff_horizon_steps = 10;  // 1..est::kHorizon
+  int ff_window_steps = 5;    // 1..ff_horizon_steps
+  double ff_max_speed_mps = 1.5;
+  double ff_max_disagreement_mps = 0.5;  // |predicted - measured (vx, vy)|
+};
+
+// Returns nullptr when the config is usable, else "field: expected ..." (a string literal).
+const char* validate(const ControllerConfig& config);
+
+struct ControlOutput {
+  std::array<hal::JointCommand, hal::kArms> arm{};
+  hal::WheelCommand wheels{};
+
+  BaseTwist twist_cmd{};     // base frame, after saturation and rate limiting (= wheels)
+  BaseTwist feedback{};      // base frame, gain * displacement (after deadband)
+  BaseTwist feedforward{};   // base frame, ff_gain * prediction (zero when not used)
+  Vec3 displacement_m{};     // base frame, what the feedback acted on
+  double yaw_displacement_rad = 0.0;
+  bool saturated = false;     // speed limit cut the command this tick
+  bool rate_limited = false;  // acceleration limit cut the command this tick
+
+  bool feedforward_used = false;
+  bool fallback = false;  // intent mode, feed-forward refused this tick
+  FallbackReason fallback_reason = FallbackReason::none;
+  std::uint64_t fallback_ticks = 0;   // ticks in fallback since reset()
+  std::uint64_t fallback_events = 0;  // transitions from feed-forward to fallback since reset()
+};
+
+// True when rows [0, steps) of the prediction are all finite (what the safety monitor is told).
+bool prediction_finite(const est::Prediction& prediction, int steps);
+
+class Controller {
+ public:
+  explicit Controller(const ControllerConfig& config);
+
+  // Base command back to zero, counters cleared (the joint hold comes from the estimate).
+  void reset();
+  void set_mode(ControlMode mode) { config_.mode = mode; }
+  ControlMode mode() const { return config_.mode; }
+  const ControllerConfig& config() const { return config_; }
+
+  // One tick. `prediction_steps` = how many rows of `prediction` are fresh this tick (0 = none,
+  // e.g. while the window fills). The arms hold estimate.reference_q_rad; until the estimate has
+  // a reference no pose is known, so the arm commands carry zero stiffness (damping only) and the
+  // base command ramps to zero.
+  const ControlOutput& step(const StateEstimate& estimate, const est::Prediction& prediction,
+                            int prediction_steps);
+  const ControlOutput& output() const { return out_; }
+
+ private:
+  bool trusted_feedforward(const StateEstimate& estimate, const est::Prediction& prediction,
+                           int prediction_steps, double& vx_world, double& vy_world);
+
+  ControllerConfig config_;
+  ControlOutput out_{};
+  BaseTwist last_cmd_{};
+  bool was_fallback_ = false;
+};
+
+}  // namespace tandem::ctrl

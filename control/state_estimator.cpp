@@ -1,0 +1,176 @@
+#include "control/state_estimator.hpp"
+
+#include <cmath>
+
+#include "control/baxter_kinematics.hpp"
+
+namespace tandem::ctrl {
+namespace {
+
+bool finite_all(const hal::JointArray& a) {
+  for (double v : a) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+bool finite_all(const std::array<double, hal::kWheels>& a) {
+  for (double v : a) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+bool finite_twist(const BaseTwist& t) {
+  return std::isfinite(t.vx_mps) && std::isfinite(t.vy_mps) && std::isfinite(t.wz_radps);
+}
+
+double wrap_pi(double a) {
+  constexpr double kPi = 3.14159265358979323846;
+  return std::remainder(a, 2.0 * kPi);
+}
+
+double line_yaw(const std::array<Vec3, hal::kArms>& g) {
+  // left -> right gripper line, projected on the base plane
+  return std::atan2(g[1][1] - g[0][1], g[1][0] - g[0][0]);
+}
+
+}  // namespace
+
+const char* validate(const StateEstimatorConfig& c) {
+  if (!valid(c.geometry)) return "geometry: expected finite positive wheel radius and half sizes";
+  if (!std::isfinite(c.gripper_offset_m) || c.gripper_offset_m < 0.0 || c.gripper_offset_m > 0.5)
+    return "gripper_offset_m: expected a number in [0, 0.5] m";
+  if (const char* e = validate(c.filter)) return e;
+  if (!(c.max_odometry_step_s >= c.filter.sample_period_s) ||
+      !std::isfinite(c.max_odometry_step_s))
+    return "max_odometry_step_s: expected a finite number >= filter.sample_period_s";
+  return nullptr;
+}
+
+StateEstimator::StateEstimator(const StateEstimatorConfig& config)
+    : config_(config), filter_(config.filter) {
+  reset();
+}
+
+void StateEstimator::reset() {
+  est_ = StateEstimate{};
+  filter_.reset();
+  have_base_stamp_ = false;
+  last_base_stamp_ns_ = 0;
+  last_twist_ = BaseTwist{};
+  want_reference_ = true;
+  have_arms_ = false;
+  reference_position_m_ = {};
+  reference_line_yaw_rad_ = 0.0;
+}
+
+void StateEstimator::capture_reference() { want_reference_ = true; }
+
+void StateEstimator::integrate_odometry(const SensorFrame& frame) {
+  est_.odometry_valid = false;
+  if (frame.base_status != hal::Status::ok || !finite_all(frame.base.velocity_radps)) return;
+  const BaseTwist twist = mecanum_forward(config_.geometry, frame.base.velocity_radps);
+  if (!finite_twist(twist)) return;
+  est_.base_twist = twist;
+  const std::int64_t stamp = frame.base.stamp_ns;
+  if (!have_base_stamp_) {
+    have_base_stamp_ = true;
+    last_base_stamp_ns_ = stamp;
+    last_twist_ = twist;
+    est_.odometry_valid = true;
+    return;
+  }
+  const double dt = static_cast<double>(stamp - last_base_stamp_ns_) * 1e-9;
+  last_base_stamp_ns_ = stamp;
+  const BaseTwist prev = last_twist_;
+  last_twist_ = twist;
+  if (dt < 0.0 || dt > config_.max_odometry_step_s) return;
+  // Trapezoid in the base frame, rotated at the mid-step heading: second-order accurate, which
+  // keeps 200 Hz odometry drift far below the motion-capture noise the predictor was trained on.
+  const double vx = 0.5 * (prev.vx_mps + twist.vx_mps);
+  const double vy = 0.5 * (prev.vy_mps + twist.vy_mps);
+  const double wz = 0.5 * (prev.wz_radps + twist.wz_radps);
+  PlanarPose& p = est_.base_pose;
+  const double yaw_mid = p.yaw_rad + 0.5 * wz * dt;
+  const double c = std::cos(yaw_mid);
+  const double s = std::sin(yaw_mid);
+  p.x_m += (c * vx - s * vy) * dt;
+  p.y_m += (s * vx + c * vy) * dt;
+  p.yaw_rad = wrap_pi(p.yaw_rad + wz * dt);
+  est_.odometry_valid = true;
+}
+
+void StateEstimator::update_arms(const SensorFrame& frame) {
+  est_.arms_valid = true;
+  for (int a = 0; a < hal::kArms; ++a) {
+    const auto i = static_cast<std::size_t>(a);
+    if (frame.arm_status[i] != hal::Status::ok || !finite_all(frame.arm[i].position_rad)) {
+      est_.arms_valid = false;
+    }
+  }
+  // A half-valid pair is not used: the handle is the mid-point of both grippers.
+  if (!est_.arms_valid) return;
+  std::array<Vec3, hal::kArms> g{};
+  for (int a = 0; a < hal::kArms; ++a) {
+    const auto i = static_cast<std::size_t>(a);
+    const ArmPose pose = gripper_pose(static_cast<Arm>(a), to_joint_vector(frame.arm[i].position_rad),
+                                      config_.gripper_offset_m);
+    g[i] = {pose.position_m.x(), pose.position_m.y(), pose.position_m.z()};
+  }
+  est_.gripper_position_m = g;
+  have_arms_ = true;
+  if (want_reference_) {
+    want_reference_ = false;
+    reference_position_m_ = g;
+    reference_line_yaw_rad_ = line_yaw(g);
+    for (int a = 0; a < hal::kArms; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      est_.reference_q_rad[i] = frame.arm[i].position_rad;
+    }
+    est_.reference_set = true;
+  }
+  Vec3 mean{};
+  for (std::size_t i = 0; i < hal::kArms; ++i) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      est_.gripper_displacement_m[i][k] = g[i][k] - reference_position_m_[i][k];
+      mean[k] += 0.5 * est_.gripper_displacement_m[i][k];
+    }
+  }
+  est_.mean_displacement_m = mean;
+  est_.yaw_displacement_rad = wrap_pi(line_yaw(g) - reference_line_yaw_rad_);
+}
+
+void StateEstimator::push_filter() {
+  filter_.push(est_.table_position_m);
+  est_.filter_ready = filter_.ready();
+  est_.sample = filter_.sample();
+}
+
+const StateEstimate& StateEstimator::update(const SensorFrame& frame) {
+  ++est_.updates;
+  integrate_odometry(frame);
+  update_arms(frame);
+
+  // The handle in the world: base pose composed with the grippers' mid-point (base frame).
+  // Nothing is pushed before both sources have been seen once, so the filter never starts
+  // from a made-up position.
+  if (have_arms_ && have_base_stamp_) {
+    const auto& g = est_.gripper_position_m;
+    const double mx = 0.5 * (g[0][0] + g[1][0]);
+    const double my = 0.5 * (g[0][1] + g[1][1]);
+    const double mz = 0.5 * (g[0][2] + g[1][2]);
+    const PlanarPose& p = est_.base_pose;
+    const double c = std::cos(p.yaw_rad);
+    const double s = std::sin(p.yaw_rad);
+    est_.table_position_m = {p.x_m + c * mx - s * my, p.y_m + s * mx + c * my, mz};
+    push_filter();
+  }
+  bool finite = true;
+  for (float v : est_.sample) finite = finite && std::isfinite(v);
+  est_.valid = est_.arms_valid && est_.odometry_valid && est_.reference_set &&
+               est_.filter_ready && finite;
+  return est_;
+}
+
+}  // namespace tandem::ctrl
