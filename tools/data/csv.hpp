@@ -1,0 +1,34 @@
+#pragma once
+// Trial CSV (`t_s,x_m,y_m,z_m`) and manifest (`file,dyad,task,rep,follower,bad`) files; the
+// format is described in tools/data/FORMAT.md. Columns are found by header name (any order,
+// extra columns ignored). Every error throws DataError "<file>:<line>: <what>, expected <what>".
+#include <string>
+#include <vector>
+
+#include "tools/data/dataset.hpp"
+
+namespace tandem::data {
+
+struct TrialCsv {
+  std::vector<double> t_s;
+  std::vector<Vec3> position_m;
+};
+
+// Rejects: missing file, missing column, wrong field count, empty or non-numeric or non-finite
+// value, time not strictly increasing.
+TrialCsv read_trial_csv(const std::string& path);
+void write_trial_csv(const std::string& path, const TrialCsv& trial);
+
+struct ManifestRow {
+  std::string file;
+  int dyad = 0;
+  std::string task;
+  int rep = 0;
+  std::string follower;
+  bool bad = false;
+};
+
+std::vector<ManifestRow> read_manifest(const std::string& path);
+void write_manifest(const std::string& path, const std::vector<ManifestRow>& rows);
+
+}  // namespace tandem::data

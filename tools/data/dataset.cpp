@@ -1,0 +1,236 @@
+#include "tools/data/dataset.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "hal/sim/rng.hpp"
+#include "tools/data/csv.hpp"
+
+namespace tandem::data {
+namespace {
+
+// Valid rows of a trial after dropping repeated (frozen) frames: runs of exact repeats up to
+// max_gap_s are missing data; longer runs are kept, since a tracker that freezes that long
+// normally drops out instead, and quantised data of a resting table does repeat.
+std::vector<std::size_t> valid_rows(const TrialCsv& raw, double max_gap_s) {
+  std::vector<std::size_t> keep;
+  const std::size_t n = raw.t_s.size();
+  std::size_t i = 0;
+  while (i < n) {
+    std::size_t j = i + 1;
+    while (j < n && raw.position_m[j] == raw.position_m[i]) ++j;
+    // rows i+1 .. j-1 repeat row i
+    const bool real_rest = j - 1 > i && raw.t_s[j - 1] - raw.t_s[i] > max_gap_s;
+    for (std::size_t r = i; r < (real_rest ? j : i + 1); ++r) keep.push_back(r);
+    i = j;
+  }
+  return keep;
+}
+
+Vec3 hermite(const Vec3& p0, const Vec3& m0, const Vec3& p1, const Vec3& m1, double h, double u) {
+  const double u2 = u * u, u3 = u2 * u;
+  const double h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2,
+               h11 = u3 - u2;
+  Vec3 out{};
+  for (std::size_t k = 0; k < 3; ++k) out[k] = h00 * p0[k] + h10 * h * m0[k] + h01 * p1[k] + h11 * h * m1[k];
+  return out;
+}
+
+// Catmull-Rom style slope at valid row idx[k] from its valid neighbours.
+Vec3 slope(const TrialCsv& raw, const std::vector<std::size_t>& idx, std::size_t lo, std::size_t hi,
+           std::size_t k) {
+  const std::size_t a = idx[k > lo ? k - 1 : k], b = idx[k + 1 < hi ? k + 1 : k];
+  Vec3 m{};
+  const double dt = raw.t_s[b] - raw.t_s[a];
+  if (dt <= 0) return m;
+  for (std::size_t c = 0; c < 3; ++c) m[c] = (raw.position_m[b][c] - raw.position_m[a][c]) / dt;
+  return m;
+}
+
+// One run of valid rows with no gap longer than max_gap_s, resampled onto the grid.
+std::vector<Vec3> resample(const TrialCsv& raw, const std::vector<std::size_t>& idx, std::size_t lo,
+                           std::size_t hi, double dt, std::size_t& repaired) {
+  std::vector<Vec3> out;
+  const double t0 = raw.t_s[idx[lo]], t_end = raw.t_s[idx[hi - 1]];
+  const double tol = 1e-3 * dt;
+  std::size_t k = lo;
+  for (std::size_t g = 0;; ++g) {
+    const double t = t0 + static_cast<double>(g) * dt;
+    if (t > t_end + tol) break;
+    while (k + 1 < hi && raw.t_s[idx[k + 1]] <= t + tol) ++k;
+    const std::size_t r = idx[k];
+    if (std::abs(raw.t_s[r] - t) <= tol || k + 1 >= hi) {
+      out.push_back(raw.position_m[r]);
+      continue;
+    }
+    const std::size_t r1 = idx[k + 1];
+    const double h = raw.t_s[r1] - raw.t_s[r];
+    if (h > 1.5 * dt) ++repaired;
+    out.push_back(hermite(raw.position_m[r], slope(raw, idx, lo, hi, k), raw.position_m[r1],
+                          slope(raw, idx, lo, hi, k + 1), h, (t - raw.t_s[r]) / h));
+  }
+  return out;
+}
+
+std::string join(const std::string& dir, const std::string& file) {
+  std::string p = dir;
+  if (!p.empty() && p.back() != '/') p += '/';
+  p += file;
+  return p;
+}
+
+}  // namespace
+
+std::size_t Dataset::total_samples() const {
+  std::size_t n = 0;
+  for (const auto& t : trials) n += t.samples.size();
+  return n;
+}
+
+std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
+                                          const ctrl::CausalFilterConfig& filter) {
+  ctrl::CausalFilter3 f(filter);
+  std::vector<est::Sample> out;
+  out.reserve(positions_m.size());
+  for (const Vec3& p : positions_m) {
+    f.push(p);
+    out.push_back(f.sample());
+  }
+  return out;
+}
+
+// Repairs and filters one trial; appends its usable segments to `out`.
+static void preprocess(const TrialCsv& raw, const ManifestRow& row, const PreprocessOptions& opt,
+                       Dataset& out) {
+  if (raw.t_s.size() < 2) {
+    ++out.dropped_short;
+    return;
+  }
+  const double dt = opt.filter.sample_period_s;
+  const std::vector<std::size_t> idx = valid_rows(raw, opt.max_gap_s);
+  const ctrl::CausalFilter3 probe(opt.filter);
+  const auto warmup = static_cast<std::size_t>(probe.warmup_samples());
+  int segment = 0;
+  std::size_t lo = 0;
+  while (lo < idx.size()) {
+    std::size_t hi = lo + 1;
+    while (hi < idx.size() && raw.t_s[idx[hi]] - raw.t_s[idx[hi - 1]] <= opt.max_gap_s + 0.5 * dt) ++hi;
+    std::size_t repaired = 0;
+    std::vector<Vec3> pos = resample(raw, idx, lo, hi, dt, repaired);
+    lo = hi;
+    std::vector<est::Sample> samples = filter_positions(pos, opt.filter);
+    if (pos.size() < warmup + static_cast<std::size_t>(opt.min_samples)) {
+      ++out.dropped_short;
+      continue;
+    }
+    const auto skip = static_cast<std::ptrdiff_t>(warmup);
+    TrialSamples t;
+    t.file = row.file;
+    t.dyad = row.dyad;
+    t.task = row.task;
+    t.rep = row.rep;
+    t.follower = row.follower;
+    t.segment = segment++;
+    t.positions_m.assign(pos.begin() + skip, pos.end());
+    t.samples.assign(samples.begin() + skip, samples.end());
+    out.repaired_frames += repaired;
+    out.trials.push_back(std::move(t));
+  }
+}
+
+Dataset load_dataset(const std::string& dir, const PreprocessOptions& options) {
+  if (const char* e = ctrl::validate(options.filter)) {
+    std::ostringstream m;
+    m << "preprocess options: filter." << e;
+    throw DataError(m.str());
+  }
+  Dataset ds;
+  ds.dir = dir;
+  const std::vector<ManifestRow> rows = read_manifest(join(dir, "manifest.csv"));
+  for (const ManifestRow& row : rows) {
+    if (row.bad) {
+      ++ds.dropped_bad;
+      continue;
+    }
+    preprocess(read_trial_csv(join(dir, row.file)), row, options, ds);
+  }
+  if (ds.trials.empty()) {
+    std::ostringstream m;
+    m << dir << "/manifest.csv: no usable trial, expected at least one good trial of "
+      << options.min_samples << "+ samples";
+    throw DataError(m.str());
+  }
+  return ds;
+}
+
+Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction) {
+  std::set<int> unique;
+  for (const auto& t : dataset.trials) unique.insert(t.dyad);
+  std::vector<int> dyads(unique.begin(), unique.end());
+  sim::Rng rng(sim::Rng::mix(seed, 0x5B11'7000ULL));
+  for (std::size_t i = dyads.size(); i > 1; --i) {
+    const auto j = static_cast<std::size_t>(rng.uniform_int(0, static_cast<int>(i) - 1));
+    std::swap(dyads[i - 1], dyads[j]);
+  }
+  const int n = static_cast<int>(dyads.size());
+  int n_train = static_cast<int>(std::lround(train_fraction * n));
+  if (n >= 2) n_train = std::clamp(n_train, 1, n - 1);
+  Split s;
+  s.train_dyads.assign(dyads.begin(), dyads.begin() + n_train);
+  s.val_dyads.assign(dyads.begin() + n_train, dyads.end());
+  std::sort(s.train_dyads.begin(), s.train_dyads.end());
+  std::sort(s.val_dyads.begin(), s.val_dyads.end());
+  for (std::size_t i = 0; i < dataset.trials.size(); ++i) {
+    const bool train = std::binary_search(s.train_dyads.begin(), s.train_dyads.end(), dataset.trials[i].dyad);
+    (train ? s.train : s.val).push_back(i);
+  }
+  return s;
+}
+
+est::Scaler fit_scaler(const Dataset& dataset, const std::vector<std::size_t>& trials) {
+  std::array<double, est::kChannels> sum{}, sq{};
+  double n = 0;
+  for (std::size_t i : trials) {
+    for (const est::Sample& s : dataset.trials.at(i).samples) {
+      for (std::size_t c = 0; c < s.size(); ++c) {
+        const double v = s[c];
+        sum[c] += v;
+        sq[c] += v * v;
+      }
+      n += 1;
+    }
+  }
+  est::Scaler sc;
+  for (std::size_t c = 0; c < sum.size(); ++c) {
+    const double mean = n > 0 ? sum[c] / n : 0.0;
+    const double var = n > 0 ? std::max(0.0, sq[c] / n - mean * mean) : 0.0;
+    const double sd = std::sqrt(var);
+    sc.mean[c] = static_cast<float>(mean);
+    sc.std[c] = sd > 1e-9 ? static_cast<float>(sd) : 1.0f;
+  }
+  return sc;
+}
+
+std::vector<WindowRef> index_windows(const Dataset& dataset, const std::vector<std::size_t>& trials,
+                                     int horizon, int stride) {
+  std::vector<WindowRef> out;
+  const auto need = static_cast<std::size_t>(est::kWindow + std::max(horizon, 0));
+  const auto step = static_cast<std::size_t>(std::max(stride, 1));
+  for (std::size_t i : trials) {
+    const std::size_t n = dataset.trials.at(i).samples.size();
+    for (std::size_t s = 0; s + need <= n; s += step) out.push_back({i, s});
+  }
+  return out;
+}
+
+std::vector<std::vector<est::Sample>> sample_series(const Dataset& dataset,
+                                                    const std::vector<std::size_t>& trials) {
+  std::vector<std::vector<est::Sample>> out;
+  out.reserve(trials.size());
+  for (std::size_t i : trials) out.push_back(dataset.trials.at(i).samples);
+  return out;
+}
+
+}  // namespace tandem::data

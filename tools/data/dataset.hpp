@@ -1,0 +1,96 @@
+#pragma once
+// Dataset of dyad trials as the robot would see them: positions from trial CSVs (see
+// tools/data/FORMAT.md) -> 200 Hz grid (repeated frames and short gaps repaired) -> the
+// controller's own causal filter (control/causal_filter.hpp) -> 6-channel samples
+// vx, vy, vz [m/s], ax, ay, az [m/s^2]. Offline code: allocates, and reports bad input by
+// throwing DataError whose message names the file and line.
+//
+// Repair rules (what the robot-side filter would otherwise see as spikes):
+// - a row whose x, y, z equal the previous row's exactly is a repeated (frozen) frame and is
+//   treated as missing: real tracked markers never repeat to the micrometre;
+// - the valid rows are resampled onto an exact 200 Hz grid from the first valid time, with
+//   cubic Hermite interpolation (slopes from neighbouring rows), so small time jitter and other
+//   capture rates work too;
+// - a gap between valid rows longer than max_gap_s is not bridged: the trial is split there
+//   into segments, each filtered from rest of its own; segments too short for one window plus
+//   the horizon are dropped;
+// - the first warmup_samples() of every segment (filter settling) are dropped;
+// - trials flagged bad in the manifest are dropped.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "control/causal_filter.hpp"
+#include "estimator/mlp_weights.hpp"
+#include "estimator/types.hpp"
+
+namespace tandem::data {
+
+struct DataError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+using Vec3 = std::array<double, 3>;
+
+struct TrialSamples {
+  std::string file;      // as in the manifest (relative to the dataset directory)
+  int dyad = 0;
+  std::string task;
+  int rep = 0;
+  std::string follower;  // "sighted" / "blindfolded" (free text for foreign data)
+  int segment = 0;       // > 0 only when a long gap split the trial
+  std::vector<Vec3> positions_m;     // the 200 Hz grid after repair, world frame
+  std::vector<est::Sample> samples;  // same length: samples[k] is the filter output at k
+};
+
+struct Dataset {
+  std::string dir;
+  std::vector<TrialSamples> trials;
+  int dropped_bad = 0;       // trials flagged bad in the manifest
+  int dropped_short = 0;     // segments shorter than min_samples
+  std::size_t repaired_frames = 0;  // grid samples that were interpolated over missing rows
+  std::size_t total_samples() const;
+};
+
+struct PreprocessOptions {
+  ctrl::CausalFilterConfig filter{};
+  double max_gap_s = 0.1;  // longest run of missing frames bridged by interpolation
+  // Segments with fewer samples (after the warm-up) are dropped: one window + the eval horizon.
+  int min_samples = est::kWindow + est::kMaxHorizon;
+};
+
+// Positions -> samples through the causal filter (segment already on the grid).
+std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
+                                          const ctrl::CausalFilterConfig& filter);
+
+// Reads DIR/manifest.csv and every trial it lists that is not flagged bad.
+Dataset load_dataset(const std::string& dir, const PreprocessOptions& options = {});
+
+struct Split {
+  std::vector<int> train_dyads, val_dyads;  // sorted
+  std::vector<std::size_t> train, val;      // indices into Dataset::trials
+};
+// Dyads (not trials) are shuffled by `seed`; round(train_fraction * dyads) go to train, at least
+// one to each side when there are two or more dyads.
+Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction = 0.75);
+
+// Per-channel mean and standard deviation over every sample of the given trials (the training
+// dyads). A channel with (near) zero spread gets std = 1 so z-scores stay finite.
+est::Scaler fit_scaler(const Dataset& dataset, const std::vector<std::size_t>& trials);
+
+// A window: inputs samples[start .. start + kWindow - 1], targets the `horizon` samples after.
+struct WindowRef {
+  std::size_t trial = 0;  // index into Dataset::trials
+  std::size_t start = 0;
+};
+std::vector<WindowRef> index_windows(const Dataset& dataset, const std::vector<std::size_t>& trials,
+                                     int horizon, int stride = 1);
+
+// Copies of the sample series of the given trials (what the trainer consumes).
+std::vector<std::vector<est::Sample>> sample_series(const Dataset& dataset,
+                                                    const std::vector<std::size_t>& trials);
+
+}  // namespace tandem::data
