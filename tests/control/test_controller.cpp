@@ -1,0 +1,266 @@
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "control/controller.hpp"
+#include "control/mecanum.hpp"
+
+namespace tandem::ctrl {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+const float kNaNf = std::numeric_limits<float>::quiet_NaN();
+
+ControllerConfig config(ControlMode mode = ControlMode::follow) {
+  ControllerConfig c;
+  c.mode = mode;
+  c.gain_xy_per_s = 2.0;
+  c.max_speed_mps = 0.8;
+  c.max_accel_mps2 = 1.0;
+  c.deadband_m = 0.002;
+  c.ff_horizon_steps = 10;
+  c.ff_window_steps = 5;
+  return c;
+}
+
+StateEstimate estimate_with(double dx, double dy, double dyaw = 0.0) {
+  StateEstimate e;
+  e.arms_valid = e.odometry_valid = e.reference_set = e.filter_ready = e.valid = true;
+  e.mean_displacement_m = {dx, dy, 0.0};
+  e.yaw_displacement_rad = dyaw;
+  e.reference_q_rad[0] = {0.1, -0.2, 0.3, 1.0, 0.0, 0.5, 0.0};
+  e.reference_q_rad[1] = {-0.1, -0.2, -0.3, 1.0, 0.0, 0.5, 0.0};
+  return e;
+}
+
+est::Prediction constant_prediction(float vx, float vy) {
+  est::Prediction p{};
+  for (auto& row : p) row = est::Sample{vx, vy, 0.0f, 0.0f, 0.0f, 0.0f};
+  return p;
+}
+
+const est::Prediction kNoPrediction{};
+
+TEST(Controller, ConfigValidationNamesTheField) {
+  ControllerConfig c = config();
+  EXPECT_EQ(validate(c), nullptr);
+  c.ff_window_steps = 11;
+  EXPECT_NE(std::string(validate(c)).find("ff_window_steps"), std::string::npos);
+  c = config();
+  c.ff_horizon_steps = 51;
+  EXPECT_NE(std::string(validate(c)).find("ff_horizon_steps"), std::string::npos);
+  c = config();
+  c.max_accel_mps2 = std::nan("");
+  EXPECT_NE(std::string(validate(c)).find("max_accel_mps2"), std::string::npos);
+  c = config();
+  c.stiffness_nm_per_rad[3] = -1.0;
+  EXPECT_NE(std::string(validate(c)).find("stiffness_nm_per_rad"), std::string::npos);
+}
+
+TEST(Controller, ArmsHoldTheReferencePoseWithTheConfiguredImpedance) {
+  Controller ctl(config());
+  const StateEstimate e = estimate_with(0.0, 0.0);
+  const ControlOutput& out = ctl.step(e, kNoPrediction, 0);
+  for (std::size_t a = 0; a < 2; ++a) {
+    EXPECT_EQ(out.arm[a].position_rad, e.reference_q_rad[a]);
+    EXPECT_EQ(out.arm[a].stiffness_nm_per_rad, config().stiffness_nm_per_rad);
+    EXPECT_EQ(out.arm[a].damping_nms_per_rad, config().damping_nms_per_rad);
+  }
+  // No reference yet: no pose is imposed.
+  StateEstimate none;
+  const ControlOutput& o2 = ctl.step(none, kNoPrediction, 0);
+  EXPECT_EQ(o2.arm[0].stiffness_nm_per_rad, hal::JointArray{});
+  EXPECT_EQ(o2.twist_cmd.vx_mps, 0.0);
+}
+
+TEST(Controller, FollowMovesTheBaseTowardTheDisplacementRateLimited) {
+  ControllerConfig c = config();
+  Controller ctl(c);
+  const StateEstimate e = estimate_with(0.1, -0.05);
+  const double step = c.max_accel_mps2 * c.period_s;
+  double prev_speed = 0.0;
+  ControlOutput out;
+  for (int k = 0; k < 400; ++k) {
+    out = ctl.step(e, kNoPrediction, 0);
+    const double speed = std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps);
+    EXPECT_LE(speed - prev_speed, step + 1e-12) << "tick " << k;
+    if (k == 0) {
+      EXPECT_TRUE(out.rate_limited);
+      EXPECT_NEAR(speed, step, 1e-12);
+    }
+    prev_speed = speed;
+  }
+  EXPECT_FALSE(out.rate_limited);
+  EXPECT_FALSE(out.saturated);
+  // Converged to gain * (displacement shrunk by the deadband), in the displacement's direction.
+  const double n = std::hypot(0.1, -0.05);
+  const double k = (n - c.deadband_m) / n;
+  EXPECT_NEAR(out.twist_cmd.vx_mps, 2.0 * 0.1 * k, 1e-9);
+  EXPECT_NEAR(out.twist_cmd.vy_mps, 2.0 * -0.05 * k, 1e-9);
+  const WheelSpeeds w = mecanum_inverse(c.geometry, out.twist_cmd);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(out.wheels.velocity_radps[i], w[i]);
+  EXPECT_EQ(out.wheels.request, hal::DriveRequest::enable);
+  EXPECT_FALSE(out.fallback);  // follow mode never falls back
+}
+
+TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
+  ControllerConfig c = config();
+  Controller ctl(c);
+  const StateEstimate e = estimate_with(1.0, 1.0, 1.0);
+  ControlOutput out;
+  for (int k = 0; k < 1000; ++k) out = ctl.step(e, kNoPrediction, 0);
+  EXPECT_TRUE(out.saturated);
+  EXPECT_NEAR(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps), c.max_speed_mps, 1e-12);
+  EXPECT_NEAR(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps, 1e-12);  // direction kept
+  EXPECT_NEAR(out.twist_cmd.wz_radps, c.max_yaw_rate_radps, 1e-12);
+  // Dropping the displacement decelerates at the acceleration limit, not in one step.
+  out = ctl.step(estimate_with(0.0, 0.0), kNoPrediction, 0);
+  EXPECT_NEAR(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps),
+              c.max_speed_mps - c.max_accel_mps2 * c.period_s, 1e-12);
+}
+
+TEST(Controller, DeadbandAndYawSign) {
+  Controller ctl(config());
+  ControlOutput out;
+  for (int k = 0; k < 100; ++k) out = ctl.step(estimate_with(0.0015, 0.0, 0.003), kNoPrediction, 0);
+  EXPECT_EQ(out.twist_cmd.vx_mps, 0.0);
+  EXPECT_EQ(out.twist_cmd.wz_radps, 0.0);
+  for (int k = 0; k < 300; ++k) out = ctl.step(estimate_with(0.0, 0.0, 0.1), kNoPrediction, 0);
+  EXPECT_NEAR(out.twist_cmd.wz_radps, 2.0 * (0.1 - 0.005), 1e-9);  // CCW line -> CCW base
+  // Invalid arm readings: no feedback from stale displacements.
+  StateEstimate bad = estimate_with(0.3, 0.0);
+  bad.arms_valid = false;
+  for (int k = 0; k < 400; ++k) out = ctl.step(bad, kNoPrediction, 0);
+  EXPECT_EQ(out.twist_cmd.vx_mps, 0.0);
+}
+
+// A point-mass picture of the task: the human holds the handle and walks at v; the displacement
+// the controller sees is handle - base. Follow needs a standing displacement v / gain to move
+// at v; intent's feed-forward of the (here perfect) prediction removes it.
+double steady_lag(ControlMode mode) {
+  ControllerConfig c = config(mode);
+  Controller ctl(c);
+  const double v = 0.4;
+  double base_x = 0.0;
+  double handle_x = 0.0;
+  double lag = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    handle_x += v * c.period_s;
+    lag = handle_x - base_x;  // what the controller sees this tick
+    StateEstimate e = estimate_with(lag, 0.0);
+    e.sample[0] = static_cast<float>(v);
+    const ControlOutput& out = ctl.step(e, constant_prediction(static_cast<float>(v), 0.0f), 50);
+    base_x += out.twist_cmd.vx_mps * c.period_s;
+    if (mode == ControlMode::intent && k > 10) {
+      EXPECT_TRUE(out.feedforward_used);
+    }
+  }
+  return lag;
+}
+
+TEST(Controller, FollowConvergesAndIntentRemovesTheSteadyLag) {
+  const double follow = steady_lag(ControlMode::follow);
+  const double intent = steady_lag(ControlMode::intent);
+  EXPECT_NEAR(follow, 0.4 / 2.0 + 0.002, 1e-3);  // v / gain (+ deadband)
+  EXPECT_LT(std::fabs(intent), 0.0025);           // within the deadband
+}
+
+TEST(Controller, IntentFeedForwardIsRotatedIntoTheBaseFrame) {
+  ControllerConfig c = config(ControlMode::intent);
+  c.ff_gain = 0.5;
+  Controller ctl(c);
+  StateEstimate e = estimate_with(0.0, 0.0);
+  e.base_pose.yaw_rad = kPi / 2;  // base x points along world y
+  e.sample[0] = 0.6f;
+  const ControlOutput& out = ctl.step(e, constant_prediction(0.6f, 0.0f), 50);
+  ASSERT_TRUE(out.feedforward_used);
+  EXPECT_NEAR(out.feedforward.vx_mps, 0.0, 1e-7);
+  EXPECT_NEAR(out.feedforward.vy_mps, -0.3, 1e-7);  // world +x is base -y
+}
+
+TEST(Controller, IntentUsesTheConfiguredRowsOnly) {
+  ControllerConfig c = config(ControlMode::intent);
+  Controller ctl(c);
+  StateEstimate e = estimate_with(0.0, 0.0);
+  e.sample[0] = 0.3f;
+  est::Prediction p = constant_prediction(0.0f, 0.0f);
+  for (int h = 5; h < 10; ++h) p[static_cast<std::size_t>(h)][0] = 0.2f + 0.02f * (h - 5);
+  p[20][0] = kNaNf;  // beyond the horizon used: ignored
+  const ControlOutput& out = ctl.step(e, p, 50);
+  ASSERT_TRUE(out.feedforward_used);
+  EXPECT_NEAR(out.feedforward.vx_mps, 0.24, 1e-6);  // mean of rows 5..9 (steps 6..10)
+}
+
+struct FallbackCase {
+  const char* name;
+  est::Prediction prediction;
+  int steps;
+  float measured_vx;
+  bool estimate_valid;
+  FallbackReason expected;
+};
+
+TEST(Controller, IntentFallsBackToFollowWhenThePredictionIsNotTrustworthy) {
+  est::Prediction nan_row = constant_prediction(0.3f, 0.0f);
+  nan_row[7][4] = kNaNf;  // an acceleration channel of a used row
+  est::Prediction inf_row = constant_prediction(0.3f, 0.0f);
+  inf_row[9][1] = std::numeric_limits<float>::infinity();
+  const FallbackCase cases[] = {
+      {"nan", nan_row, 50, 0.3f, true, FallbackReason::non_finite},
+      {"inf", inf_row, 50, 0.3f, true, FallbackReason::non_finite},
+      {"range", constant_prediction(1.2f, 1.2f), 50, 1.6f, true, FallbackReason::out_of_range},
+      {"disagree", constant_prediction(0.5f, 0.0f), 50, -0.3f, true,
+       FallbackReason::disagreement},
+      {"none", constant_prediction(0.3f, 0.0f), 0, 0.3f, true, FallbackReason::no_prediction},
+      {"short", constant_prediction(0.3f, 0.0f), 9, 0.3f, true, FallbackReason::no_prediction},
+      {"invalid", constant_prediction(0.3f, 0.0f), 50, 0.3f, false,
+       FallbackReason::estimate_invalid},
+  };
+  for (const FallbackCase& fc : cases) {
+    Controller intent(config(ControlMode::intent));
+    Controller follow(config(ControlMode::follow));
+    StateEstimate e = estimate_with(0.05, 0.02);
+    e.sample[0] = fc.measured_vx;
+    e.valid = fc.estimate_valid;
+    const ControlOutput& oi = intent.step(e, fc.prediction, fc.steps);
+    const ControlOutput& of = follow.step(e, fc.prediction, fc.steps);
+    EXPECT_TRUE(oi.fallback) << fc.name;
+    EXPECT_FALSE(oi.feedforward_used) << fc.name;
+    EXPECT_EQ(oi.fallback_reason, fc.expected) << fc.name << " got " << to_string(oi.fallback_reason);
+    EXPECT_EQ(oi.fallback_ticks, 1u) << fc.name;
+    // Fallback = exactly the follow command.
+    EXPECT_EQ(oi.twist_cmd.vx_mps, of.twist_cmd.vx_mps) << fc.name;
+    EXPECT_EQ(oi.twist_cmd.vy_mps, of.twist_cmd.vy_mps) << fc.name;
+    EXPECT_EQ(oi.wheels.velocity_radps, of.wheels.velocity_radps) << fc.name;
+  }
+}
+
+TEST(Controller, FallbacksAreCountedInTicksAndEvents) {
+  Controller ctl(config(ControlMode::intent));
+  StateEstimate e = estimate_with(0.0, 0.0);
+  e.sample[0] = 0.3f;
+  const est::Prediction good = constant_prediction(0.3f, 0.0f);
+  const est::Prediction bad = constant_prediction(kNaNf, 0.0f);
+  const est::Prediction* seq[] = {&bad, &bad, &bad, &good, &bad, &bad, &good, &good};
+  ControlOutput out;
+  for (const est::Prediction* p : seq) out = ctl.step(e, *p, 50);
+  EXPECT_EQ(out.fallback_ticks, 5u);
+  EXPECT_EQ(out.fallback_events, 2u);
+  EXPECT_FALSE(out.fallback);
+  ctl.reset();
+  EXPECT_EQ(ctl.output().fallback_ticks, 0u);
+}
+
+TEST(Controller, PredictionFinite) {
+  est::Prediction p = constant_prediction(0.1f, 0.1f);
+  EXPECT_TRUE(prediction_finite(p, 50));
+  p[49][5] = kNaNf;
+  EXPECT_FALSE(prediction_finite(p, 50));
+  EXPECT_TRUE(prediction_finite(p, 49));
+  EXPECT_TRUE(prediction_finite(p, 0));
+}
+
+}  // namespace
+}  // namespace tandem::ctrl
