@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <sstream>
 
+#include "estimator/horizon.hpp"
 #include "estimator/scaler.hpp"
 
 namespace tandem::est {
@@ -20,10 +21,6 @@ const Scaler& checked_scaler(const MlpWeights& w) {
     throw std::invalid_argument(m.str());
   }
   return w.scaler;
-}
-
-int clamp_horizon(int horizon) {
-  return horizon < 1 ? 1 : (horizon > kMaxHorizon ? kMaxHorizon : horizon);
 }
 
 void store_row(const Scaler& s, const float* z, Sample& out) {
