@@ -1,5 +1,8 @@
 #include "hal/canopen/cia301.hpp"
 
+#include <cmath>
+#include <limits>
+
 namespace tandem::canopen {
 namespace {
 
@@ -345,6 +348,16 @@ const char* sdo_abort_to_string(std::uint32_t code) {
 }
 
 // ----------------------------------------------------------------------------------- PDO
+std::int32_t to_drive_units(double value, double unit) {
+  const double u = std::round(value / unit);
+  constexpr auto kMax = std::numeric_limits<std::int32_t>::max();
+  constexpr auto kMin = std::numeric_limits<std::int32_t>::min();
+  if (std::isnan(u)) return 0;
+  if (u >= static_cast<double>(kMax)) return kMax;
+  if (u <= static_cast<double>(kMin)) return kMin;
+  return static_cast<std::int32_t>(u);
+}
+
 CanFrame encode_pdo(std::uint32_t cob_id, const std::uint8_t* data, std::uint8_t len) {
   const std::uint8_t n = len > 8 ? 8 : len;
   CanFrame f = make_frame(cob_id, n);

@@ -215,6 +215,9 @@ DecodeError decode_rpdo1(const CanFrame& f, std::uint8_t& node, VelocityRpdo& ou
 DecodeError decode_tpdo1(const CanFrame& f, std::uint8_t& node, VelocityTpdo1& out);
 DecodeError decode_tpdo2(const CanFrame& f, std::uint8_t& node, VelocityTpdo2& out);
 
+// value / unit rounded to the nearest drive unit, saturated to the i32 range; NaN gives 0.
+std::int32_t to_drive_units(double value, double unit);
+
 // Little-endian field helpers (CANopen is little-endian on the wire).
 constexpr std::uint16_t get_u16(const std::uint8_t* p) {
   return static_cast<std::uint16_t>(p[0] | (p[1] << 8));

@@ -77,7 +77,8 @@ DriveState next_state(DriveState current, std::uint16_t controlword, bool fault_
 //                drive is still in fault after retry_ns. Outside fault: 0x00.
 class PowerStateMachine {
  public:
-  explicit PowerStateMachine(std::int64_t fault_reset_retry_ns = 100'000'000)
+  PowerStateMachine() = default;
+  explicit PowerStateMachine(std::int64_t fault_reset_retry_ns)
       : retry_ns_(fault_reset_retry_ns) {}
 
   std::uint16_t step(hal::DriveRequest request, std::uint16_t statusword, std::int64_t now_ns);
@@ -91,7 +92,7 @@ class PowerStateMachine {
  private:
   std::uint16_t fault_reset_step(DriveState s, std::int64_t now_ns);
 
-  std::int64_t retry_ns_;
+  std::int64_t retry_ns_ = 100'000'000;
   std::uint16_t last_cw_ = cw::kDisableVoltage;
   bool reset_armed_ = false;  // bit 7 was low last cycle within this fault-reset request
   bool reset_edge_sent_ = false;

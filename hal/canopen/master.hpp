@@ -125,7 +125,6 @@ class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
   void on_frame(const hal::CanFrame& f) override;  // FrameSink: start-up and read()
   int wheel_of(std::uint8_t node) const;
   void drain();
-  void wait_until(std::int64_t deadline_ns);
   bool wait_for(std::int64_t timeout_ns, bool (CanopenWheelBase::*done)() const);
   bool all_booted() const;
   bool all_operational() const;

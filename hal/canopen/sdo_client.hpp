@@ -23,7 +23,7 @@ enum class SdoError : std::uint8_t {
   timeout,         // no response within the timeout
   aborted,         // the server answered with an abort (abort_code)
   send_failed,     // the bus refused the request
-  bad_response,    // a response for another object, or an upload with an unexpected size
+  bad_response,    // download answered by an upload (or vice versa), or an unexpected size
 };
 const char* to_string(SdoError e);
 
@@ -54,6 +54,7 @@ class SdoClient {
 
   std::uint64_t transfers() const { return transfers_; }
   std::uint64_t timeouts() const { return timeouts_; }
+  std::uint64_t stale_responses() const { return stale_responses_; }
 
  private:
   SdoResult transfer(const hal::CanFrame& request, SdoKind expect, std::uint8_t node,
@@ -66,6 +67,7 @@ class SdoClient {
   FrameSink* sink_ = nullptr;
   std::uint64_t transfers_ = 0;
   std::uint64_t timeouts_ = 0;
+  std::uint64_t stale_responses_ = 0;
 };
 
 }  // namespace tandem::canopen

@@ -20,11 +20,11 @@
 // Single-threaded: every endpoint is used from the simulation thread.
 #include <array>
 #include <cstdint>
-#include <random>
 #include <vector>
 
 #include "hal/can_bus.hpp"
 #include "hal/clock.hpp"
+#include "hal/sim/rng.hpp"
 
 namespace tandem::sim {
 
@@ -119,7 +119,6 @@ class SimCanBus {
   void generate_flood(std::int64_t now_ns);
   void deliver_due(std::int64_t now_ns);
   bool hit(const LossFault& f, std::uint64_t& seen, std::uint32_t id);
-  double uniform01();
 
   const hal::Clock& clock_;
   SimCanBusConfig config_;
@@ -134,9 +133,10 @@ class SimCanBus {
   std::uint64_t corrupt_seen_ = 0;
   FloodFault flood_;
   std::int64_t next_flood_ns_ = 0;
+  std::size_t flood_in_flight_ = 0;
   int flood_turn_ = 0;
   std::uint8_t flood_counter_ = 0;
-  std::mt19937_64 rng_;
+  Rng rng_;
   SimCanBusStats stats_;
 };
 
