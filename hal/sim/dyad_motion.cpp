@@ -191,7 +191,8 @@ class Planner {
       SubMovement k;
       k.kind = SubMovement::Kind::min_jerk;
       k.t0_s = start;
-      k.duration_s = std::max(0.3, main_s * rng_.uniform(0.3, 0.5));
+      // Corrections are short whatever the primary move (steering while cruising included).
+      k.duration_s = std::clamp(main_s * rng_.uniform(0.3, 0.5), 0.3, 1.5);
       // The last correction lands on the goal; earlier ones leave a smaller residual.
       const double keep = c + 1 == corrections ? 0.0 : rng_.uniform(-0.3, 0.3);
       for (int i = 0; i < 4; ++i) {
@@ -304,12 +305,13 @@ DyadStyle sample_style(std::uint64_t seed, int dyad) {
   Rng r(Rng::mix(seed, 0x5157'0000ULL + static_cast<std::uint64_t>(dyad)));
   DyadStyle s;
   s.peak_speed_mps = r.uniform(0.3, 1.2);
-  s.peak_yaw_rate_rps = r.uniform(0.4, 1.0);
+  s.peak_yaw_rate_rps = r.uniform(0.5, 1.2);
   s.smoothness = r.uniform(0.3, 0.95);
   s.lag_s = r.uniform(0.15, 0.30);
   s.gait_freq_hz = r.uniform(1.6, 2.1);
   s.sway_m = r.uniform(0.002, 0.008);
   s.bounce_m = r.uniform(0.001, 0.004);
+  s.surge_m = r.uniform(0.002, 0.006);
   s.tremor_m = r.uniform(0.00002, 0.00006);
   s.pause_s = r.uniform(0.5, 1.5);
   s.hesitation = r.uniform(0.03, 0.15);
@@ -381,6 +383,10 @@ TablePose leader_at(const TrialPlan& plan, double t_s) {
       add(out, 0, sway, m.side_x);
       add(out, 1, sway, m.side_y);
       add(out, 2, env * sine(s.bounce_m, s.gait_freq_hz, 2.0 * m.phase_rad, t_s), 1.0);
+      // Speed rises and falls with every step, along the walking direction (side rotated -90).
+      const Jet surge = env * sine(s.surge_m, s.gait_freq_hz, m.phase_rad + 1.0, t_s);
+      add(out, 0, surge, m.side_y);
+      add(out, 1, surge, -m.side_x);
     }
   }
   const double amp = s.tremor_m / std::sqrt(3.0);

@@ -8,7 +8,8 @@
 // corrections), each either a minimum-jerk point-to-point move
 //   x(tau) = x0 + D (10 tau^3 - 15 tau^4 + 6 tau^5),  tau = (t - t0) / T
 // or a cruise: a minimum-jerk speed ramp up, constant speed, ramp down (long walking moves).
-// On top: gait sway/bounce during walking sub-movements and physiological tremor (8-12 Hz).
+// On top: gait sway/bounce/surge during walking sub-movements (at step frequency, scaled by the
+// sub-movement's speed profile) and physiological tremor (8-12 Hz).
 // The table centre is the mean of the leader's end and the follower's end, the follower
 // reproducing the leader's motion `lag_s` later: centre(t) = (L(t) + L(t - lag)) / 2.
 #include <array>
@@ -45,12 +46,13 @@ bool parse_follower(std::string_view name, Follower& out);
 // How one dyad moves; drawn once per dyad.
 struct DyadStyle {
   double peak_speed_mps = 0.7;      // walking speed of long moves, 0.3-1.2
-  double peak_yaw_rate_rps = 0.6;   // rotation speed
+  double peak_yaw_rate_rps = 0.8;   // rotation speed
   double smoothness = 0.7;          // 0..1: 1 = few, small corrections
   double lag_s = 0.2;               // sighted follower lag, 0.15-0.30
   double gait_freq_hz = 1.8;        // step frequency (vertical bounce); sway at half of it
   double sway_m = 0.004;            // lateral sway amplitude while walking
   double bounce_m = 0.002;          // vertical bounce amplitude while walking
+  double surge_m = 0.004;           // fore-aft speed oscillation of steps (along the walk)
   double tremor_m = 0.00004;        // physiological tremor amplitude per axis
   double pause_s = 0.8;             // typical pause between moves
   double hesitation = 0.1;          // probability that a move stalls half-way (sighted)

@@ -1,0 +1,201 @@
+#include "tools/data/eval.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "data/support_tmpdir.hpp"
+#include "estimator/reference_model.hpp"
+#include "tools/data/synth.hpp"
+
+namespace tandem::data {
+namespace {
+
+// Just enough JSON to check the results file: objects, arrays, numbers, strings.
+struct Json {
+  std::map<std::string, Json> object;
+  std::vector<double> numbers;
+  bool is_object = false;
+};
+
+class Parser {
+ public:
+  explicit Parser(const std::string& s) : s_(s) {}
+  Json value() {
+    ws();
+    Json j;
+    if (peek() == '{') {
+      j.is_object = true;
+      ++i_;
+      ws();
+      if (peek() == '}') return ++i_, j;
+      while (true) {
+        ws();
+        const std::string key = string();
+        ws();
+        expect(':');
+        EXPECT_EQ(j.object.count(key), 0u) << "duplicate key " << key;
+        j.object[key] = value();
+        ws();
+        if (peek() == ',') {
+          ++i_;
+          continue;
+        }
+        expect('}');
+        return j;
+      }
+    }
+    expect('[');
+    while (true) {
+      ws();
+      std::size_t used = 0;
+      j.numbers.push_back(std::stod(s_.substr(i_), &used));
+      i_ += used;
+      ws();
+      if (peek() == ',') {
+        ++i_;
+        continue;
+      }
+      expect(']');
+      return j;
+    }
+  }
+  bool at_end() {
+    ws();
+    return i_ == s_.size();
+  }
+
+ private:
+  char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
+  void ws() {
+    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
+  }
+  void expect(char c) {
+    if (peek() != c) throw std::runtime_error(std::string("expected ") + c + " at " + std::to_string(i_));
+    ++i_;
+  }
+  std::string string() {
+    expect('"');
+    const std::size_t end = s_.find('"', i_);
+    std::string out = s_.substr(i_, end - i_);
+    i_ = end + 1;
+    return out;
+  }
+  const std::string& s_;
+  std::size_t i_ = 0;
+};
+
+class Eval : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SynthOptions o;
+    o.dyads = 2;
+    o.reps = 1;
+    dir_ = new std::string(testing::fresh_dir("eval"));
+    synth_dataset(*dir_, o);
+    ds_ = new Dataset(load_dataset(*dir_));
+    model_ = new est::ModelFile(est::make_reference_model({}));
+  }
+  static void TearDownTestSuite() {
+    delete ds_;
+    delete model_;
+    delete dir_;
+  }
+  static std::string* dir_;
+  static Dataset* ds_;
+  static est::ModelFile* model_;
+};
+std::string* Eval::dir_ = nullptr;
+Dataset* Eval::ds_ = nullptr;
+est::ModelFile* Eval::model_ = nullptr;
+
+TEST_F(Eval, ResultsJsonHasExactlyTheAgreedShape) {
+  EvalOptions o;
+  o.stride = 80;
+  const EvalResult r = evaluate(*ds_, *model_, o);
+  const std::string out = testing::fresh_dir("eval-out");
+  write_outputs(out, r, trace_predictions(ds_->trials[0], *model_));
+  std::ifstream in(out + "/results.json");
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  const std::string text = buf.str();
+  Parser p(text);
+  const Json j = p.value();
+  EXPECT_TRUE(p.at_end());
+  ASSERT_TRUE(j.is_object);
+  ASSERT_EQ(j.object.size(), 3u);
+  for (const char* set : {"train", "val", "val_noise"}) {
+    ASSERT_EQ(j.object.count(set), 1u) << set;
+    const Json& s = j.object.at(set);
+    ASSERT_EQ(s.object.size(), 4u);
+    for (const char* pred : kPredictorNames) {
+      ASSERT_EQ(s.object.count(pred), 1u) << pred;
+      const Json& m = s.object.at(pred);
+      ASSERT_EQ(m.object.size(), 1u);
+      ASSERT_EQ(m.object.count("mse"), 1u);
+      const auto& v = m.object.at("mse").numbers;
+      ASSERT_EQ(v.size(), 100u);
+      for (double x : v) EXPECT_GE(x, 0.0);
+    }
+  }
+  for (const char* f : {"mse_train.csv", "mse_val.csv", "mse_val_noise.csv", "trace_measured.csv", "trace_predicted.csv"})
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
+}
+
+TEST_F(Eval, ConstantVelocityCurveMatchesAnIndependentComputation) {
+  EvalOptions o;
+  o.stride = 50;
+  const EvalResult r = evaluate(*ds_, *model_, o);
+  const Split split = split_by_dyad(*ds_, o.split_seed, 0.75);
+  const auto windows = index_windows(*ds_, split.val, est::kMaxHorizon, o.stride);
+  ASSERT_EQ(r.sets[1].name, "val");
+  ASSERT_EQ(r.sets[1].windows, windows.size());
+  std::array<double, est::kMaxHorizon> want{};
+  for (const WindowRef& w : windows) {
+    const auto& s = ds_->trials[w.trial].samples;
+    const est::Sample& last = s[w.start + est::kWindow - 1];
+    for (std::size_t h = 0; h < want.size(); ++h) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        const double e = static_cast<double>(s[w.start + est::kWindow + h][c]) - static_cast<double>(last[c]);
+        want[h] += e * e / (3.0 * static_cast<double>(windows.size()));
+      }
+    }
+  }
+  for (std::size_t h = 0; h < want.size(); ++h) EXPECT_NEAR(r.sets[1].mse[3][h], want[h], 1e-9 + 1e-9 * want[h]);
+  // Noise on the inputs only makes the short horizons worse; the targets stay clean.
+  EXPECT_GT(r.sets[2].mse[3][0], 2.0 * r.sets[1].mse[3][0]);
+  EXPECT_GT(r.sets[2].mse[2][49], r.sets[1].mse[2][49]);
+}
+
+TEST_F(Eval, WholeModeAndThreadCountDoNotChangeNumbers) {
+  EvalOptions o;
+  o.stride = 120;
+  o.whole = true;
+  o.threads = 1;
+  const EvalResult a = evaluate(*ds_, *model_, o);
+  o.threads = 2;
+  const EvalResult b = evaluate(*ds_, *model_, o);
+  ASSERT_EQ(a.sets.size(), 2u);
+  EXPECT_EQ(a.sets[0].name, "all");
+  EXPECT_EQ(a.sets[1].name, "all_noise");
+  EXPECT_EQ(results_json(a), results_json(b));
+  EXPECT_EQ(a.sets[0].windows, index_windows(*ds_, [&] {
+                                 std::vector<std::size_t> all(ds_->trials.size());
+                                 for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+                                 return all;
+                               }(), est::kMaxHorizon, o.stride).size());
+}
+
+TEST_F(Eval, TraceStartsAPredictionEverySecond) {
+  const PredictionTrace t = trace_predictions(ds_->trials[0], *model_, 1.0);
+  ASSERT_GE(t.starts.size(), 5u);
+  for (std::size_t i = 1; i < t.starts.size(); ++i) EXPECT_EQ(t.starts[i] - t.starts[i - 1], 200u);
+  EXPECT_GE(t.starts[0] + 1, static_cast<std::size_t>(est::kWindow));
+}
+
+}  // namespace
+}  // namespace tandem::data

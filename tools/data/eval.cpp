@@ -1,0 +1,289 @@
+#include "tools/data/eval.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "estimator/baselines.hpp"
+#include "estimator/iterated_predictor.hpp"
+#include "estimator/mlp_fixed.hpp"
+#include "hal/sim/rng.hpp"
+
+namespace tandem::data {
+namespace {
+
+using Curves = std::array<std::array<double, est::kMaxHorizon>, kPredictors>;
+
+// One thread's set of runtime predictors, in kPredictorNames order.
+struct Bank {
+  Bank(const est::ModelFile& model, const est::FixedMlp& fixed)
+      : mlp_float(model.weights), mlp_fixed(fixed) {}
+  est::FloatIteratedPredictor mlp_float;
+  est::FixedIteratedPredictor mlp_fixed;
+  est::Poly8Predictor poly8;
+  est::ConstVelPredictor const_vel;
+  std::array<est::Predictor*, kPredictors> all() {
+    return {&mlp_float, &mlp_fixed, &poly8, &const_vel};
+  }
+};
+
+// Streams `inputs` through every predictor and scores each stride-th full window against the
+// clean `targets` that follow it. Returns the number of windows scored.
+std::size_t score_trial(Bank& bank, const std::vector<est::Sample>& inputs,
+                        const std::vector<est::Sample>& targets, int stride, Curves& sum) {
+  auto preds = bank.all();
+  for (est::Predictor* p : preds) p->reset();
+  est::Prediction out{};
+  std::size_t windows = 0;
+  const std::size_t n = inputs.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    for (est::Predictor* p : preds) p->push(inputs[k]);
+    if (k + 1 < static_cast<std::size_t>(est::kWindow)) continue;
+    const std::size_t start = k + 1 - est::kWindow;
+    if (start % static_cast<std::size_t>(stride) != 0 || k + est::kMaxHorizon >= n) continue;
+    ++windows;
+    for (std::size_t p = 0; p < preds.size(); ++p) {
+      preds[p]->predict(est::kMaxHorizon, out);
+      for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
+        const est::Sample& t = targets[k + 1 + h];
+        double e2 = 0;
+        for (std::size_t c = 0; c < 3; ++c) {
+          const double e = static_cast<double>(out[h][c]) - static_cast<double>(t[c]);
+          e2 += e * e;
+        }
+        sum[p][h] += e2;
+      }
+    }
+  }
+  return windows;
+}
+
+std::vector<est::Sample> noisy_inputs(const TrialSamples& t, double noise_m, std::uint64_t seed) {
+  sim::Rng rng(seed);
+  std::vector<Vec3> pos = t.positions_m;
+  for (Vec3& p : pos) {
+    for (double& v : p) v += noise_m * rng.normal();
+  }
+  return filter_positions(pos, ctrl::CausalFilterConfig{});
+}
+
+std::size_t count_windows(const Dataset& ds, const std::vector<std::size_t>& trials, int stride) {
+  std::size_t n = 0;
+  for (std::size_t i : trials) {
+    const std::size_t len = ds.trials[i].samples.size();
+    const std::size_t need = est::kWindow + est::kMaxHorizon;
+    if (len >= need) n += (len - need) / static_cast<std::size_t>(stride) + 1;
+  }
+  return n;
+}
+
+SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector<std::size_t>& trials,
+                   bool noisy, const est::ModelFile& model, const est::FixedMlp& fixed,
+                   const EvalOptions& o, const EvalProgress& progress) {
+  std::vector<Curves> per_trial(trials.size());
+  std::vector<std::size_t> per_windows(trials.size(), 0);
+  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> done_windows{0};
+  const std::size_t total = count_windows(ds, trials, o.stride);
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    auto bank = std::make_unique<Bank>(model, fixed);
+    for (std::size_t j = next++; j < trials.size(); j = next++) {
+      const TrialSamples& t = ds.trials[trials[j]];
+      per_trial[j] = Curves{};
+      const std::uint64_t seed = sim::Rng::mix(o.noise_seed, trials[j]);
+      per_windows[j] = noisy ? score_trial(*bank, noisy_inputs(t, o.noise_m, seed), t.samples, o.stride, per_trial[j])
+                             : score_trial(*bank, t.samples, t.samples, o.stride, per_trial[j]);
+      const std::size_t d = done_windows += per_windows[j];
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(name, d, total);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < o.threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+
+  // Merge in trial order so the result does not depend on thread scheduling.
+  SetResult r;
+  r.name = name;
+  for (std::size_t j = 0; j < trials.size(); ++j) {
+    r.windows += per_windows[j];
+    for (std::size_t p = 0; p < kPredictors; ++p) {
+      for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) r.mse[p][h] += per_trial[j][p][h];
+    }
+  }
+  const double denom = 3.0 * static_cast<double>(std::max<std::size_t>(r.windows, 1));
+  for (auto& curve : r.mse) {
+    for (double& v : curve) v /= denom;
+  }
+  return r;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
+  return q + "'";
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (f == nullptr) throw DataError(path + ": cannot create file, expected a writable directory");
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok) throw DataError(path + ": write failed");
+}
+
+}  // namespace
+
+EvalResult evaluate(const Dataset& ds, const est::ModelFile& model, const EvalOptions& o,
+                    const EvalProgress& progress) {
+  if (const std::string e = est::validate_model(model); !e.empty()) throw DataError("model: " + e);
+  auto fixed = std::make_unique<est::FixedMlp>();
+  if (const std::string e = fixed->init(model); !e.empty()) throw DataError("model (fixed point): " + e);
+  EvalOptions opt = o;
+  opt.stride = std::max(1, o.stride);
+  opt.threads = std::clamp(o.threads, 1, 64);
+  EvalResult res;
+  if (opt.whole) {
+    std::vector<std::size_t> all(ds.trials.size());
+    for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+    res.sets.push_back(eval_set("all", ds, all, false, model, *fixed, opt, progress));
+    res.sets.push_back(eval_set("all_noise", ds, all, true, model, *fixed, opt, progress));
+    return res;
+  }
+  const Split split = split_by_dyad(ds, opt.split_seed, 0.75);
+  res.train_dyads = split.train_dyads;
+  res.val_dyads = split.val_dyads;
+  res.sets.push_back(eval_set("train", ds, split.train, false, model, *fixed, opt, progress));
+  res.sets.push_back(eval_set("val", ds, split.val, false, model, *fixed, opt, progress));
+  res.sets.push_back(eval_set("val_noise", ds, split.val, true, model, *fixed, opt, progress));
+  return res;
+}
+
+std::string results_json(const EvalResult& r) {
+  std::ostringstream s;
+  s << "{";
+  for (std::size_t i = 0; i < r.sets.size(); ++i) {
+    s << (i ? ",\n " : "\n ") << '"' << r.sets[i].name << "\": {";
+    for (std::size_t p = 0; p < kPredictors; ++p) {
+      s << (p ? ",\n  " : "\n  ") << '"' << kPredictorNames[p] << "\": {\"mse\": [";
+      for (std::size_t h = 0; h < r.sets[i].mse[p].size(); ++h) {
+        char num[32];
+        const double v = r.sets[i].mse[p][h];
+        // JSON has no NaN/Infinity: a diverged predictor is reported as a huge finite number.
+        std::snprintf(num, sizeof num, "%.9g", std::isfinite(v) ? v : 1e300);
+        s << (h ? ", " : "") << num;
+      }
+      s << "]}";
+    }
+    s << "}";
+  }
+  s << "\n}\n";
+  return s.str();
+}
+
+PredictionTrace trace_predictions(const TrialSamples& trial, const est::ModelFile& model, double every_s) {
+  PredictionTrace tr;
+  tr.file = trial.file;
+  tr.task = trial.task;
+  tr.measured = trial.samples;
+  est::FloatIteratedPredictor p(model.weights);
+  const auto every = static_cast<std::size_t>(std::max(1.0, std::round(every_s / est::kSamplePeriodS)));
+  for (std::size_t k = 0; k < trial.samples.size(); ++k) {
+    p.push(trial.samples[k]);
+    if (!p.ready() || (k + 1) % every != 0 || k + est::kHorizon >= trial.samples.size()) continue;
+    est::Prediction out{};
+    p.predict(est::kHorizon, out);
+    tr.starts.push_back(k);
+    tr.predicted.push_back(out);
+  }
+  return tr;
+}
+
+std::string write_outputs(const std::string& out_dir, const EvalResult& r, const PredictionTrace& tr) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) throw DataError(out_dir + ": cannot create directory (" + ec.message() + ")");
+  const std::string dir = out_dir + "/";
+  write_file(dir + "results.json", results_json(r));
+  for (const SetResult& s : r.sets) {
+    std::ostringstream c;
+    c << "horizon";
+    for (const char* n : kPredictorNames) c << ',' << n;
+    c << '\n';
+    for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
+      c << h + 1;
+      for (std::size_t p = 0; p < kPredictors; ++p) c << ',' << s.mse[p][h];
+      c << '\n';
+    }
+    write_file(dir + "mse_" + s.name + ".csv", c.str());
+  }
+  {
+    std::ostringstream m, p;
+    m << "t_s,vx_mps,vy_mps,vz_mps\n";
+    for (std::size_t k = 0; k < tr.measured.size(); ++k) {
+      m << static_cast<double>(k) * est::kSamplePeriodS << ',' << tr.measured[k][0] << ','
+        << tr.measured[k][1] << ',' << tr.measured[k][2] << '\n';
+    }
+    // One block per prediction (blank line between blocks) so gnuplot draws separate segments.
+    p << "start_s,t_s,vx_mps,vy_mps,vz_mps\n";
+    for (std::size_t i = 0; i < tr.starts.size(); ++i) {
+      const double t0 = static_cast<double>(tr.starts[i]) * est::kSamplePeriodS;
+      for (std::size_t h = 0; h < static_cast<std::size_t>(est::kHorizon); ++h) {
+        p << t0 << ',' << t0 + static_cast<double>(h + 1) * est::kSamplePeriodS << ','
+          << tr.predicted[i][h][0] << ',' << tr.predicted[i][h][1] << ',' << tr.predicted[i][h][2] << '\n';
+      }
+      p << '\n';
+    }
+    write_file(dir + "trace_measured.csv", m.str());
+    write_file(dir + "trace_predicted.csv", p.str());
+  }
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
+    return "plots skipped: gnuplot not found (install gnuplot-nox); CSV files written";
+
+  std::ostringstream g;
+  g << "set terminal pngcairo size 1500,450 font ',10' noenhanced\nset output " << shell_quote(dir + "mse_vs_horizon.png")
+    << "\nset datafile separator ','\nset key autotitle columnhead top left\nset logscale y\n"
+       "set format y '%.0e'\nset xlabel 'horizon [steps of 5 ms]'\nset ylabel 'MSE velocity [(m/s)^2]'\n"
+       "set grid\nset multiplot layout 1,"
+    << r.sets.size() << '\n';
+  for (const SetResult& s : r.sets) {
+    g << "set title '" << s.name << " (" << s.windows << " windows)'\nplot for [c=2:5] "
+      << shell_quote(dir + "mse_" + s.name + ".csv") << " using 1:c with lines lw 2\n";
+  }
+  g << "unset multiplot\n";
+  write_file(dir + "mse_vs_horizon.gp", g.str());
+
+  std::ostringstream q;
+  q << "set terminal pngcairo size 1500,900 font ',10' noenhanced\nset output " << shell_quote(dir + "predictions.png")
+    << "\nset datafile separator ','\nset grid\nset xlabel 't [s]'\nset multiplot layout 3,1 title '"
+    << tr.task << ": measured velocity and 50-step mlp_float predictions every second'\n";
+  const char* axes[3] = {"x", "y", "z"};
+  for (int c = 0; c < 3; ++c) {
+    q << "set ylabel 'v_" << axes[c] << " [m/s]'\nplot " << shell_quote(dir + "trace_measured.csv") << " using 1:"
+      << c + 2 << " skip 1 with lines lc rgb '#404040' title 'measured', "
+      << shell_quote(dir + "trace_predicted.csv") << " using 2:" << c + 3
+      << " skip 1 with lines lw 2 lc rgb '#d62728' title 'predicted'\n";
+  }
+  q << "unset multiplot\n";
+  write_file(dir + "predictions.gp", q.str());
+  std::string note;
+  for (const char* gp : {"mse_vs_horizon.gp", "predictions.gp"}) {
+    const std::string cmd = "gnuplot " + shell_quote(dir + gp) + " 2>" + shell_quote(dir + "gnuplot.log");
+    if (std::system(cmd.c_str()) != 0) note += std::string("gnuplot failed on ") + gp + " (see gnuplot.log); ";
+  }
+  return note;
+}
+
+}  // namespace tandem::data

@@ -1,0 +1,70 @@
+#pragma once
+// Offline evaluation of the RUNTIME predictors (the very classes the controller runs: float MLP
+// with layer-1 reuse, fixed-point MLP with carry, poly-8, constant velocity) on the windows of a
+// dataset, horizons 1..100. Each trial is streamed sample by sample through every predictor, as
+// on the robot; every `stride`-th full window is predicted and scored against the samples that
+// follow it. Targets always come from the noise-free positions; a "_noise" set adds white noise
+// to the positions before the causal filter, i.e. only the predictors' inputs are noisy.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "estimator/model_file.hpp"
+#include "tools/data/dataset.hpp"
+
+namespace tandem::data {
+
+inline constexpr int kPredictors = 4;
+inline constexpr std::array<const char*, kPredictors> kPredictorNames = {"mlp_float", "mlp_fixed",
+                                                                         "poly8", "const_vel"};
+
+struct EvalOptions {
+  int stride = 10;             // score every stride-th window (1 = every window)
+  int threads = 2;
+  // Encoder/odometry-level noise: per-axis white noise on the handle position before the filter.
+  double noise_m = 0.001;
+  std::uint64_t noise_seed = 1;
+  std::uint64_t split_seed = 1;  // must match `tandem-lab train --split-seed`
+  bool whole = false;            // one set "all" (+ "all_noise") instead of train/val/val_noise
+};
+
+struct SetResult {
+  std::string name;
+  std::size_t windows = 0;
+  // mse[p][h-1]: mean over windows and the three velocity channels, (m/s)^2.
+  std::array<std::array<double, est::kMaxHorizon>, kPredictors> mse{};
+};
+
+struct EvalResult {
+  std::vector<SetResult> sets;
+  std::vector<int> train_dyads, val_dyads;  // empty with `whole`
+};
+
+// (set name, windows done, windows total) after each trial.
+using EvalProgress = std::function<void(const std::string&, std::size_t, std::size_t)>;
+
+// Throws DataError when the model cannot drive a predictor.
+EvalResult evaluate(const Dataset& dataset, const est::ModelFile& model, const EvalOptions& options,
+                    const EvalProgress& progress = {});
+
+// {"<set>": {"<predictor>": {"mse": [100 numbers]}}}, sets and predictors in a fixed order.
+std::string results_json(const EvalResult& result);
+
+// A 50-step float-MLP prediction started every `every_s` seconds along one trial.
+struct PredictionTrace {
+  std::string file, task;
+  std::vector<est::Sample> measured;      // the trial's clean samples
+  std::vector<std::size_t> starts;        // index of the newest input sample of each prediction
+  std::vector<est::Prediction> predicted; // rows 0..kHorizon-1 used
+};
+PredictionTrace trace_predictions(const TrialSamples& trial, const est::ModelFile& model,
+                                  double every_s = 1.0);
+
+// results.json, mse_<set>.csv, predictions.csv, and (if gnuplot runs) mse_vs_horizon.png and
+// predictions.png in out_dir. Returns a note on the plots ("" when they were made).
+std::string write_outputs(const std::string& out_dir, const EvalResult& result,
+                          const PredictionTrace& trace);
+
+}  // namespace tandem::data

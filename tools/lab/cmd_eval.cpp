@@ -1,0 +1,108 @@
+// tandem-lab eval: the runtime predictors (float MLP with reuse, fixed-point MLP, poly-8,
+// constant velocity) on every stride-th window of the train and validation dyads (or of all
+// trials with --whole), clean and with encoder/odometry-level noise; results.json, CSVs, plots.
+#include <chrono>
+#include <cstdio>
+#include <set>
+
+#include "tools/data/args.hpp"
+#include "tools/data/eval.hpp"
+#include "tools/lab/lab.hpp"
+
+namespace tandem::lab {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: tandem-lab eval --data DIR --model MODEL --out OUTDIR [--whole] [--stride 10]\n"
+    "                       [--threads 2] [--noise-mm 1.0] [--split-seed 1] [--noise-seed 1]\n"
+    "  --whole       evaluate all trials of DIR as one set 'all' (data from elsewhere)\n"
+    "  --stride N    score every N-th window (1 = all windows; 10 = every 50 ms)\n"
+    "  --noise-mm S  std of white noise added per axis to the handle position before the\n"
+    "                causal filter for the *_noise sets (encoder/odometry level, default 1 mm)\n"
+    "  --split-seed  dyad split seed, must match 'tandem-lab train --split-seed' (default 1)\n"
+    "  writes OUTDIR/results.json {set: {predictor: {mse: [100]}}}, mse_<set>.csv,\n"
+    "  trace_*.csv and, with gnuplot, mse_vs_horizon.png and predictions.png\n";
+
+double mean(const std::array<double, est::kMaxHorizon>& v, int from_h, int to_h) {
+  double s = 0;
+  for (int h = from_h; h <= to_h; ++h) s += v[static_cast<std::size_t>(h - 1)];
+  return s / (to_h - from_h + 1);
+}
+
+// The trace trial: a hallway trial of the evaluated (validation) dyads if there is one, since
+// it has walking, turns and pauses; else the longest trial.
+const data::TrialSamples& pick_trace(const data::Dataset& ds, const data::EvalResult& r) {
+  const std::set<int> val(r.val_dyads.begin(), r.val_dyads.end());
+  const data::TrialSamples* best = &ds.trials.front();
+  for (const auto& t : ds.trials) {
+    if (!val.empty() && val.count(t.dyad) == 0) continue;
+    if (t.task == "hallway_left") return t;
+    if (t.samples.size() > best->samples.size()) best = &t;
+  }
+  return *best;
+}
+
+int run_eval(int argc, char** argv) {
+  data::Args args(argc, argv,
+                  {"data", "model", "out", "stride", "threads", "noise-mm", "split-seed", "noise-seed"},
+                  {"whole"});
+  if (args.help()) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  args.require("data");
+  args.require("model");
+  args.require("out");
+  data::EvalOptions o;
+  o.whole = args.has("whole");
+  o.stride = static_cast<int>(args.integer("stride", 10, 1, 100000));
+  o.threads = static_cast<int>(args.integer("threads", 2, 1, 64));
+  o.noise_m = 1e-3 * args.number("noise-mm", 1.0, 0.0, 1000.0);
+  o.split_seed = static_cast<std::uint64_t>(args.integer("split-seed", 1, 0, INT64_MAX));
+  o.noise_seed = static_cast<std::uint64_t>(args.integer("noise-seed", 1, 0, INT64_MAX));
+  if (!args.ok()) {
+    std::fprintf(stderr, "tandem-lab eval: %s\n%s", args.error().c_str(), kUsage);
+    return 2;
+  }
+  const est::ModelLoad loaded = est::load_model(args.text("model"));
+  if (!loaded) {
+    std::fprintf(stderr, "tandem-lab eval: %s\n", loaded.error.c_str());
+    return 1;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    const data::Dataset ds = data::load_dataset(args.text("data"));
+    std::fprintf(stderr, "eval: %zu trial segments, %zu samples (%d bad trials dropped)\n", ds.trials.size(),
+                 ds.total_samples(), ds.dropped_bad);
+    const data::EvalResult r = data::evaluate(ds, *loaded.model, o, [&](const std::string& set, std::size_t done,
+                                                                        std::size_t total) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::fprintf(stderr, "\reval: %-9s %8zu/%zu windows  %5.1f%%  %6.0f s", set.c_str(), done, total,
+                   total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0, el);
+      if (done == total) std::fputc('\n', stderr);
+      std::fflush(stderr);
+    });
+    const std::string note =
+        data::write_outputs(args.text("out"), r, data::trace_predictions(pick_trace(ds, r), *loaded.model));
+    if (!note.empty()) std::fprintf(stderr, "eval: %s\n", note.c_str());
+    std::printf("%-10s %-10s %9s %12s %12s %12s\n", "set", "predictor", "windows", "mse@h10", "mse@h50",
+                "mean1-50");
+    for (const auto& s : r.sets) {
+      for (std::size_t p = 0; p < data::kPredictors; ++p) {
+        std::printf("%-10s %-10s %9zu %12.6g %12.6g %12.6g\n", s.name.c_str(), data::kPredictorNames[p], s.windows,
+                    s.mse[p][9], s.mse[p][49], mean(s.mse[p], 1, 50));
+      }
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("eval: %.1f s, results in %s/results.json\n", secs, args.text("out").c_str());
+  } catch (const data::DataError& e) {
+    std::fprintf(stderr, "\ntandem-lab eval: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+const Registrar kRegistrar{Command{"eval", "runtime predictors on dataset windows: results.json, CSV, plots", run_eval}};
+
+}  // namespace
+}  // namespace tandem::lab
