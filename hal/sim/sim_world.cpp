@@ -1,0 +1,252 @@
+#include "hal/sim/sim_world.hpp"
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+namespace tandem::sim {
+namespace {
+
+// Right arm, found offline by damped least-squares IK for the pose documented in the header
+// (gripper at (0.75, -0.25, -0.05) in the URDF base frame, hand z down, hand x backward) with
+// a null-space pull toward mid-range; tests/sim/test_world.cpp checks the pose.
+constexpr std::array<double, ctrl::kArmJoints> kNominalRight{
+    0.730791510, -0.397686072, 0.114064655, 1.197479480, -0.149915767, 0.778964158, 0.096810198};
+
+Eigen::Matrix3d rot_z(double yaw) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+bool non_negative(double v) { return std::isfinite(v) && v >= 0.0; }
+
+// Velocity of a point fixed in a body that yaws at `yaw_rate` with offset r (world frame).
+Eigen::Vector3d yaw_cross(double yaw_rate, const Eigen::Vector3d& r) {
+  return Eigen::Vector3d(-yaw_rate * r.y(), yaw_rate * r.x(), 0.0);
+}
+
+}  // namespace
+
+ctrl::JointVector nominal_arm_configuration(ctrl::Arm arm) {
+  ctrl::JointVector q = ctrl::to_joint_vector(kNominalRight);
+  if (arm == ctrl::Arm::left) {
+    for (int j : {0, 2, 4, 6}) q(j) = -q(j);
+  }
+  return q;
+}
+
+const char* validate(const WorldConfig& c) {
+  const TableConfig& t = c.table;
+  if (!positive(t.mass_kg)) return "world.table.mass_kg: expected a finite value > 0";
+  if (!positive(t.length_m)) return "world.table.length_m: expected a finite value > 0";
+  if (!positive(t.width_m)) return "world.table.width_m: expected a finite value > 0";
+  if (!non_negative(t.grasp_inset_m) || t.grasp_inset_m >= 0.5 * t.length_m) {
+    return "world.table.grasp_inset_m: expected 0 <= value < length_m / 2";
+  }
+  if (!positive(t.grasp_stiffness_n_per_m)) return "world.table.grasp_stiffness_n_per_m: expected > 0";
+  if (!non_negative(t.grasp_damping_ns_per_m)) return "world.table.grasp_damping_ns_per_m: expected >= 0";
+  if (!non_negative(t.gravity_mps2)) return "world.table.gravity_mps2: expected >= 0";
+  const HumanConfig& h = c.human;
+  if (!non_negative(h.stiffness_n_per_m)) return "world.human.stiffness_n_per_m: expected >= 0";
+  if (!non_negative(h.damping_ns_per_m)) return "world.human.damping_ns_per_m: expected >= 0";
+  if (!non_negative(h.yaw_stiffness_nm_per_rad)) return "world.human.yaw_stiffness_nm_per_rad: expected >= 0";
+  if (!non_negative(h.yaw_damping_nms_per_rad)) return "world.human.yaw_damping_nms_per_rad: expected >= 0";
+  if (!(non_negative(h.weight_share) && h.weight_share <= 1.0)) return "world.human.weight_share: expected 0..1";
+  if (!positive(h.max_force_n)) return "world.human.max_force_n: expected > 0";
+  if (!non_negative(h.hold_inset_m) || h.hold_inset_m >= 0.5 * t.length_m) {
+    return "world.human.hold_inset_m: expected 0 <= value < table.length_m / 2";
+  }
+  if (!std::isfinite(c.geometry.arm_base_height_m)) return "world.geometry.arm_base_height_m: expected a finite value";
+  if (!non_negative(c.geometry.gripper_offset_m)) return "world.geometry.gripper_offset_m: expected >= 0";
+  if (!ctrl::valid(c.geometry.base)) return "world.geometry.base: expected wheel radius, half length, half width > 0";
+  if (!non_negative(c.settle_s)) return "world.settle_s: expected >= 0";
+  if (!positive(c.settle_step_s)) return "world.settle_step_s: expected > 0";
+  return nullptr;
+}
+
+SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
+                   const std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels>& wheels,
+                   const TrialPlan& plan, std::int64_t start_ns)
+    : config_(config), arms_(arms), wheels_(wheels), plan_(plan), start_ns_(start_ns),
+      now_ns_(start_ns) {
+  const TableConfig& t = config_.table;
+  yaw_inertia_kgm2_ = t.mass_kg * (t.length_m * t.length_m + t.width_m * t.width_m) / 12.0;
+  hold_local_m_ = Eigen::Vector3d(0.5 * t.length_m - config_.human.hold_inset_m, 0.0, 0.0);
+
+  // Where the grippers are now, in the frame of the base centre (URDF base lifted).
+  std::array<Eigen::Vector3d, hal::kArms> grip_b;
+  for (int a = 0; a < hal::kArms; ++a) {
+    grip_b[idx(a)] = ctrl::gripper_pose(static_cast<ctrl::Arm>(a), arms_.position_rad(a),
+                                        config_.geometry.gripper_offset_m)
+                         .position_m +
+                     Eigen::Vector3d(0.0, 0.0, config_.geometry.arm_base_height_m);
+  }
+  const Eigen::Vector3d mid = 0.5 * (grip_b[0] + grip_b[1]);
+  const Eigen::Vector3d centre_b = mid + Eigen::Vector3d(0.5 * t.length_m - t.grasp_inset_m, 0, 0);
+  for (int a = 0; a < hal::kArms; ++a) grasp_local_m_[idx(a)] = grip_b[idx(a)] - centre_b;
+
+  // Place the base so the table centre starts at the plan's start.
+  base_.yaw_rad = plan_.start[3];
+  const Eigen::Vector3d c_w = rot_z(base_.yaw_rad) * centre_b;
+  base_.x_m = plan_.start[0] - c_w.x();
+  base_.y_m = plan_.start[1] - c_w.y();
+  table_.position_m = Eigen::Vector3d(plan_.start[0], plan_.start[1], centre_b.z());
+  table_.yaw_rad = plan_.start[3];
+  intent_offset_ = {0.0, 0.0, centre_b.z() - plan_.start[2], 0.0};
+  human_ff_force_n_ = Eigen::Vector3d(0.0, 0.0, config_.human.weight_share * t.mass_kg * t.gravity_mps2);
+  for (auto& v : grip_pos_) v.setZero();
+  for (auto& v : grip_force_) v.setZero();
+
+  // Settle with time frozen at the start: wheels are not read (the base stands still).
+  const auto saved = wheels_;
+  wheels_.fill(nullptr);
+  const int n = static_cast<int>(std::lround(config_.settle_s / config_.settle_step_s));
+  for (int i = 0; i < n; ++i) step(config_.settle_step_s);
+  wheels_ = saved;
+  // Re-anchor the human on the settled table: what they pushed with at the end of settling
+  // becomes a constant feed-forward (holding their share of the weight against the arms'
+  // compliance), and the intent is shifted so it starts exactly at the table. Equilibrium is
+  // kept and the intent and the table coincide at t = 0.
+  human_ff_force_n_ = human_force_;
+  human_ff_torque_nm_ = human_torque_;
+  const TablePose in0 = leader_at(plan_, 0.0);
+  intent_offset_ = {table_.position_m.x() - in0.x_m, table_.position_m.y() - in0.y_m,
+                    table_.position_m.z() - in0.z_m, table_.yaw_rad - in0.yaw_rad};
+  table_.acceleration_mps2.setZero();
+  table_.yaw_acc_radps2 = 0.0;
+  steps_ = 0;
+}
+
+double SimWorld::elapsed_s() const { return 1e-9 * static_cast<double>(now_ns_ - start_ns_); }
+
+TablePose SimWorld::intent_at(double t_s) const {
+  TablePose p = leader_at(plan_, t_s);
+  p.x_m += intent_offset_[0];
+  p.y_m += intent_offset_[1];
+  p.z_m += intent_offset_[2];
+  p.yaw_rad += intent_offset_[3];
+  return p;
+}
+
+TablePose SimWorld::human_intent() const { return intent_at(elapsed_s()); }
+
+Eigen::Matrix3d SimWorld::base_rotation() const { return rot_z(base_.yaw_rad); }
+
+void SimWorld::set_external_force(const Eigen::Vector3d& force_n, std::int64_t until_ns) {
+  external_force_ = force_n;
+  external_until_ns_ = until_ns;
+}
+
+void SimWorld::advance_to(std::int64_t now_ns) {
+  if (now_ns <= now_ns_) return;
+  const double dt = 1e-9 * static_cast<double>(now_ns - now_ns_);
+  now_ns_ = now_ns;  // forces that depend on time (intent, pushes) use the step's end time
+  step(dt);
+}
+
+void SimWorld::step(double dt) {
+  const TableConfig& tc = config_.table;
+  const WorldGeometry& g = config_.geometry;
+
+  // Base twist from the drives' actual wheel speeds.
+  ctrl::WheelSpeeds w{};
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    w[i] = wheels_[i] != nullptr ? wheels_[i]->actual_velocity_radps() : 0.0;
+  }
+  twist_ = ctrl::mecanum_forward(g.base, w);
+  const Eigen::Matrix3d rb = base_rotation();
+  const Eigen::Vector3d pb(base_.x_m, base_.y_m, 0.0);
+  const Eigen::Vector3d vb = rb * Eigen::Vector3d(twist_.vx_mps, twist_.vy_mps, 0.0);
+
+  // Table points.
+  const Eigen::Matrix3d rt = rot_z(table_.yaw_rad);
+  Eigen::Vector3d force_sum(0.0, 0.0, -tc.mass_kg * tc.gravity_mps2);
+  double torque_sum = 0.0;
+  std::array<ctrl::JointVector, hal::kArms> tau_ext;
+  for (int a = 0; a < hal::kArms; ++a) {
+    const auto k = idx(a);
+    ctrl::ArmPose pose;
+    ctrl::Jacobian6x7 jac;
+    ctrl::gripper_pose_and_jacobian(static_cast<ctrl::Arm>(a), arms_.position_rad(a),
+                                    g.gripper_offset_m, pose, jac);
+    const Eigen::Vector3d r_w = rb * (pose.position_m + Eigen::Vector3d(0.0, 0.0, g.arm_base_height_m));
+    const Eigen::Vector3d p_grip = pb + r_w;
+    const Eigen::Vector3d v_grip = vb + yaw_cross(twist_.wz_radps, r_w) +
+                                   rb * (jac.topRows<3>() * arms_.velocity_radps(a));
+    const Eigen::Vector3d r_t = rt * grasp_local_m_[k];
+    const Eigen::Vector3d p_grasp = table_.position_m + r_t;
+    const Eigen::Vector3d v_grasp = table_.velocity_mps + yaw_cross(table_.yaw_rate_radps, r_t);
+    const Eigen::Vector3d stretch = p_grip - p_grasp;
+    const Eigen::Vector3d f_table =
+        tc.grasp_stiffness_n_per_m * stretch + tc.grasp_damping_ns_per_m * (v_grip - v_grasp);
+    force_sum += f_table;
+    torque_sum += r_t.x() * f_table.y() - r_t.y() * f_table.x();
+    grip_pos_[k] = p_grip;
+    grip_force_[k] = -f_table;
+    stretch_[k] = stretch.norm();
+    // The gripper feels -f_table; in the URDF base frame, through J^T.
+    tau_ext[k] = jac.topRows<3>().transpose() * (rb.transpose() * grip_force_[k]);
+  }
+
+  // The human's far-end hold, pulled toward where the intent puts it.
+  human_force_.setZero();
+  human_torque_ = 0.0;
+  if (human_engaged_) {
+    const HumanConfig& hc = config_.human;
+    const TablePose in = intent_at(elapsed_s());
+    const Eigen::Vector3d r_target = rot_z(in.yaw_rad) * hold_local_m_;
+    const Eigen::Vector3d p_target = Eigen::Vector3d(in.x_m, in.y_m, in.z_m) + r_target;
+    const Eigen::Vector3d v_target =
+        Eigen::Vector3d(in.vx_mps, in.vy_mps, in.vz_mps) + yaw_cross(in.yaw_rate_rps, r_target);
+    const Eigen::Vector3d r_hold = rt * hold_local_m_;
+    const Eigen::Vector3d p_hold = table_.position_m + r_hold;
+    const Eigen::Vector3d v_hold = table_.velocity_mps + yaw_cross(table_.yaw_rate_radps, r_hold);
+    Eigen::Vector3d pull = hc.stiffness_n_per_m * (p_target - p_hold) +
+                           hc.damping_ns_per_m * (v_target - v_hold);
+    const double pull_n = pull.norm();
+    if (pull_n > hc.max_force_n) pull *= hc.max_force_n / pull_n;
+    human_force_ = pull + human_ff_force_n_;
+    human_torque_ = hc.yaw_stiffness_nm_per_rad * (in.yaw_rad - table_.yaw_rad) +
+                    hc.yaw_damping_nms_per_rad * (in.yaw_rate_rps - table_.yaw_rate_radps) +
+                    human_ff_torque_nm_;
+    force_sum += human_force_;
+    torque_sum += r_hold.x() * human_force_.y() - r_hold.y() * human_force_.x() + human_torque_;
+  }
+  if (now_ns_ < external_until_ns_) force_sum += external_force_;
+
+  // Semi-implicit Euler for the table.
+  table_.acceleration_mps2 = force_sum / tc.mass_kg;
+  table_.yaw_acc_radps2 = torque_sum / yaw_inertia_kgm2_;
+  table_.velocity_mps += table_.acceleration_mps2 * dt;
+  table_.yaw_rate_radps += table_.yaw_acc_radps2 * dt;
+  table_.position_m += table_.velocity_mps * dt;
+  table_.yaw_rad += table_.yaw_rate_radps * dt;
+
+  arms_.step(dt, tau_ext);
+
+  // Base pose: the twist is constant over the step; midpoint heading.
+  const double yaw_mid = base_.yaw_rad + 0.5 * twist_.wz_radps * dt;
+  const double c = std::cos(yaw_mid), s = std::sin(yaw_mid);
+  base_.x_m += (c * twist_.vx_mps - s * twist_.vy_mps) * dt;
+  base_.y_m += (s * twist_.vx_mps + c * twist_.vy_mps) * dt;
+  base_.yaw_rad += twist_.wz_radps * dt;
+  ++steps_;
+}
+
+void SimWorld::hash_into(StateHash& h) const {
+  h.add(now_ns_);
+  h.add(steps_);
+  h.add(base_.x_m);
+  h.add(base_.y_m);
+  h.add(base_.yaw_rad);
+  for (int i = 0; i < 3; ++i) {
+    h.add(table_.position_m(i));
+    h.add(table_.velocity_mps(i));
+    h.add(human_force_(i));
+  }
+  h.add(table_.yaw_rad);
+  h.add(table_.yaw_rate_radps);
+  h.add(human_engaged_);
+}
+
+}  // namespace tandem::sim

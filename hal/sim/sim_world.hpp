@@ -1,0 +1,176 @@
+#pragma once
+// The simulated physical world around the controller: the mobile base, the table and the
+// human leader, coupled to the two simulated arms. Advanced by the SimClock in fixed substeps.
+//
+// Frames: world z up, floor at z = 0. The mobile base moves in the plane (x, y, yaw); the URDF
+// `base` frame of the arms sits arm_base_height_m above the base centre with the same heading.
+//
+// Base: kinematic. Its twist is mecanum FK (control/mecanum.hpp) of the four drives' actual
+// wheel velocities (the CiA 402 drive emulators' velocity loops); forces from the table do not
+// push it (the drives are stiff velocity servos).
+//
+// Table: a rigid body with x, y, z and yaw only (it stays level: roll/pitch moments are taken
+// as reacted and are not simulated). Forces: gravity, two grasp spring-dampers (one per
+// gripper endpoint, to points on the table's near edge), and the human at the far end.
+//
+// Human leader: an impedance (arm stiffness/damping) pulling the table's far-end point and
+// heading toward where they would be if the table centre followed the dyad-motion library's
+// leader intent (hal/sim/dyad_motion.hpp leader_at), plus a feed-forward carrying a share of
+// the table's weight; the pull is capped at max_force_n (a person cannot pull harder).
+// Start-up: the table is placed at the plan's start (x, y, yaw; z where the grippers hold it)
+// and the system settles under gravity with time frozen (settle_s); then the human is
+// re-anchored: their settled force becomes the constant feed-forward and the plan is shifted
+// (x, y, z, yaw offsets, no rotation of the path) so that the intent starts exactly at the
+// settled table. So a run starts at rest, with intent == table at t = 0.
+//
+// Arms: each gripper endpoint's world pose is base pose * URDF FK; the grasp spring force on
+// the gripper enters the arm as joint torques tau = J^T F (J: base-frame gripper Jacobian).
+//
+// Integration: semi-implicit Euler with one step per clock substep, all forces from the state
+// at the start of the step; no allocation, deterministic.
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "control/baxter_kinematics.hpp"
+#include "control/mecanum.hpp"
+#include "hal/canopen/drive_emulator.hpp"
+#include "hal/sim/dyad_motion.hpp"
+#include "hal/sim/sim_arms.hpp"
+#include "hal/sim/sim_clock.hpp"
+#include "hal/sim/state_hash.hpp"
+
+namespace tandem::sim {
+
+struct TableConfig {
+  double mass_kg = 10.0;
+  double length_m = 1.2;  // robot -> human
+  double width_m = 0.7;
+  // The table's near edge sits this far in front of the grippers' mid-point at start; the
+  // grasp points are wherever the grippers are then (so the springs start relaxed).
+  double grasp_inset_m = 0.03;
+  double grasp_stiffness_n_per_m = 10000.0;
+  double grasp_damping_ns_per_m = 100.0;
+  double gravity_mps2 = 9.81;
+};
+
+struct HumanConfig {
+  double stiffness_n_per_m = 600.0;  // human arm impedance, literature range 200-1000 N/m
+  double damping_ns_per_m = 80.0;
+  double yaw_stiffness_nm_per_rad = 60.0;
+  double yaw_damping_nms_per_rad = 8.0;
+  double weight_share = 0.5;  // fraction of the table's weight the human carries
+  double max_force_n = 150.0;
+  double hold_inset_m = 0.03;  // far-end hold point inside the far edge
+};
+
+struct WorldGeometry {
+  double arm_base_height_m = 0.9;  // URDF base frame above the floor
+  double gripper_offset_m = ctrl::kGripperOffsetShortM;
+  ctrl::MecanumGeometry base{};
+};
+
+struct WorldConfig {
+  TableConfig table{};
+  HumanConfig human{};
+  WorldGeometry geometry{};
+  // Before time starts, the table, the arms (base still) and the human are integrated this long
+  // so that run starts at rest under gravity instead of with a sagging transient.
+  double settle_s = 2.0;
+  double settle_step_s = 0.0005;
+};
+
+const char* validate(const WorldConfig& config);
+
+// Arm configuration in which both grippers (gripper_offset 0.025 m) point down and hold the
+// table's near edge 0.75 m in front of the URDF base, 0.25 m either side of the centre line,
+// 0.05 m below the base frame; joints are mid-range, away from singularities. Left is the
+// mirror of right (s0, e0, w0, w2 negated).
+ctrl::JointVector nominal_arm_configuration(ctrl::Arm arm);
+
+struct PlanarPose {
+  double x_m = 0, y_m = 0, yaw_rad = 0;
+};
+
+struct TableState {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // table centre, world
+  double yaw_rad = 0;
+  Eigen::Vector3d velocity_mps = Eigen::Vector3d::Zero();
+  double yaw_rate_radps = 0;
+  Eigen::Vector3d acceleration_mps2 = Eigen::Vector3d::Zero();  // over the last step
+  double yaw_acc_radps2 = 0;
+};
+
+class SimWorld final : public SimClock::Listener {
+ public:
+  // `wheels`: the four drives in hal::WheelBase order; a null entry is a wheel that never
+  // turns. `plan` is copied (start-up allocation). The base is placed so the table, held at the
+  // arms' current grasp pose, starts at the plan's start (x, y, yaw).
+  SimWorld(const WorldConfig& config, SimArms& arms,
+           const std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels>& wheels,
+           const TrialPlan& plan, std::int64_t start_ns);
+
+  void advance_to(std::int64_t now_ns) override;
+
+  // --- ground truth ----------------------------------------------------------------------
+  const TableState& table() const { return table_; }
+  const PlanarPose& base_pose() const { return base_; }
+  const ctrl::BaseTwist& base_twist() const { return twist_; }  // base frame
+  // Gripper endpoint in the world, and the force the table exerts on it (world frame).
+  const Eigen::Vector3d& gripper_position_m(int arm) const { return grip_pos_[idx(arm)]; }
+  const Eigen::Vector3d& interaction_force_n(int arm) const { return grip_force_[idx(arm)]; }
+  // Length of the grasp spring (0 when the table sits exactly in the gripper).
+  double grasp_stretch_m(int arm) const { return stretch_[idx(arm)]; }
+  // Force and yaw torque the human applies to the table (world frame).
+  const Eigen::Vector3d& human_force_n() const { return human_force_; }
+  double human_torque_nm() const { return human_torque_; }
+  // The leader's intent for the table centre at the current time, in world coordinates
+  // (the plan plus the start-up offsets): what a perfect follower would do.
+  TablePose human_intent() const;
+  const TrialPlan& plan() const { return plan_; }
+  double elapsed_s() const;
+
+  // --- fault / disturbance hooks ---------------------------------------------------------
+  void set_human_engaged(bool engaged) { human_engaged_ = engaged; }
+  bool human_engaged() const { return human_engaged_; }
+  // An extra force on the table centre (world frame) until `until_ns` (a bump, a third person).
+  void set_external_force(const Eigen::Vector3d& force_n, std::int64_t until_ns);
+
+  void hash_into(StateHash& h) const;
+  const WorldConfig& config() const { return config_; }
+
+ private:
+  static std::size_t idx(int arm) { return static_cast<std::size_t>(arm); }
+  void step(double dt_s);
+  TablePose intent_at(double t_s) const;
+  Eigen::Matrix3d base_rotation() const;
+
+  WorldConfig config_;
+  SimArms& arms_;
+  std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels> wheels_;
+  TrialPlan plan_;
+  std::int64_t start_ns_;
+  std::int64_t now_ns_;
+  std::array<double, 4> intent_offset_{};  // added to the plan's x, y, z, yaw
+  Eigen::Vector3d human_ff_force_n_ = Eigen::Vector3d::Zero();
+  double human_ff_torque_nm_ = 0.0;
+  double yaw_inertia_kgm2_ = 1.0;
+  std::array<Eigen::Vector3d, hal::kArms> grasp_local_m_;  // table frame
+  Eigen::Vector3d hold_local_m_;                            // table frame, human's hold
+
+  PlanarPose base_{};
+  ctrl::BaseTwist twist_{};
+  TableState table_{};
+  std::array<Eigen::Vector3d, hal::kArms> grip_pos_;
+  std::array<Eigen::Vector3d, hal::kArms> grip_force_;
+  std::array<double, hal::kArms> stretch_{};
+  Eigen::Vector3d human_force_ = Eigen::Vector3d::Zero();
+  double human_torque_ = 0.0;
+  bool human_engaged_ = true;
+  Eigen::Vector3d external_force_ = Eigen::Vector3d::Zero();
+  std::int64_t external_until_ns_ = 0;
+  std::uint64_t steps_ = 0;
+};
+
+}  // namespace tandem::sim
