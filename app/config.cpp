@@ -1,7 +1,10 @@
 #include "app/config.hpp"
 
+#include "hal/sim/dyad_motion.hpp"
+
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -21,7 +24,6 @@ const char* to_string(RealtimePolicy p) {
   }
   return "unknown";
 }
-const char* to_string(ControlMode m) { return m == ControlMode::follow ? "follow" : "intent"; }
 const char* to_string(OnRingFull f) { return f == OnRingFull::drop ? "drop" : "wait"; }
 const char* to_string(PredictorKind k) {
   switch (k) {
@@ -162,6 +164,24 @@ class MapReader {
     }
     out = parsed;
   }
+  void joint_array(const char* key, std::array<double, 7>& out, double lo, double hi) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    std::ostringstream want;
+    want << "a list of 7 numbers (s0 s1 e0 e1 w0 w1 w2) in [" << lo << ", " << hi << "]";
+    if (!v.IsSequence() || v.size() != out.size()) return error(v, key, want.str(), describe(v));
+    std::array<double, 7> parsed{};
+    std::size_t i = 0;
+    for (const auto& item : v) {
+      const std::string s = item.IsScalar() ? item.Scalar() : std::string();
+      if (!parse_full(s, parsed[i]) || !std::isfinite(parsed[i]) || parsed[i] < lo ||
+          parsed[i] > hi) {
+        return error(item, key, want.str(), item.IsScalar() ? quote(s) : describe(item));
+      }
+      ++i;
+    }
+    out = parsed;
+  }
   // Returns a reader for a nested mapping, or a reader over nothing when the key is absent or
   // not a mapping (the latter is reported).
   MapReader section(const char* key) {
@@ -244,7 +264,6 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.boolean("lock_memory", c.loop.lock_memory);
     r.integer("cpu", c.loop.cpu, -1, 1023);
     r.integer("prefault_stack_kib", c.loop.prefault_stack_kib, 0, 65536);
-    r.integer("max_skipped_periods", c.loop.max_skipped_periods, 0, 1000);
     r.finish();
   }
   {
@@ -295,39 +314,77 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.finish();
   }
   {
+    MapReader r = top.section("robot");
+    ctrl::MecanumGeometry& g = c.control.geometry;
+    r.number("wheel_radius_m", g.wheel_radius_m, 0.01, 1.0);
+    r.number("half_length_m", g.half_length_m, 0.05, 2.0);
+    r.number("half_width_m", g.half_width_m, 0.05, 2.0);
+    r.number("gripper_offset_m", c.estimator.gripper_offset_m, 0.0, 0.2);
+    r.finish();
+  }
+  {
     MapReader r = top.section("control");
-    ControlConfig& k = c.control;
+    ctrl::ControllerConfig& k = c.control;
     r.choice("mode", k.mode, {{"follow", ControlMode::follow}, {"intent", ControlMode::intent}});
-    r.number("base_gain_per_s", k.base_gain_per_s, 0.0, 50.0);
-    r.number("base_max_speed_mps", k.base_max_speed_mps, 0.0, 3.0);
-    r.number("base_max_accel_mps2", k.base_max_accel_mps2, 0.0, 10.0);
-    r.number("base_max_yaw_rate_radps", k.base_max_yaw_rate_radps, 0.0, 5.0);
-    r.number("joint_stiffness_nm_per_rad", k.joint_stiffness_nm_per_rad, 0.0, 2000.0);
-    r.number("joint_damping_nms_per_rad", k.joint_damping_nms_per_rad, 0.0, 200.0);
-    r.number("feedforward_gain", k.feedforward_gain, 0.0, 2.0);
-    r.integer("feedforward_horizon_steps", k.feedforward_horizon_steps, 1, 50);
-    r.number("max_prediction_disagreement_mps", k.max_prediction_disagreement_mps, 0.0, 5.0);
+    r.joint_array("stiffness_nm_per_rad", k.stiffness_nm_per_rad, 0.0, 2000.0);
+    r.joint_array("damping_nms_per_rad", k.damping_nms_per_rad, 0.0, 200.0);
+    r.number("gain_xy_per_s", k.gain_xy_per_s, 0.0, 50.0);
+    r.number("gain_yaw_per_s", k.gain_yaw_per_s, 0.0, 50.0);
+    r.number("deadband_m", k.deadband_m, 0.0, 0.1);
+    r.number("deadband_rad", k.deadband_rad, 0.0, 0.5);
+    r.number("max_speed_mps", k.max_speed_mps, 0.0, 3.0);
+    r.number("max_yaw_rate_radps", k.max_yaw_rate_radps, 0.0, 5.0);
+    r.number("max_accel_mps2", k.max_accel_mps2, 0.0, 10.0);
+    r.number("max_yaw_accel_radps2", k.max_yaw_accel_radps2, 0.0, 20.0);
+    r.number("ff_gain", k.ff_gain, 0.0, 2.0);
+    r.integer("ff_horizon_steps", k.ff_horizon_steps, 1, 50);
+    r.integer("ff_window_steps", k.ff_window_steps, 1, 50);
+    r.number("ff_max_speed_mps", k.ff_max_speed_mps, 0.0, 5.0);
+    r.number("ff_max_disagreement_mps", k.ff_max_disagreement_mps, 0.0, 5.0);
     r.finish();
   }
   {
     MapReader r = top.section("safety");
-    SafetyConfig& s = c.safety;
+    ctrl::SafetyConfig& s = c.safety;
+    r.number("joint_position_margin_rad", s.joint_position_margin_rad, 0.0, 0.5);
+    r.joint_array("max_effort_nm", s.max_effort_nm, 0.0, 500.0);
+    r.number("max_gripper_displacement_m", s.max_gripper_displacement_m, 0.0, 1.0);
     r.number("max_base_speed_mps", s.max_base_speed_mps, 0.0, 5.0);
-    r.number("max_base_accel_mps2", s.max_base_accel_mps2, 0.0, 20.0);
-    r.number("max_joint_velocity_radps", s.max_joint_velocity_radps, 0.0, 10.0);
-    r.number("max_effort_nm", s.max_effort_nm, 0.0, 500.0);
-    r.number("max_interaction_force_n", s.max_interaction_force_n, 0.0, 1000.0);
-    std::int64_t age_ms = s.max_sensor_age_ns / 1'000'000;
-    r.integer("max_sensor_age_ms", age_ms, 1, 1000);
-    s.max_sensor_age_ns = age_ms * 1'000'000;
+    r.number("max_base_yaw_rate_radps", s.max_base_yaw_rate_radps, 0.0, 10.0);
+    r.number("max_base_accel_mps2", s.max_base_accel_mps2, 0.0, 50.0);
+    r.integer("accel_window_ticks", s.accel_window_ticks, 1, ctrl::kMaxAccelWindowTicks);
+    r.number("max_wheel_speed_radps", s.max_wheel_speed_radps, 0.0, 100.0);
+    std::int64_t joint_age_ms = s.max_joint_age_ns / 1'000'000;
+    r.integer("max_joint_age_ms", joint_age_ms, 1, 1000);
+    s.max_joint_age_ns = joint_age_ms * 1'000'000;
+    std::int64_t base_age_ms = s.max_base_age_ns / 1'000'000;
+    r.integer("max_base_age_ms", base_age_ms, 1, 1000);
+    s.max_base_age_ns = base_age_ms * 1'000'000;
+    std::int64_t tpdo_age_ms = s.max_tpdo_age_ns / 1'000'000;
+    r.integer("max_tpdo_age_ms", tpdo_age_ms, 1, 1000);
+    s.max_tpdo_age_ns = tpdo_age_ms * 1'000'000;
+    r.integer("drive_enable_grace_ticks", s.drive_enable_grace_ticks, 0, 100'000);
+    r.number("max_table_speed_mps", s.max_table_speed_mps, 0.0, 10.0);
+    r.number("max_table_accel_mps2", s.max_table_accel_mps2, 0.0, 200.0);
+    r.integer("max_prediction_invalid_ticks", s.max_prediction_invalid_ticks, 0, 100'000);
+    r.integer("max_consecutive_overruns", s.max_consecutive_overruns, 0, 100'000);
     r.number("safe_stop_ramp_s", s.safe_stop_ramp_s, 0.0, 10.0);
-    r.number("max_predicted_speed_mps", s.max_predicted_speed_mps, 0.0, 10.0);
+    r.joint_array("hold_stiffness_nm_per_rad", s.hold_stiffness_nm_per_rad, 0.0, 2000.0);
+    r.joint_array("hold_damping_nms_per_rad", s.hold_damping_nms_per_rad, 0.0, 200.0);
     r.finish();
   }
   top.finish();
 }
 
 }  // namespace
+
+void sync_shared_fields(Config& c) {
+  const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
+  c.estimator.filter.sample_period_s = period_s;
+  c.control.period_s = period_s;
+  c.safety.period_s = period_s;
+  c.estimator.geometry = c.control.geometry;
+}
 
 void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
   const std::string& f = c.source;
@@ -356,10 +413,23 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
                          "estimator's window is 150 samples at 200 Hz), got " +
                      std::to_string(c.loop.period_ns / 1000));
   }
-  if (c.control.base_max_speed_mps > c.safety.max_base_speed_mps) {
-    errors.push_back(f + ": 'control.base_max_speed_mps': expected at most "
-                         "safety.max_base_speed_mps, got a larger value");
+  sim::Task task{};
+  if (c.backend == Backend::sim && !sim::parse_task(c.sim.task, task)) {
+    std::string names;
+    for (int i = 0; i < sim::kTaskCount; ++i) {
+      names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
+    }
+    errors.push_back(f + ": 'sim.task': expected one of " + names + ", got \"" + c.sim.task + "\"");
   }
+  if (c.control.max_speed_mps > c.safety.max_base_speed_mps) {
+    errors.push_back(f + ": 'control.max_speed_mps': expected at most safety.max_base_speed_mps (" +
+                     std::to_string(c.safety.max_base_speed_mps) + "), got " +
+                     std::to_string(c.control.max_speed_mps));
+  }
+  // The modules' own checks (relations between their fields), reported under their section.
+  if (const char* e = ctrl::validate(c.estimator)) errors.push_back(f + ": robot/estimator: " + e);
+  if (const char* e = ctrl::validate(c.control)) errors.push_back(f + ": control." + e);
+  if (const char* e = ctrl::validate(c.safety)) errors.push_back(f + ": safety." + e);
 }
 
 ConfigResult load_config_string(const std::string& text, const std::string& name) {
@@ -388,6 +458,7 @@ ConfigResult load_config_string(const std::string& text, const std::string& name
   } catch (const YAML::Exception& e) {
     r.errors.push_back(name + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
+  sync_shared_fields(r.config);
   if (r.errors.empty()) validate_cross_fields(r.config, r.errors);
   return r;
 }

@@ -3,19 +3,23 @@
 #include <string>
 #include <vector>
 
+#include "control/controller.hpp"
+#include "control/safety_monitor.hpp"
+#include "control/state_estimator.hpp"
+
 namespace tandem::app {
+
+using ctrl::ControlMode;
 
 // Everything the firmware process reads from its YAML file. Defaults here are the documented
 // values a key takes when it is absent; presence of an unknown key is always an error.
 enum class Backend : std::uint8_t { sim, socketcan };
 enum class RealtimePolicy : std::uint8_t { off, best_effort, required };
-enum class ControlMode : std::uint8_t { follow, intent };
 enum class OnRingFull : std::uint8_t { drop, wait };
 enum class PredictorKind : std::uint8_t { float_mlp, fixed_mlp, constant_velocity, poly8 };
 
 const char* to_string(Backend b);
 const char* to_string(RealtimePolicy p);
-const char* to_string(ControlMode m);
 const char* to_string(OnRingFull f);
 const char* to_string(PredictorKind k);
 
@@ -26,9 +30,6 @@ struct LoopConfig {
   bool lock_memory = false;      // mlockall(MCL_CURRENT | MCL_FUTURE)
   int cpu = -1;                  // -1 = no affinity
   int prefault_stack_kib = 0;    // touch this much stack before the loop starts
-  // A tick that makes the loop skip more than this many whole periods is a fault (the control
-  // law's dt assumption no longer holds); fewer are counted and tolerated.
-  int max_skipped_periods = 2;
 };
 
 struct WatchdogConfig {
@@ -49,7 +50,7 @@ struct TelemetryConfig {
 
 struct SimConfig {
   std::uint64_t seed = 1;
-  std::string task = "straight";
+  std::string task = "forward";
   double duration_s = 20.0;
   std::int64_t substep_ns = 1'000'000;
 };
@@ -65,30 +66,6 @@ struct ModelConfig {
   PredictorKind predictor = PredictorKind::float_mlp;
 };
 
-struct ControlConfig {
-  ControlMode mode = ControlMode::follow;
-  double base_gain_per_s = 2.0;          // base velocity per metre of gripper displacement
-  double base_max_speed_mps = 0.8;
-  double base_max_accel_mps2 = 1.5;
-  double base_max_yaw_rate_radps = 0.8;
-  double joint_stiffness_nm_per_rad = 30.0;
-  double joint_damping_nms_per_rad = 4.0;
-  double feedforward_gain = 1.0;       // intent mode
-  int feedforward_horizon_steps = 20;  // which predicted step (1..50) feeds forward
-  double max_prediction_disagreement_mps = 0.5;  // fallback to follow beyond this
-};
-
-struct SafetyConfig {
-  double max_base_speed_mps = 1.0;
-  double max_base_accel_mps2 = 3.0;
-  double max_joint_velocity_radps = 2.0;
-  double max_effort_nm = 50.0;
-  double max_interaction_force_n = 80.0;
-  std::int64_t max_sensor_age_ns = 20'000'000;
-  double safe_stop_ramp_s = 0.5;
-  double max_predicted_speed_mps = 3.0;
-};
-
 struct Config {
   std::string source;  // file name the config came from (for messages)
   Backend backend = Backend::sim;
@@ -98,8 +75,11 @@ struct Config {
   SimConfig sim;
   CanConfig can;
   ModelConfig model;
-  ControlConfig control;
-  SafetyConfig safety;
+  // The control modules' own configs, filled from the `robot`, `control` and `safety` sections
+  // (period and geometry are shared so they cannot disagree between modules).
+  ctrl::StateEstimatorConfig estimator;
+  ctrl::ControllerConfig control;
+  ctrl::SafetyConfig safety;
 };
 
 struct ConfigResult {
@@ -112,6 +92,8 @@ ConfigResult load_config_file(const std::string& path);
 // `name` stands in for the file name in messages.
 ConfigResult load_config_string(const std::string& text, const std::string& name);
 
+// Copies the loop period and the base geometry into every module config that needs them.
+void sync_shared_fields(Config& c);
 // Checks that span several keys (also re-run after command-line overrides).
 void validate_cross_fields(const Config& c, std::vector<std::string>& errors);
 

@@ -16,7 +16,8 @@ void Runner::run(Periodic& p, const std::atomic<bool>& stop, std::uint64_t max_t
     const std::int64_t wall_end = wall_.now_ns();
     const std::int64_t ended = loop_.now_ns();
 
-    stats_.compute.record_ns(wall_end - wall_start);
+    t.last_compute_ns = wall_end - wall_start;
+    stats_.compute.record_ns(t.last_compute_ns);
     stats_.wakeup_latency.record_ns(t.wakeup_latency_ns);
     ++stats_.ticks;
     counter_.store(stats_.ticks, std::memory_order_release);

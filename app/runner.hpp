@@ -13,6 +13,7 @@ struct TickTiming {
   std::int64_t wakeup_latency_ns = 0;
   std::int64_t skipped_periods = 0;   // whole periods skipped after the previous tick overran
   std::uint64_t overruns = 0;         // so far
+  std::int64_t last_compute_ns = 0;   // wall time the previous tick took
 };
 
 // What the runner calls once per period. Must be real-time safe.

@@ -11,7 +11,7 @@ const char* telemetry_csv_header() {
          "cmd_vx_mps,cmd_vy_mps,cmd_wz_radps,base_vx_mps,base_vy_mps,base_wz_radps,"
          "wheel_fl_radps,wheel_fr_radps,wheel_rl_radps,wheel_rr_radps,"
          "force_left_n,force_right_n,effort_left_nm,effort_right_nm,"
-         "safety_state,intent_used,fault_bits,wakeup_latency_us,compute_us,overruns";
+         "safety_state,intent_used,fault_count,wakeup_latency_us,prev_compute_us,overruns";
 }
 
 int format_row(const TelemetryRow& r, char* buf, int size) {
@@ -31,8 +31,8 @@ int format_row(const TelemetryRow& r, char* buf, int size) {
       d(r.wheel_command_radps[0]), d(r.wheel_command_radps[1]), d(r.wheel_command_radps[2]),
       d(r.wheel_command_radps[3]), d(r.interaction_force_n[0]), d(r.interaction_force_n[1]),
       d(r.max_abs_effort_nm[0]), d(r.max_abs_effort_nm[1]), unsigned{r.safety_state},
-      unsigned{r.intent_used}, static_cast<unsigned>(r.fault_bits), d(r.wakeup_latency_us),
-      d(r.compute_us), static_cast<unsigned>(r.overruns));
+      unsigned{r.intent_used}, static_cast<unsigned>(r.fault_count), d(r.wakeup_latency_us),
+      d(r.prev_compute_us), static_cast<unsigned>(r.overruns));
   if (n < 0) return 0;
   return n < size ? n : size - 1;
 }

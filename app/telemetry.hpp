@@ -26,9 +26,9 @@ struct TelemetryRow {
   std::array<float, 2> max_abs_effort_nm{};       // per arm
   std::uint8_t safety_state = 0;
   std::uint8_t intent_used = 0;   // 1 when the prediction fed forward this tick
-  std::uint32_t fault_bits = 0;
+  std::uint32_t fault_count = 0;  // latched faults
   float wakeup_latency_us = 0;
-  float compute_us = 0;
+  float prev_compute_us = 0;  // the previous tick's (this one is still running)
   std::uint32_t overruns = 0;
 };
 

@@ -46,6 +46,8 @@ class Watchdog {
   void stop();
   bool tripped() const { return tripped_.load(std::memory_order_acquire); }
   std::uint64_t trips() const { return tripped() ? 1 : 0; }
+  // What the loop polls to learn that the watchdog fired (it latches a fault then).
+  const std::atomic<bool>& tripped_flag() const { return tripped_; }
 
  private:
   void run();

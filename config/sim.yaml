@@ -9,7 +9,6 @@ loop:
   lock_memory: false         # mlockall before the loop
   cpu: -1                    # pin the loop thread to this CPU; -1 = no pinning
   prefault_stack_kib: 256
-  max_skipped_periods: 2     # an overrun that skips more periods than this is a fault
 
 watchdog:
   enabled: true
@@ -25,32 +24,55 @@ telemetry:
 
 sim:
   seed: 1
-  task: straight
+  task: forward              # see hal/sim/dyad_motion.hpp (forward, lateral_left, hallway_left, ...)
   duration_s: 20.0
   substep_us: 1000
 
 model:
-  path: config/models/default.tdm
+  path: ""                   # "" = built-in reference model until config/models/default.tdm ships
   predictor: float           # float | fixed | constant_velocity | poly8
+
+robot:
+  wheel_radius_m: 0.0762
+  half_length_m: 0.25
+  half_width_m: 0.28
+  gripper_offset_m: 0.025
 
 control:
   mode: follow               # follow | intent
-  base_gain_per_s: 2.0
-  base_max_speed_mps: 0.8
-  base_max_accel_mps2: 1.5
-  base_max_yaw_rate_radps: 0.8
-  joint_stiffness_nm_per_rad: 30.0
-  joint_damping_nms_per_rad: 4.0
-  feedforward_gain: 1.0
-  feedforward_horizon_steps: 20
-  max_prediction_disagreement_mps: 0.5
+  stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
+  damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
+  gain_xy_per_s: 2.0         # base velocity per metre of gripper displacement
+  gain_yaw_per_s: 2.0
+  deadband_m: 0.002
+  deadband_rad: 0.005
+  max_speed_mps: 0.8
+  max_yaw_rate_radps: 0.8
+  max_accel_mps2: 1.0
+  max_yaw_accel_radps2: 2.0
+  ff_gain: 1.0               # intent mode: predicted velocity feed-forward
+  ff_horizon_steps: 10
+  ff_window_steps: 5
+  ff_max_speed_mps: 1.5
+  ff_max_disagreement_mps: 0.5
 
 safety:
-  max_base_speed_mps: 1.0
+  joint_position_margin_rad: 0.02
+  max_effort_nm: [25, 25, 25, 25, 8, 8, 8]
+  max_gripper_displacement_m: 0.15
+  max_base_speed_mps: 1.2
+  max_base_yaw_rate_radps: 1.5
   max_base_accel_mps2: 3.0
-  max_joint_velocity_radps: 2.0
-  max_effort_nm: 50.0
-  max_interaction_force_n: 80.0
-  max_sensor_age_ms: 20
+  accel_window_ticks: 10
+  max_wheel_speed_radps: 15.0
+  max_joint_age_ms: 20
+  max_base_age_ms: 20
+  max_tpdo_age_ms: 20
+  drive_enable_grace_ticks: 100
+  max_table_speed_mps: 2.5
+  max_table_accel_mps2: 30.0
+  max_prediction_invalid_ticks: 20   # sustained NaN predictions: fault (short bursts: fallback)
+  max_consecutive_overruns: 3       # a single late tick is counted, three in a row are a fault
   safe_stop_ramp_s: 0.5
-  max_predicted_speed_mps: 3.0
+  hold_stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]
+  hold_damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]

@@ -34,15 +34,16 @@ TEST(Config, DefaultsWhenSectionsAbsent) {
 
 TEST(Config, ValuesAreRead) {
   const auto r = load_config_string(
-      "backend: sim\nloop:\n  period_us: 4000\nsim:\n  seed: 77\n  task: turn\n"
-      "control:\n  mode: intent\n  feedforward_gain: 0.5\n",
+      "backend: sim\nloop:\n  period_us: 4000\nsim:\n  seed: 77\n  task: rotate_ccw\n"
+      "control:\n  mode: intent\n  ff_gain: 0.5\n",
       "t.yaml");
   ASSERT_TRUE(r.ok()) << r.errors[0];
   EXPECT_EQ(r.config.loop.period_ns, 4'000'000);
   EXPECT_EQ(r.config.sim.seed, 77u);
-  EXPECT_EQ(r.config.sim.task, "turn");
+  EXPECT_EQ(r.config.sim.task, "rotate_ccw");
   EXPECT_EQ(r.config.control.mode, tandem::app::ControlMode::intent);
-  EXPECT_DOUBLE_EQ(r.config.control.feedforward_gain, 0.5);
+  EXPECT_DOUBLE_EQ(r.config.control.ff_gain, 0.5);
+  EXPECT_DOUBLE_EQ(r.config.safety.period_s, 0.004);  // shared from loop.period_us
 }
 
 TEST(Config, UnknownTopLevelKeyNamesKeyLineAndAlternatives) {
@@ -76,10 +77,10 @@ TEST(Config, FractionalWhereIntegerExpected) {
 }
 
 TEST(Config, NumberOutOfRangeAndNotFinite) {
-  EXPECT_NE(only_error("control:\n  feedforward_gain: 7\n")
-                .find("'control.feedforward_gain': expected a number in [0, 2], got \"7\""),
+  EXPECT_NE(only_error("control:\n  ff_gain: 7\n")
+                .find("'control.ff_gain': expected a number in [0, 2], got \"7\""),
             std::string::npos);
-  EXPECT_NE(only_error("safety:\n  max_effort_nm: .nan\n").find("'safety.max_effort_nm'"),
+  EXPECT_NE(only_error("safety:\n  max_table_speed_mps: .nan\n").find("'safety.max_table_speed_mps'"),
             std::string::npos);
 }
 
@@ -160,4 +161,34 @@ TEST(Config, CrossFieldSubstepDividesPeriod) {
   EXPECT_NE(e.find("'sim.substep_us': expected a divisor of loop.period_us (5000), got 3000"),
             std::string::npos)
       << e;
+}
+
+TEST(Config, JointArrayNeedsSevenNumbers) {
+  const std::string e = only_error("control:\n  stiffness_nm_per_rad: [1, 2, 3]\n");
+  EXPECT_NE(e.find("'control.stiffness_nm_per_rad': expected a list of 7 numbers"),
+            std::string::npos)
+      << e;
+  const std::string e2 = only_error("safety:\n  max_effort_nm: [1, 2, 3, x, 5, 6, 7]\n");
+  EXPECT_NE(e2.find("got \"x\""), std::string::npos) << e2;
+}
+
+TEST(Config, ModuleValidationIsReportedUnderItsSection) {
+  // ff_window_steps may not exceed ff_horizon_steps: a relation only the controller knows.
+  const std::string e = only_error("control:\n  ff_horizon_steps: 5\n  ff_window_steps: 8\n");
+  EXPECT_NE(e.find("t.yaml: control.ff_window_steps"), std::string::npos) << e;
+}
+
+TEST(Config, ControlSpeedAboveSafetyLimit) {
+  const std::string e = only_error("control:\n  max_speed_mps: 1.5\n");
+  EXPECT_NE(e.find("'control.max_speed_mps': expected at most safety.max_base_speed_mps"),
+            std::string::npos)
+      << e;
+}
+
+TEST(Config, UnknownTaskListsTheTasks) {
+  const std::string e = only_error("sim:\n  task: dance\n");
+  EXPECT_NE(e.find("'sim.task': expected one of lateral_left, lateral_right, forward"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("got \"dance\""), std::string::npos) << e;
 }

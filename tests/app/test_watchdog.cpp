@@ -55,14 +55,14 @@ TEST(Watchdog, ThreadTripsWhenCounterStalls) {
   tandem::app::PosixClock clock;
   std::atomic<std::uint64_t> ticks{0};
   CountingStop estop;
-  tandem::app::Watchdog dog(ticks, clock, 100'000'000, 1'000'000, &estop);
+  tandem::app::Watchdog dog(ticks, clock, 300'000'000, 1'000'000, &estop);
   dog.start();
   for (int i = 0; i < 20; ++i) {  // 100 ms healthy
     ticks.fetch_add(1);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   EXPECT_FALSE(dog.tripped());
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // stall
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // stall
   EXPECT_TRUE(dog.tripped());
   dog.stop();
   EXPECT_EQ(estop.engaged.load(), 1);

@@ -1,0 +1,144 @@
+#include "app/cli.hpp"
+
+#include <cmath>
+
+namespace tandem::app {
+
+const char* usage() {
+  return "usage:\n"
+         "  tandem run --config FILE [--duration S] [--task NAME] [--seed N]\n"
+         "             [--mode follow|intent] [--log FILE] [--summary-json FILE] [--realtime]\n"
+         "             [--quiet]\n"
+         "  tandem check-config FILE\n"
+         "  tandem help\n";
+}
+
+namespace {
+
+bool parse_double(const std::string& s, double& out) {
+  std::size_t used = 0;
+  try {
+    out = std::stod(s, &used);
+  } catch (...) {
+    return false;
+  }
+  return used == s.size() && std::isfinite(out);
+}
+
+bool parse_u64(const std::string& s, std::uint64_t& out) {
+  if (s.empty() || s[0] == '-' || s[0] == '+' || s[0] == ' ') return false;
+  std::size_t used = 0;
+  try {
+    out = std::stoull(s, &used, 10);
+  } catch (...) {
+    return false;
+  }
+  return used == s.size();
+}
+
+}  // namespace
+
+ParsedArgs parse_args(const std::vector<std::string>& args) {
+  ParsedArgs p;
+  if (args.empty()) {
+    p.error = "missing command: expected run, check-config or help";
+    return p;
+  }
+  const std::string& cmd = args[0];
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    p.command = Command::help;
+    return p;
+  }
+  if (cmd == "check-config") {
+    p.command = Command::check_config;
+    if (args.size() != 2) {
+      p.error = "check-config: expected exactly one argument FILE";
+      return p;
+    }
+    p.check_path = args[1];
+    return p;
+  }
+  if (cmd != "run") {
+    p.error = "unknown command '" + cmd + "': expected run, check-config or help";
+    return p;
+  }
+  p.command = Command::run;
+  RunOptions& o = p.run;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool flag = a == "--realtime" || a == "--quiet";
+    if (flag) {
+      (a == "--realtime" ? o.realtime : o.quiet) = true;
+      continue;
+    }
+    static const char* const kValued[] = {"--config", "--duration", "--task", "--seed",
+                                          "--mode",   "--log",      "--summary-json"};
+    bool known = false;
+    for (const char* k : kValued) known = known || a == k;
+    if (!known) {
+      p.error = "unknown option '" + a +
+                "': expected one of --config, --duration, --task, --seed, --mode, --log, "
+                "--summary-json, --realtime, --quiet";
+      return p;
+    }
+    if (i + 1 >= args.size()) {
+      p.error = "option " + a + ": expected a value after it";
+      return p;
+    }
+    const std::string& v = args[++i];
+    if (a == "--config") {
+      o.config_path = v;
+    } else if (a == "--duration") {
+      double d = 0;
+      if (!parse_double(v, d) || d <= 0 || d > 86400) {
+        p.error = "option --duration: expected seconds in (0, 86400], got '" + v + "'";
+        return p;
+      }
+      o.duration_s = d;
+    } else if (a == "--task") {
+      if (v.empty()) {
+        p.error = "option --task: expected a task name, got ''";
+        return p;
+      }
+      o.task = v;
+    } else if (a == "--seed") {
+      std::uint64_t s = 0;
+      if (!parse_u64(v, s)) {
+        p.error = "option --seed: expected an unsigned integer, got '" + v + "'";
+        return p;
+      }
+      o.seed = s;
+    } else if (a == "--mode") {
+      if (v == "follow") {
+        o.mode = ControlMode::follow;
+      } else if (v == "intent") {
+        o.mode = ControlMode::intent;
+      } else {
+        p.error = "option --mode: expected follow or intent, got '" + v + "'";
+        return p;
+      }
+    } else if (a == "--log") {
+      o.log_path = v;
+    } else {
+      o.summary_json_path = v;
+    }
+  }
+  if (o.config_path.empty()) p.error = "run: missing --config FILE (expected e.g. config/sim.yaml)";
+  return p;
+}
+
+void apply_overrides(const RunOptions& opt, Config& c, std::vector<std::string>& errors) {
+  if (opt.duration_s) c.sim.duration_s = *opt.duration_s;
+  if (opt.task) c.sim.task = *opt.task;
+  if (opt.seed) c.sim.seed = *opt.seed;
+  if (opt.mode) c.control.mode = *opt.mode;
+  if (opt.log_path) c.telemetry.log_path = *opt.log_path;
+  if (opt.realtime) {
+    if (c.loop.realtime == RealtimePolicy::off) c.loop.realtime = RealtimePolicy::best_effort;
+    // A real-time run must never stall the loop on the logger.
+    c.telemetry.on_full = OnRingFull::drop;
+  }
+  validate_cross_fields(c, errors);
+}
+
+}  // namespace tandem::app

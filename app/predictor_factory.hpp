@@ -1,0 +1,22 @@
+#pragma once
+#include <memory>
+#include <string>
+
+#include "app/config.hpp"
+#include "estimator/mlp_fixed.hpp"
+#include "estimator/predictor.hpp"
+
+namespace tandem::app {
+
+// The configured predictor and whatever it borrows (the fixed-point network must outlive it).
+struct PredictorBundle {
+  std::unique_ptr<est::FixedMlp> fixed_net;
+  std::unique_ptr<est::Predictor> predictor;
+  std::string model_description;  // "config/models/default.tdm" or "built-in reference model"
+};
+
+// Start-up only. model.path empty = the estimator's deterministic reference model (a stand-in
+// until a trained model is shipped); errors name the file and field.
+bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error);
+
+}  // namespace tandem::app

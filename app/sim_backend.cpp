@@ -1,0 +1,102 @@
+#include "app/sim_backend.hpp"
+
+#include <cmath>
+
+namespace tandem::app {
+
+PacedClock::PacedClock(sim::SimClock& sim) : sim_(sim), offset_ns_(wall_.now_ns() - sim.now_ns()) {}
+
+std::int64_t PacedClock::now_ns() const { return wall_.now_ns() - offset_ns_; }
+
+void PacedClock::sleep_until_ns(std::int64_t deadline_ns) {
+  sim_.sleep_until_ns(deadline_ns);
+  wall_.sleep_until_ns(deadline_ns + offset_ns_);
+}
+
+void DeferredCanStop::service() {
+  if (!pending_.exchange(false, std::memory_order_acq_rel)) return;
+  canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_);
+  canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
+  ++sent_;
+}
+
+canopen::MasterConfig master_config(const Config& c) {
+  canopen::MasterConfig m;
+  for (std::size_t i = 0; i < m.node_ids.size(); ++i) {
+    m.node_ids[i] = static_cast<std::uint8_t>(c.can.node_ids[i]);
+  }
+  m.sync_period_ns = c.loop.period_ns;
+  m.drive_consumer_timeout_ms = static_cast<std::uint16_t>(c.can.heartbeat_consumer_ms);
+  return m;
+}
+
+sim::SimRobotConfig sim_robot_config(const Config& c) {
+  sim::SimRobotConfig r;
+  r.physics_step_ns = c.sim.substep_ns;
+  for (std::size_t i = 0; i < r.node_ids.size(); ++i) {
+    r.node_ids[i] = static_cast<std::uint8_t>(c.can.node_ids[i]);
+  }
+  r.world.geometry.base = c.control.geometry;
+  r.world.geometry.gripper_offset_m = c.estimator.gripper_offset_m;
+  return r;
+}
+
+SimBackend::SimBackend(const Config& c, sim::Task task, bool realtime)
+    : robot_(std::make_unique<sim::SimRobot>(sim_robot_config(c), c.sim.seed, task)) {
+  if (realtime) paced_ = std::make_unique<PacedClock>(robot_->sim_clock());
+  const canopen::MasterConfig mc = master_config(c);
+  master_ = std::make_unique<canopen::CanopenWheelBase>(robot_->controller_bus(), loop_clock(), mc);
+  estop_ = std::make_unique<DeferredCanStop>(robot_->controller_bus(), mc);
+}
+
+hal::Clock& SimBackend::loop_clock() {
+  if (paced_) return *paced_;
+  return robot_->clock();
+}
+
+void SimBackend::shutdown() {
+  // Drives off, then NMT stop; a few periods of simulated time let the frames arrive.
+  hal::WheelCommand off;
+  off.request = hal::DriveRequest::disable;
+  hal::Clock& clock = loop_clock();
+  for (int i = 0; i < 4; ++i) {
+    master_->write(off);
+    clock.sleep_until_ns(clock.now_ns() + master_->config().sync_period_ns);
+  }
+  master_->send_nmt_stop_all();
+  clock.sleep_until_ns(clock.now_ns() + master_->config().sync_period_ns);
+}
+
+bool SimBackend::goal_error_m(double& out) const {
+  const sim::TrialPlan& plan = robot_->world().plan();
+  const sim::TablePose goal = sim::leader_at(plan, plan.duration_s);
+  const auto& p = robot_->world().table().position_m;
+  // leader_at is in plan coordinates; the world shifts only z, so x and y compare directly.
+  out = std::hypot(p.x() - goal.x_m, p.y() - goal.y_m);
+  return true;
+}
+
+ctrl::Vec3 SimBackend::velocity_mps() const {
+  const sim::TablePose intent = robot_->world().human_intent();
+  return {intent.vx_mps, intent.vy_mps, intent.vz_mps};
+}
+
+std::unique_ptr<RobotBackend> make_backend(const Config& c, bool realtime, std::string& error) {
+  if (c.backend == Backend::socketcan) {
+    error = c.source + ": 'backend': socketcan is not wired into this build yet (expected sim)";
+    return nullptr;
+  }
+  sim::Task task{};
+  if (!sim::parse_task(c.sim.task, task)) {
+    error = c.source + ": 'sim.task': unknown task \"" + c.sim.task + "\"";
+    return nullptr;
+  }
+  const sim::SimRobotConfig rc = sim_robot_config(c);
+  if (const char* e = sim::validate(rc)) {
+    error = c.source + ": simulated robot: " + e;
+    return nullptr;
+  }
+  return std::make_unique<SimBackend>(c, task, realtime);
+}
+
+}  // namespace tandem::app

@@ -1,0 +1,118 @@
+#include "app/summary.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+namespace tandem::app {
+
+namespace {
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+// JSON has no NaN/inf; a non-finite metric is written as null rather than producing bad JSON.
+std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+std::string timing(const TimingSummary& t) {
+  return "{\"min\": " + num(t.min_us) + ", \"median\": " + num(t.median_us) +
+         ", \"p99\": " + num(t.p99_us) + ", \"max\": " + num(t.max_us) + "}";
+}
+
+std::string list(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + quoted(v[i]);
+  return out + "]";
+}
+
+}  // namespace
+
+std::string to_json(const RunSummary& s) {
+  std::ostringstream o;
+  o << "{\n"
+    << "  \"backend\": " << quoted(s.backend) << ",\n"
+    << "  \"task\": " << quoted(s.task) << ",\n"
+    << "  \"mode\": " << quoted(s.mode) << ",\n"
+    << "  \"seed\": " << s.seed << ",\n"
+    << "  \"sim_time_s\": " << num(s.sim_time_s) << ",\n"
+    << "  \"ticks\": " << s.ticks << ",\n"
+    << "  \"overruns\": " << s.overruns << ",\n"
+    << "  \"skipped_periods\": " << s.skipped_periods << ",\n"
+    << "  \"watchdog_trips\": " << s.watchdog_trips << ",\n"
+    << "  \"tick_compute_us\": " << timing(s.tick_compute_us) << ",\n"
+    << "  \"wakeup_latency_us\": " << timing(s.wakeup_latency_us) << ",\n"
+    << "  \"safety_state\": " << quoted(s.safety_state) << ",\n"
+    << "  \"faults\": " << list(s.faults) << ",\n"
+    << "  \"rms_interaction_force_n\": " << num(s.rms_interaction_force_n) << ",\n"
+    << "  \"rms_base_velocity_error_mps\": " << num(s.rms_base_velocity_error_mps) << ",\n"
+    << "  \"prediction_mse_mps2\": " << num(s.prediction_mse_mps2) << ",\n"
+    << "  \"predictions_scored\": " << s.predictions_scored << ",\n"
+    << "  \"running_ticks\": " << s.running_ticks << ",\n"
+    << "  \"intent_ticks\": " << s.intent_ticks << ",\n"
+    << "  \"log_rows\": " << s.log_rows << ",\n"
+    << "  \"log_rows_dropped\": " << s.log_rows_dropped << ",\n"
+    << "  \"hal_write_failures\": " << s.hal_write_failures << ",\n"
+    << "  \"realtime_applied\": " << list(s.realtime_applied) << ",\n"
+    << "  \"realtime_failed\": " << list(s.realtime_failed) << ",\n"
+    << "  \"goal_error_m\": " << (s.have_goal ? num(s.goal_error_m) : "null") << ",\n"
+    << "  \"stopped_by_signal\": " << (s.stopped_by_signal ? "true" : "false") << "\n"
+    << "}\n";
+  return o.str();
+}
+
+std::string to_text(const RunSummary& s) {
+  std::ostringstream o;
+  o << "== tandem run: backend " << s.backend << ", task " << s.task << ", mode " << s.mode
+    << ", seed " << s.seed << "\n"
+    << "  ticks " << s.ticks << " (" << num(s.sim_time_s) << " s), overruns " << s.overruns
+    << ", watchdog trips " << s.watchdog_trips << "\n"
+    << "  tick compute us: median " << num(s.tick_compute_us.median_us) << ", p99 "
+    << num(s.tick_compute_us.p99_us) << ", max " << num(s.tick_compute_us.max_us) << "\n"
+    << "  wake-up latency us: median " << num(s.wakeup_latency_us.median_us) << ", p99 "
+    << num(s.wakeup_latency_us.p99_us) << ", max " << num(s.wakeup_latency_us.max_us) << "\n"
+    << "  safety: " << s.safety_state << ", faults:";
+  if (s.faults.empty()) o << " none";
+  for (const auto& f : s.faults) o << " " << f;
+  o << "\n  rms interaction force " << num(s.rms_interaction_force_n)
+    << " N, rms base velocity error " << num(s.rms_base_velocity_error_mps)
+    << " m/s, prediction mse " << num(s.prediction_mse_mps2) << " (m/s)^2 over "
+    << s.predictions_scored << " predictions\n"
+    << "  intent feed-forward on " << s.intent_ticks << " of " << s.running_ticks
+    << " running ticks\n"
+    << "  log rows " << s.log_rows << ", dropped " << s.log_rows_dropped << "\n";
+  if (s.have_goal) o << "  goal error " << num(s.goal_error_m) << " m\n";
+  return o.str();
+}
+
+std::string write_text_file(const std::string& path, const std::string& text) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return path + ": cannot open for writing: " + std::strerror(errno);
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed) return path + ": write failed";
+  return "";
+}
+
+}  // namespace tandem::app

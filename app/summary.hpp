@@ -1,0 +1,47 @@
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "app/histogram.hpp"
+
+namespace tandem::app {
+
+// What a run reports at the end (stdout and --summary-json).
+struct RunSummary {
+  std::string backend;
+  std::string task;
+  std::string mode;
+  std::uint64_t seed = 0;
+  double sim_time_s = 0;
+  std::uint64_t ticks = 0;
+  std::uint64_t overruns = 0;
+  std::uint64_t skipped_periods = 0;
+  std::uint64_t watchdog_trips = 0;
+  TimingSummary tick_compute_us;
+  TimingSummary wakeup_latency_us;
+  std::string safety_state;
+  std::vector<std::string> faults;  // "name" or "name[index]=value @tick"
+  double rms_interaction_force_n = 0;
+  double rms_base_velocity_error_mps = 0;
+  double prediction_mse_mps2 = 0;
+  std::uint64_t predictions_scored = 0;
+  std::uint64_t intent_ticks = 0;
+  std::uint64_t running_ticks = 0;
+  std::uint64_t log_rows = 0;
+  std::uint64_t log_rows_dropped = 0;
+  std::uint64_t hal_write_failures = 0;
+  std::vector<std::string> realtime_applied;
+  std::vector<std::string> realtime_failed;
+  // Simulation only: how far the table ended from the task's goal.
+  bool have_goal = false;
+  double goal_error_m = 0;
+  bool stopped_by_signal = false;
+};
+
+std::string to_json(const RunSummary& s);
+std::string to_text(const RunSummary& s);  // the human-readable final summary
+// "" on success, else "<path>: <why>".
+std::string write_text_file(const std::string& path, const std::string& text);
+
+}  // namespace tandem::app

@@ -1,0 +1,129 @@
+#include "app/system.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace tandem::app {
+
+std::unique_ptr<System> System::create(const Config& config, bool realtime, std::string& error) {
+  std::unique_ptr<System> s(new System(config));
+  const Config& c = s->config_;
+  s->backend_ = make_backend(c, realtime, error);
+  if (!s->backend_) return nullptr;
+  if (!make_predictor(c.model, s->predictor_, error)) return nullptr;
+
+  s->estimator_ = std::make_unique<ctrl::StateEstimator>(c.estimator);
+  s->controller_ = std::make_unique<ctrl::Controller>(c.control);
+  s->safety_ = std::make_unique<ctrl::SafetyMonitor>(c.safety);
+
+  const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
+  double duration_s = c.sim.duration_s;
+  // duration 0: the whole plan of the simulated task plus a second to settle.
+  if (duration_s <= 0.0) duration_s = s->backend_->plan_duration_s() + 1.0;
+  s->duration_ticks_ = static_cast<std::uint64_t>(std::llround(duration_s / period_s));
+  s->fault_linger_ticks_ = static_cast<int>(std::lround(0.5 / period_s));
+  // Hard cap: the stop ramp, the fault linger and a margin beyond the requested duration.
+  const auto ramp_ticks = static_cast<std::uint64_t>(std::ceil(c.safety.safe_stop_ramp_s / period_s));
+  s->max_ticks_ = s->duration_ticks_ + 2 * ramp_ticks +
+                  static_cast<std::uint64_t>(s->fault_linger_ticks_) + 400;
+
+  RobotBackend& b = *s->backend_;
+  s->runner_ = std::make_unique<Runner>(b.loop_clock(), s->wall_, c.loop.period_ns);
+  s->log_ = std::make_unique<TelemetryLogger>(static_cast<std::size_t>(c.telemetry.ring_rows),
+                                              c.telemetry.on_full);
+  if (c.watchdog.enabled) {
+    const std::int64_t timeout = b.lockstep()
+                                     ? c.watchdog.lockstep_timeout_ns
+                                     : c.watchdog.missed_periods * c.loop.period_ns;
+    s->watchdog_ = std::make_unique<Watchdog>(s->runner_->tick_counter(), s->wall_, timeout,
+                                              c.watchdog.poll_period_ns, &b.emergency_stop());
+  }
+  s->build_tick(s->predictor_.predictor.get());
+  return s;
+}
+
+void System::build_tick(est::Predictor* predictor) {
+  RobotBackend& b = *backend_;
+  TickSettings ts;
+  ts.duration_ticks = duration_ticks_;
+  ts.fault_linger_ticks = fault_linger_ticks_;
+  tick_ = std::make_unique<ControlTick>(b.loop_clock(), b.arms(), b.base(), *estimator_, predictor,
+                                        *controller_, *safety_, ts);
+  tick_->set_reference(b.reference());
+  tick_->set_telemetry(log_.get());
+  if (watchdog_) tick_->set_watchdog_flag(&watchdog_->tripped_flag());
+}
+
+System::~System() { finish(); }
+
+void System::replace_predictor_for_test(est::Predictor* p) { build_tick(p); }
+
+bool System::start(std::string& error) {
+  if (!log_->start(config_.telemetry.log_path, error)) return false;
+  return backend_->start(error);
+}
+
+void System::step(const TickTiming& t) {
+  backend_->before_tick();
+  if (hook_ != nullptr) hook_->before_tick(t);
+  tick_->step(t);
+}
+
+bool System::finished() const { return tick_->finished(); }
+
+void System::run(const std::atomic<bool>& stop) {
+  if (watchdog_) watchdog_->start();
+  runner_->run(*this, stop, max_ticks_);
+  if (watchdog_) watchdog_->stop();
+}
+
+void System::finish() {
+  if (finished_run_) return;
+  finished_run_ = true;
+  if (watchdog_) watchdog_->stop();
+  if (backend_) backend_->shutdown();
+  if (log_) log_->stop();
+}
+
+RunSummary System::summary() const {
+  RunSummary s;
+  const Config& c = config_;
+  s.backend = backend_->name();
+  s.task = c.sim.task;
+  s.mode = ctrl::to_string(c.control.mode);
+  s.seed = c.sim.seed;
+  const RunnerStats& rs = runner_->stats();
+  s.ticks = rs.ticks;
+  s.sim_time_s = static_cast<double>(rs.ticks) * static_cast<double>(c.loop.period_ns) * 1e-9;
+  s.overruns = rs.overruns;
+  s.skipped_periods = rs.skipped_periods;
+  s.watchdog_trips = watchdog_ ? watchdog_->trips() : 0;
+  s.tick_compute_us = summarize(rs.compute);
+  s.wakeup_latency_us = summarize(rs.wakeup_latency);
+  s.safety_state = ctrl::to_string(safety_->state());
+  for (int i = 0; i < safety_->fault_count(); ++i) {
+    const ctrl::FaultRecord& f = safety_->fault_at(i);
+    char buf[160];
+    if (f.index >= 0) {
+      std::snprintf(buf, sizeof buf, "%s[%d]=%g @%llu", f.name, f.index, f.value,
+                    static_cast<unsigned long long>(f.tick));
+    } else {
+      std::snprintf(buf, sizeof buf, "%s @%llu", f.name, static_cast<unsigned long long>(f.tick));
+    }
+    s.faults.emplace_back(buf);
+  }
+  const TickMetrics& m = tick_->metrics();
+  s.rms_interaction_force_n = m.interaction_force_n.rms();
+  s.rms_base_velocity_error_mps = m.base_velocity_error_mps.rms();
+  s.prediction_mse_mps2 = m.prediction.mse_mps2();
+  s.predictions_scored = m.prediction.scored();
+  s.intent_ticks = m.intent_ticks;
+  s.running_ticks = m.running_ticks;
+  s.log_rows = log_->written();
+  s.log_rows_dropped = log_->dropped();
+  s.hal_write_failures = tick_->hal_write_failures();
+  s.have_goal = backend_->goal_error_m(s.goal_error_m);
+  return s;
+}
+
+}  // namespace tandem::app

@@ -1,0 +1,180 @@
+#include "app/tick.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <cmath>
+
+#include "control/baxter_kinematics.hpp"
+
+namespace tandem::app {
+
+namespace {
+
+// Linear force at the gripper that explains the measured joint efforts, tau = Jv^T F, solved in
+// the least-squares sense: F = (Jv Jv^T)^-1 Jv tau. Zero when the arm is singular or the
+// reading is not finite (the safety monitor reports those; this is only a metric).
+double interaction_force_n(int arm, const hal::JointState& js, double gripper_offset_m) {
+  const ctrl::JointVector q = ctrl::to_joint_vector(js.position_rad);
+  const ctrl::JointVector tau = ctrl::to_joint_vector(js.effort_nm);
+  if (!q.allFinite() || !tau.allFinite()) return 0.0;
+  const ctrl::Jacobian6x7 j =
+      ctrl::gripper_jacobian(static_cast<ctrl::Arm>(arm), q, gripper_offset_m);
+  const Eigen::Matrix<double, 3, 7> jv = j.topRows<3>();
+  const Eigen::Matrix3d a = jv * jv.transpose();
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
+  if (ldlt.info() != Eigen::Success || std::abs(a.determinant()) < 1e-9) return 0.0;
+  const Eigen::Vector3d f = ldlt.solve(jv * tau);
+  return f.allFinite() ? f.norm() : 0.0;
+}
+
+float max_abs(const hal::JointArray& a) {
+  double m = 0;
+  for (double x : a) m = std::abs(x) > m || std::isnan(x) ? std::abs(x) : m;
+  return static_cast<float>(m);
+}
+
+}  // namespace
+
+ControlTick::ControlTick(hal::Clock& clock, hal::ArmJoints& arms, hal::WheelBase& base,
+                         ctrl::StateEstimator& estimator, est::Predictor* predictor,
+                         ctrl::Controller& controller, ctrl::SafetyMonitor& safety,
+                         const TickSettings& settings)
+    : clock_(clock),
+      arms_(arms),
+      base_(base),
+      estimator_(estimator),
+      predictor_(predictor),
+      controller_(controller),
+      safety_(safety),
+      settings_(settings) {}
+
+const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
+                                               const TickTiming& t) {
+  frame_ = frame;
+  if (!watchdog_seen_ && watchdog_tripped_ != nullptr &&
+      watchdog_tripped_->load(std::memory_order_acquire)) {
+    // The watchdog already stopped the drives on its own path; the monitor must not re-enable
+    // them when the loop comes back.
+    watchdog_seen_ = true;
+    safety_.raise(kWatchdogFault, t.index);
+  }
+  const bool duration_over = settings_.duration_ticks != 0 && t.index >= settings_.duration_ticks;
+  if (!stop_sent_ && (duration_over || stop_requested_.load(std::memory_order_relaxed))) {
+    stop_sent_ = true;
+    safety_.request_stop();
+  }
+
+  const ctrl::StateEstimate& e = estimator_.update(frame_);
+  prediction_steps_ = 0;
+  if (predictor_ != nullptr && e.valid) {
+    predictor_->push(e.sample);
+    if (predictor_->ready()) {
+      predictor_->predict(est::kHorizon, prediction_);
+      prediction_steps_ = est::kHorizon;
+    }
+  }
+  const ctrl::ControlOutput& c = controller_.step(e, prediction_, prediction_steps_);
+
+  ctrl::SafetyTick st;
+  st.tick = t.index;
+  st.overrun = t.skipped_periods > 0;
+  st.prediction_ok = prediction_steps_ == 0 || ctrl::prediction_finite(prediction_, prediction_steps_);
+  const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
+
+  if (settings_.auto_start && !stop_sent_ && s.state == ctrl::SafetyState::ready) safety_.start();
+  if (s.state == ctrl::SafetyState::fault) ++fault_ticks_;
+  const bool idle_stop = stop_sent_ && (s.state == ctrl::SafetyState::init ||
+                                        s.state == ctrl::SafetyState::ready);
+  finished_ = s.stop_complete || idle_stop || fault_ticks_ > settings_.fault_linger_ticks;
+
+  update_metrics(e, c);
+  fill_row(t, e, c, s);
+  return s;
+}
+
+void ControlTick::step(const TickTiming& t) {
+  ctrl::SensorFrame f;
+  f.now_ns = clock_.now_ns();
+  for (int arm = 0; arm < hal::kArms; ++arm) {
+    const auto a = static_cast<std::size_t>(arm);
+    f.arm_status[a] = arms_.read(arm, f.arm[a]);
+  }
+  f.base_status = base_.read(f.base);
+
+  const ctrl::SafetyOutput& s = compute(f, t);
+
+  for (int arm = 0; arm < hal::kArms; ++arm) {
+    if (arms_.write(arm, s.arm[static_cast<std::size_t>(arm)]) != hal::Status::ok) ++write_failures_;
+  }
+  if (base_.write(s.wheels) != hal::Status::ok) ++write_failures_;
+  if (log_ != nullptr) log_->push(row_);
+}
+
+void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c) {
+  if (e.valid) {
+    metrics_.prediction.add_measurement(e.sample);
+    if (prediction_steps_ == est::kHorizon) metrics_.prediction.add_prediction(prediction_);
+  } else {
+    metrics_.prediction.break_chain();
+  }
+  if (safety_.state() != ctrl::SafetyState::running) return;
+  ++metrics_.running_ticks;
+  if (c.feedforward_used) ++metrics_.intent_ticks;
+  const double offset = estimator_.config().gripper_offset_m;
+  double force = 0;
+  for (int arm = 0; arm < hal::kArms; ++arm) {
+    const auto a = static_cast<std::size_t>(arm);
+    const double f = interaction_force_n(arm, frame_.arm[a], offset);
+    row_.interaction_force_n[a] = static_cast<float>(f);
+    force += f;
+  }
+  metrics_.interaction_force_n.add(force);
+  // Base velocity in the world frame against the team's velocity.
+  const double cy = std::cos(e.base_pose.yaw_rad);
+  const double sy = std::sin(e.base_pose.yaw_rad);
+  const double bx = cy * e.base_twist.vx_mps - sy * e.base_twist.vy_mps;
+  const double by = sy * e.base_twist.vx_mps + cy * e.base_twist.vy_mps;
+  ctrl::Vec3 ref{static_cast<double>(e.sample[0]), static_cast<double>(e.sample[1]), 0.0};
+  if (reference_ != nullptr) ref = reference_->velocity_mps();
+  const double err = std::hypot(bx - ref[0], by - ref[1]);
+  if (std::isfinite(err)) metrics_.base_velocity_error_mps.add(err);
+}
+
+void ControlTick::fill_row(const TickTiming& t, const ctrl::StateEstimate& e,
+                           const ctrl::ControlOutput& c, const ctrl::SafetyOutput& s) {
+  TelemetryRow& r = row_;
+  r.tick = t.index;
+  r.time_s = static_cast<double>(frame_.now_ns) * 1e-9;
+  for (std::size_t i = 0; i < 3; ++i) {
+    r.table_velocity_mps[i] = e.sample[i];
+    r.table_accel_mps2[i] = e.sample[i + 3];
+  }
+  const int h = controller_.config().ff_horizon_steps - 1;
+  for (std::size_t i = 0; i < 3; ++i) {
+    r.predicted_velocity_mps[i] =
+        prediction_steps_ > 0 ? prediction_[static_cast<std::size_t>(h)][i] : 0.0f;
+  }
+  if (reference_ != nullptr) {
+    const ctrl::Vec3 ref = reference_->velocity_mps();
+    for (std::size_t i = 0; i < 3; ++i) r.reference_velocity_mps[i] = static_cast<float>(ref[i]);
+  }
+  r.base_command = {static_cast<float>(c.twist_cmd.vx_mps), static_cast<float>(c.twist_cmd.vy_mps),
+                    static_cast<float>(c.twist_cmd.wz_radps)};
+  r.base_measured = {static_cast<float>(e.base_twist.vx_mps),
+                     static_cast<float>(e.base_twist.vy_mps),
+                     static_cast<float>(e.base_twist.wz_radps)};
+  for (std::size_t w = 0; w < hal::kWheels; ++w) {
+    r.wheel_command_radps[w] = static_cast<float>(s.wheels.velocity_radps[w]);
+  }
+  if (safety_.state() != ctrl::SafetyState::running) r.interaction_force_n = {0.0f, 0.0f};
+  for (std::size_t a = 0; a < hal::kArms; ++a) r.max_abs_effort_nm[a] = max_abs(frame_.arm[a].effort_nm);
+  r.safety_state = static_cast<std::uint8_t>(s.state);
+  r.intent_used = c.feedforward_used ? 1 : 0;
+  r.fault_count = static_cast<std::uint32_t>(safety_.fault_count());
+  r.wakeup_latency_us = static_cast<float>(static_cast<double>(t.wakeup_latency_ns) * 1e-3);
+  r.prev_compute_us = static_cast<float>(static_cast<double>(t.last_compute_ns) * 1e-3);
+  r.overruns = static_cast<std::uint32_t>(t.overruns);
+}
+
+}  // namespace tandem::app
