@@ -35,9 +35,11 @@ struct ControllerConfig {
   // Joint impedance of the hold, per joint, identical for both arms (hal::JointCommand).
   hal::JointArray stiffness_nm_per_rad{30.0, 30.0, 20.0, 20.0, 8.0, 8.0, 4.0};
   hal::JointArray damping_nms_per_rad{3.0, 3.0, 2.0, 2.0, 0.8, 0.8, 0.4};
-  // Base velocity per unit displacement [1/s]: 1/gain is the time constant of the restore.
-  double gain_xy_per_s = 2.0;
-  double gain_yaw_per_s = 2.0;
+  // Base velocity per unit displacement [1/s]: 1/gain is the time constant of the restore, and
+  // following at speed v needs a standing displacement of v / gain (keep that below the safety
+  // monitor's max_gripper_displacement_m at max_speed_mps: 0.8 / 4 = 0.2 m < 0.25 m).
+  double gain_xy_per_s = 4.0;
+  double gain_yaw_per_s = 3.0;
   // Displacements smaller than this produce no motion (sensor noise must not creep the base).
   double deadband_m = 0.002;
   double deadband_rad = 0.005;

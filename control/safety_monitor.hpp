@@ -64,7 +64,8 @@ struct SafetyConfig {
   hal::JointArray joint_max_velocity_radps = baxter_joint_limits().velocity_radps;
   // Interaction-force proxy: |measured effort| per joint (the impedance torque).
   hal::JointArray max_effort_nm{25.0, 25.0, 25.0, 25.0, 8.0, 8.0, 8.0};
-  double max_gripper_displacement_m = 0.15;  // |per-arm displacement from the start pose|
+  // |per-arm displacement from the start pose|; follow mode stands at v / gain_xy_per_s.
+  double max_gripper_displacement_m = 0.25;
   double max_stiffness_nm_per_rad = 500.0;   // command clamp
   double max_damping_nms_per_rad = 50.0;     // command clamp
 

@@ -17,6 +17,7 @@ ControllerConfig config(ControlMode mode = ControlMode::follow) {
   ControllerConfig c;
   c.mode = mode;
   c.gain_xy_per_s = 2.0;
+  c.gain_yaw_per_s = 2.0;
   c.max_speed_mps = 0.8;
   c.max_accel_mps2 = 1.0;
   c.deadband_m = 0.002;

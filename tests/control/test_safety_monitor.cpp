@@ -180,7 +180,7 @@ const FaultCase kCases[] = {
     {fault::kArmEffort, 7,
      [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[1].effort_nm[0] = 30.0; }},
     {fault::kGripperDisplacement, 1,
-     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.gripper_displacement_m[1] = {0.1, 0.1, 0.1}; }},
+     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.gripper_displacement_m[1] = {0.2, 0.2, 0.1}; }},
     {fault::kBaseSpeed, 0,
      [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.base_twist.vy_mps = 1.3; }},
     {fault::kBaseSpeed, 2,
