@@ -119,7 +119,7 @@ SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
 
 double SimWorld::elapsed_s() const { return 1e-9 * static_cast<double>(now_ns_ - start_ns_); }
 
-TablePose SimWorld::intent_at(double t_s) const {
+TablePose SimWorld::human_intent_at(double t_s) const {
   TablePose p = leader_at(plan_, t_s);
   p.x_m += intent_offset_[0];
   p.y_m += intent_offset_[1];
@@ -127,8 +127,6 @@ TablePose SimWorld::intent_at(double t_s) const {
   p.yaw_rad += intent_offset_[3];
   return p;
 }
-
-TablePose SimWorld::human_intent() const { return intent_at(elapsed_s()); }
 
 Eigen::Matrix3d SimWorld::base_rotation() const { return rot_z(base_.yaw_rad); }
 
@@ -193,7 +191,7 @@ void SimWorld::step(double dt) {
   human_torque_ = 0.0;
   if (human_engaged_) {
     const HumanConfig& hc = config_.human;
-    const TablePose in = intent_at(elapsed_s());
+    const TablePose in = human_intent_at(elapsed_s());
     const Eigen::Vector3d r_target = rot_z(in.yaw_rad) * hold_local_m_;
     const Eigen::Vector3d p_target = Eigen::Vector3d(in.x_m, in.y_m, in.z_m) + r_target;
     const Eigen::Vector3d v_target =

@@ -127,7 +127,9 @@ class SimWorld final : public SimClock::Listener {
   double human_torque_nm() const { return human_torque_; }
   // The leader's intent for the table centre at the current time, in world coordinates
   // (the plan plus the start-up offsets): what a perfect follower would do.
-  TablePose human_intent() const;
+  TablePose human_intent() const { return human_intent_at(elapsed_s()); }
+  // The same at any time since the start (e.g. the plan's end: the goal).
+  TablePose human_intent_at(double t_s) const;
   const TrialPlan& plan() const { return plan_; }
   double elapsed_s() const;
 
@@ -143,7 +145,6 @@ class SimWorld final : public SimClock::Listener {
  private:
   static std::size_t idx(int arm) { return static_cast<std::size_t>(arm); }
   void step(double dt_s);
-  TablePose intent_at(double t_s) const;
   Eigen::Matrix3d base_rotation() const;
 
   WorldConfig config_;
