@@ -208,16 +208,20 @@ void SafetyMonitor::check_base(const SensorFrame& frame, const StateEstimate& es
   if (!(std::fabs(t.wz_radps) <= c.max_base_yaw_rate_radps)) {
     latch(fault::kBaseSpeed, tick.tick, 2, t.wz_radps);
   }
+  // World-frame velocities, so a turn at constant speed shows its centripetal acceleration.
+  const double cy = std::cos(estimate.base_pose.yaw_rad);
+  const double sy = std::sin(estimate.base_pose.yaw_rad);
+  const double wx = cy * t.vx_mps - sy * t.vy_mps;
+  const double wy = sy * t.vx_mps + cy * t.vy_mps;
   ring_head_ = (ring_head_ + 1) % kSpeedRing;
-  speed_x_ring_[static_cast<std::size_t>(ring_head_)] = t.vx_mps;
-  speed_y_ring_[static_cast<std::size_t>(ring_head_)] = t.vy_mps;
+  speed_x_ring_[static_cast<std::size_t>(ring_head_)] = wx;
+  speed_y_ring_[static_cast<std::size_t>(ring_head_)] = wy;
   if (ring_count_ < kSpeedRing) ++ring_count_;
   const int n = c.accel_window_ticks;
   if (ring_count_ > n) {
     const auto old = static_cast<std::size_t>((ring_head_ - n + kSpeedRing) % kSpeedRing);
     const double acc =
-        std::hypot(t.vx_mps - speed_x_ring_[old], t.vy_mps - speed_y_ring_[old]) /
-        (n * c.period_s);
+        std::hypot(wx - speed_x_ring_[old], wy - speed_y_ring_[old]) / (n * c.period_s);
     if (!(acc <= c.max_base_accel_mps2)) latch(fault::kBaseAccel, tick.tick, -1, acc);
   }
 }

@@ -267,6 +267,28 @@ TEST(SafetyMonitor, BaseAccelerationUsesAFiniteDifferenceWindow) {
   EXPECT_EQ(r.mon.state(), SafetyState::safe_stop);
 }
 
+// Constant base-frame speed while turning is still an acceleration in the world (v * wz).
+TEST(SafetyMonitor, BaseAccelerationIncludesTheTurn) {
+  Rig r;
+  r.est.base_twist = BaseTwist{1.0, 0.0, 1.4};  // v * wz = 1.4 m/s^2: fine
+  r.to_running();
+  for (int k = 0; k < 50; ++k) {
+    r.est.base_pose.yaw_rad += 1.4 * 0.005;
+    r.step();
+  }
+  EXPECT_EQ(r.mon.fault_count(), 0);
+  SafetyConfig c;
+  c.max_base_accel_mps2 = 1.0;
+  Rig tight(c);
+  tight.est.base_twist = r.est.base_twist;
+  tight.to_running();
+  for (int k = 0; k < 50; ++k) {
+    tight.est.base_pose.yaw_rad += 1.4 * 0.005;
+    tight.step();
+  }
+  EXPECT_TRUE(tight.mon.has_fault(fault::kBaseAccel));
+}
+
 TEST(SafetyMonitor, DrivesGetAGracePeriodToEnableThenItIsAFault) {
   Rig r;
   for (auto& d : r.frame.base.drive) d.state = hal::DriveState::switch_on_disabled;
