@@ -17,7 +17,9 @@ endif()
 set(TANDEM_HAVE_TORCH OFF PARENT_SCOPE)
 set(_have_torch OFF)
 if(TANDEM_WITH_TORCH AND NOT CMAKE_CROSSCOMPILING)
-  find_package(Torch QUIET)
+  # GLOBAL: the imported torch targets must be visible from tests/ too (tests/train links
+  # tandem_train, whose interface names them).
+  find_package(Torch QUIET GLOBAL)
   file(GLOB _train_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp)
   if(Torch_FOUND AND _train_src)
     add_library(tandem_train STATIC ${_train_src})

@@ -1,0 +1,246 @@
+// A tiny synthetic set and tiny training runs: the loss falls, runs repeat for a seed, the
+// exported model file loads in the runtime, the runtime forward pass equals libtorch's, and a
+// checkpoint resumes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "estimator/mlp_float.hpp"
+#include "estimator/model_file.hpp"
+#include "estimator/quant.hpp"
+#include "estimator/scaler.hpp"
+#include "tools/train/trainer.hpp"
+
+namespace tandem::train {
+namespace {
+
+// Portable uniform in [0, 1) from the raw engine (std:: distributions differ across libstdc++).
+double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+}
+
+// Smooth table motion: per axis two sinusoids; acceleration is the analytic derivative.
+Series synth_trial(std::mt19937_64& rng, int samples) {
+  constexpr double kTwoPi = 6.283185307179586;
+  std::array<std::array<double, 6>, 3> p{};  // amp1, f1, ph1, amp2, f2, ph2 per axis
+  for (auto& a : p) {
+    a = {0.1 + 0.4 * uniform01(rng), 0.2 + 0.6 * uniform01(rng), kTwoPi * uniform01(rng),
+         0.05 + 0.1 * uniform01(rng), 0.8 + 0.8 * uniform01(rng), kTwoPi * uniform01(rng)};
+  }
+  Series s(static_cast<std::size_t>(samples));
+  for (int i = 0; i < samples; ++i) {
+    const double t = i * est::kSamplePeriodS;
+    for (int ax = 0; ax < 3; ++ax) {
+      const auto& a = p[static_cast<std::size_t>(ax)];
+      const double w1 = kTwoPi * a[1], w2 = kTwoPi * a[4];
+      const double v = a[0] * std::sin(w1 * t + a[2]) + a[3] * std::sin(w2 * t + a[5]);
+      const double acc = a[0] * w1 * std::cos(w1 * t + a[2]) + a[3] * w2 * std::cos(w2 * t + a[5]);
+      s[static_cast<std::size_t>(i)][static_cast<std::size_t>(ax)] = static_cast<float>(v);
+      s[static_cast<std::size_t>(i)][static_cast<std::size_t>(ax + 3)] = static_cast<float>(acc);
+    }
+  }
+  return s;
+}
+
+est::Scaler fit(const std::vector<Series>& trials) {
+  std::array<double, 6> sum{}, sq{};
+  double n = 0.0;
+  for (const auto& t : trials)
+    for (const auto& x : t) {
+      for (std::size_t c = 0; c < 6; ++c) {
+        const double v = static_cast<double>(x[c]);
+        sum[c] += v;
+        sq[c] += v * v;
+      }
+      n += 1.0;
+    }
+  est::Scaler s;
+  for (std::size_t c = 0; c < 6; ++c) {
+    const double m = sum[c] / n;
+    s.mean[c] = static_cast<float>(m);
+    s.std[c] = static_cast<float>(std::sqrt(std::max(1e-12, sq[c] / n - m * m)));
+  }
+  return s;
+}
+
+const TrainData& tiny_data() {
+  static const TrainData d = [] {
+    TrainData out;
+    std::mt19937_64 rng(7);
+    for (int i = 0; i < 40; ++i) out.train.push_back(synth_trial(rng, 400));
+    for (int i = 0; i < 8; ++i) out.val.push_back(synth_trial(rng, 400));
+    out.scaler = fit(out.train);
+    return out;
+  }();
+  return d;
+}
+
+TrainOptions tiny_options() {
+  TrainOptions o;
+  o.seed = 3;
+  o.threshold = 0.05;
+  o.min_stage_batches = 150;
+  o.stage_batches = 1500;
+  o.max_stage = 2;
+  o.eval_windows = 64;
+  o.max_minutes = 2.0;
+  o.progress = false;
+  return o;
+}
+
+std::string temp_path(const char* name) {
+  return (std::filesystem::temp_directory_path() / name).string();
+}
+
+TEST(Trainer, EngelLossFallsAndBeatsUntrainedNetwork) {
+  TrainOptions o = tiny_options();
+  est::MlpWeights w;
+  TrainReport r;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w, r, err)) << err;
+  ASSERT_GE(r.history.size(), 3u);
+  EXPECT_TRUE(r.one_step_converged);
+  EXPECT_LT(r.history.back().val_loss, 0.2 * r.history.front().val_loss);
+  EXPECT_LT(r.history.back().train_loss, 0.2 * r.history.front().train_loss);
+
+  // Same seed, zero batches: the initial network's 50-step metric is far worse.
+  TrainOptions untrained = o;
+  untrained.stage_batches = 0;
+  est::MlpWeights w0;
+  TrainReport r0;
+  ASSERT_TRUE(train_mlp(tiny_data(), untrained, w0, r0, err)) << err;
+  EXPECT_FALSE(r0.one_step_converged);
+  EXPECT_LT(r.val.mlp_mse, 0.5 * r0.val.mlp_mse);
+  EXPECT_LT(r.val.mlp_mse, r.val.const_vel_mse);
+  for (int c = 0; c < est::kChannels; ++c) EXPECT_EQ(w.scaler.std[c], tiny_data().scaler.std[c]);
+}
+
+TEST(Trainer, SameSeedSameWeights) {
+  TrainOptions o = tiny_options();
+  o.max_stage = 1;
+  est::MlpWeights a, b;
+  TrainReport ra, rb;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, a, ra, err)) << err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, b, rb, err)) << err;
+  EXPECT_EQ(ra.batches, rb.batches);
+  for (int l = 0; l < est::MlpWeights::kLayers; ++l) {
+    EXPECT_EQ(a.w[l], b.w[l]) << "layer " << l;
+    EXPECT_EQ(a.b[l], b.b[l]) << "layer " << l;
+  }
+  o.seed = 4;
+  est::MlpWeights c;
+  TrainReport rc;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, c, rc, err)) << err;
+  EXPECT_NE(a.w[0], c.w[0]);
+}
+
+TEST(Trainer, RolloutLossFalls) {
+  TrainOptions o = tiny_options();
+  o.method = Method::rollout;
+  o.rollout_steps = 10;
+  o.rollout_batches = 200;
+  o.eval_every_batches = 100;
+  est::MlpWeights w;
+  TrainReport r;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w, r, err)) << err;
+  EXPECT_TRUE(r.one_step_converged);
+  // The history's rollout part (stage 1) measures the 10-step loss.
+  double first = -1.0, last = -1.0;
+  for (const auto& p : r.history)
+    if (p.stage == 1) {
+      if (first < 0.0) first = p.val_loss;
+      last = p.val_loss;
+    }
+  ASSERT_GT(first, 0.0);
+  EXPECT_LT(last, first);
+  EXPECT_TRUE(std::isfinite(r.val.mlp_mse));
+}
+
+TEST(Trainer, ExportedModelLoadsAndRuntimeEqualsTorch) {
+  TrainOptions o = tiny_options();
+  o.max_stage = 1;
+  est::MlpWeights w;
+  TrainReport r;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w, r, err)) << err;
+
+  est::ModelFile m{w, est::quantize(w)};
+  const std::string path = temp_path("tandem_train_test.tdm");
+  ASSERT_EQ(est::save_model(path, m), "");
+  est::ModelLoad loaded = est::load_model(path);
+  ASSERT_TRUE(loaded) << loaded.error;
+  std::filesystem::remove(path);
+  const est::MlpWeights& lw = loaded.model->weights;
+  for (int l = 0; l < est::MlpWeights::kLayers; ++l) EXPECT_EQ(lw.w[l], w.w[l]);
+
+  est::MlpFloat runtime(lw);
+  // Real windows from the validation trials, z-scored the way the predictors do it.
+  const Series& s = tiny_data().val[0];
+  double worst = 0.0;
+  for (int start = 0; start + est::kWindow <= static_cast<int>(s.size()); start += 97) {
+    std::vector<float> z(est::kInputs);
+    for (int p = 0; p < est::kWindow; ++p) {
+      const est::Sample zs = est::normalize(lw.scaler, s[static_cast<std::size_t>(start + p)]);
+      for (int c = 0; c < est::kChannels; ++c) z[static_cast<std::size_t>(p * 6 + c)] = zs[c];
+    }
+    std::vector<float> torch_out;
+    ASSERT_TRUE(torch_forward(lw, z, torch_out, err)) << err;
+    float rt_out[est::kChannels];
+    runtime.forward(z.data(), rt_out);
+    for (int c = 0; c < est::kChannels; ++c) {
+      worst = std::max(worst, std::fabs(static_cast<double>(rt_out[c]) -
+                                        static_cast<double>(torch_out[static_cast<std::size_t>(c)])));
+    }
+  }
+  EXPECT_LE(worst, 1e-5);
+}
+
+TEST(Trainer, CheckpointResumesLaterStages) {
+  TrainOptions o = tiny_options();
+  o.max_stage = 1;
+  o.checkpoint_path = temp_path("tandem_train_test.ckpt");
+  est::MlpWeights w1;
+  TrainReport r1;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w1, r1, err)) << err;
+  ASSERT_TRUE(std::filesystem::exists(o.checkpoint_path));
+  ASSERT_EQ(r1.stages_converged, 1);
+
+  TrainOptions more = o;
+  more.max_stage = 2;
+  more.resume_path = o.checkpoint_path;
+  more.checkpoint_path.clear();
+  est::MlpWeights w2;
+  TrainReport r2;
+  ASSERT_TRUE(train_mlp(tiny_data(), more, w2, r2, err)) << err;
+  EXPECT_EQ(r2.stages_converged, 2);
+  EXPECT_GT(r2.batches, r1.batches);
+  EXPECT_GE(r2.seconds, r1.seconds);
+  EXPECT_LE(r2.val.mlp_mse, r1.val.mlp_mse);  // best-so-far carried over
+
+  TrainOptions wrong = more;
+  wrong.method = Method::rollout;
+  EXPECT_FALSE(train_mlp(tiny_data(), wrong, w2, r2, err));
+  EXPECT_NE(err.find("'method'"), std::string::npos) << err;
+  std::filesystem::remove(o.checkpoint_path);
+}
+
+TEST(Trainer, TooShortTrialsFailWithMessage) {
+  TrainData d = tiny_data();
+  for (auto& t : d.val) t.resize(100);
+  est::MlpWeights w;
+  TrainReport r;
+  std::string err;
+  EXPECT_FALSE(train_mlp(d, tiny_options(), w, r, err));
+  EXPECT_NE(err.find("validation"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace tandem::train

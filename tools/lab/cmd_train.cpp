@@ -1,0 +1,264 @@
+// tandem-lab train: load + split + z-score the dyad data, train the intent MLP with libtorch
+// (engel stages or multi-step rollout), export the model file (float + fixed point + scaler).
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "tools/lab/lab.hpp"
+
+#ifdef TANDEM_HAVE_TORCH
+#include <fstream>
+
+#include "estimator/model_file.hpp"
+#include "estimator/quant.hpp"
+#include "tools/data/dataset.hpp"
+#include "tools/train/trainer.hpp"
+#endif
+
+namespace tandem::lab {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: tandem-lab train --data DIR --out MODEL [options]\n"
+    "  --method engel|rollout   engel: one-step then iterated stages (default); rollout: K-step loss\n"
+    "  --seed N                 network init and batch sampling (default 1)\n"
+    "  --split-seed N           dyad split, must match eval's (default 1)\n"
+    "  --threshold X            validation-batch MSE (z units) that counts as converged (0.01)\n"
+    "  --consecutive N          batches in a row under the threshold (5)\n"
+    "  --max-minutes M          wall budget of the whole run, resumes included (30)\n"
+    "  --stage-batches N        budget of one stage; a stage over it ends training (20000)\n"
+    "  --min-stage-batches N    batches every stage trains at least (300)\n"
+    "  --max-stage K            last iterated stage, <= 50 (50)\n"
+    "  --mix F                  fraction of a batch with predicted samples in it (0.5)\n"
+    "  --depth upto|exact       stage k: 1..k predicted samples, or exactly k (upto)\n"
+    "  --rollout-steps K        rollout: steps unrolled and back-propagated (50)\n"
+    "  --rollout-batches N      rollout: batches after the one-step phase (until the budget)\n"
+    "  --activation relu|tanh   hidden activation (relu)\n"
+    "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
+    "  --checkpoint FILE        write a checkpoint every minute and after every stage\n"
+    "  --resume FILE            continue a checkpointed run (same method and activation)\n"
+    "  --history FILE           loss history CSV (batch,stage,train_loss,val_loss)\n"
+    "  --quiet                  no progress line\n";
+
+#ifdef TANDEM_HAVE_TORCH
+
+bool parse_long(const char* flag, const char* v, long lo, long hi, long& out) {
+  char* end = nullptr;
+  const long x = std::strtol(v, &end, 10);
+  if (end == v || *end != '\0' || x < lo || x > hi) {
+    std::fprintf(stderr, "tandem-lab train: %s expects an integer in [%ld, %ld], got '%s'\n", flag,
+                 lo, hi, v);
+    return false;
+  }
+  out = x;
+  return true;
+}
+
+bool parse_double(const char* flag, const char* v, double lo, double hi, double& out) {
+  char* end = nullptr;
+  const double x = std::strtod(v, &end);
+  if (end == v || *end != '\0' || !(x >= lo && x <= hi)) {
+    std::fprintf(stderr, "tandem-lab train: %s expects a number in [%g, %g], got '%s'\n", flag, lo,
+                 hi, v);
+    return false;
+  }
+  out = x;
+  return true;
+}
+
+struct Args {
+  std::string data, out, history;
+  long split_seed = 1;
+  train::TrainOptions opt;
+};
+
+// 0 = ok, 2 = usage error (already reported).
+int parse(int argc, char** argv, Args& a) {
+  for (int i = 1; i < argc; ++i) {
+    const char* f = argv[i];
+    if (std::strcmp(f, "--quiet") == 0) {
+      a.opt.progress = false;
+      continue;
+    }
+    if (std::strcmp(f, "--help") == 0 || std::strcmp(f, "-h") == 0) {
+      std::fputs(kUsage, stdout);
+      std::exit(0);
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "tandem-lab train: %s needs a value\n%s", f, kUsage);
+      return 2;
+    }
+    const char* v = argv[++i];
+    long n = 0;
+    bool ok = true;
+    if (std::strcmp(f, "--data") == 0) {
+      a.data = v;
+    } else if (std::strcmp(f, "--out") == 0) {
+      a.out = v;
+    } else if (std::strcmp(f, "--history") == 0) {
+      a.history = v;
+    } else if (std::strcmp(f, "--checkpoint") == 0) {
+      a.opt.checkpoint_path = v;
+    } else if (std::strcmp(f, "--resume") == 0) {
+      a.opt.resume_path = v;
+    } else if (std::strcmp(f, "--method") == 0) {
+      if (std::strcmp(v, "engel") == 0) a.opt.method = train::Method::engel;
+      else if (std::strcmp(v, "rollout") == 0) a.opt.method = train::Method::rollout;
+      else ok = (std::fprintf(stderr, "tandem-lab train: --method expects engel or rollout, got '%s'\n", v), false);
+    } else if (std::strcmp(f, "--activation") == 0) {
+      if (std::strcmp(v, "relu") == 0) a.opt.activation = est::Activation::relu;
+      else if (std::strcmp(v, "tanh") == 0) a.opt.activation = est::Activation::tanh;
+      else ok = (std::fprintf(stderr, "tandem-lab train: --activation expects relu or tanh, got '%s'\n", v), false);
+    } else if (std::strcmp(f, "--depth") == 0) {
+      if (std::strcmp(v, "upto") == 0) a.opt.depth_up_to_k = true;
+      else if (std::strcmp(v, "exact") == 0) a.opt.depth_up_to_k = false;
+      else ok = (std::fprintf(stderr, "tandem-lab train: --depth expects upto or exact, got '%s'\n", v), false);
+    } else if (std::strcmp(f, "--seed") == 0) {
+      ok = parse_long(f, v, 0, 1L << 62, n);
+      a.opt.seed = static_cast<std::uint64_t>(n);
+    } else if (std::strcmp(f, "--split-seed") == 0) {
+      ok = parse_long(f, v, 0, 1L << 62, a.split_seed);
+    } else if (std::strcmp(f, "--threshold") == 0) {
+      ok = parse_double(f, v, 1e-9, 1e3, a.opt.threshold);
+    } else if (std::strcmp(f, "--consecutive") == 0) {
+      ok = parse_long(f, v, 1, 1000, n);
+      a.opt.consecutive = static_cast<int>(n);
+    } else if (std::strcmp(f, "--max-minutes") == 0) {
+      ok = parse_double(f, v, 0.0, 1e5, a.opt.max_minutes);
+    } else if (std::strcmp(f, "--stage-batches") == 0) {
+      ok = parse_long(f, v, 0, 1L << 40, a.opt.stage_batches);
+    } else if (std::strcmp(f, "--min-stage-batches") == 0) {
+      ok = parse_long(f, v, 0, 1L << 40, a.opt.min_stage_batches);
+    } else if (std::strcmp(f, "--max-stage") == 0) {
+      ok = parse_long(f, v, 0, est::kHorizon, n);
+      a.opt.max_stage = static_cast<int>(n);
+    } else if (std::strcmp(f, "--mix") == 0) {
+      ok = parse_double(f, v, 0.0, 1.0, a.opt.mix);
+    } else if (std::strcmp(f, "--rollout-steps") == 0) {
+      ok = parse_long(f, v, 1, est::kMaxHorizon, n);
+      a.opt.rollout_steps = static_cast<int>(n);
+    } else if (std::strcmp(f, "--rollout-batches") == 0) {
+      ok = parse_long(f, v, 0, 1L << 40, a.opt.rollout_batches);
+    } else if (std::strcmp(f, "--lr") == 0) {
+      ok = parse_double(f, v, 1e-9, 1.0, a.opt.learning_rate);
+    } else if (std::strcmp(f, "--batch") == 0) {
+      ok = parse_long(f, v, 2, 1 << 16, n);
+      a.opt.batch = static_cast<int>(n);
+    } else if (std::strcmp(f, "--threads") == 0) {
+      ok = parse_long(f, v, 1, 64, n);
+      a.opt.threads = static_cast<int>(n);
+    } else {
+      std::fprintf(stderr, "tandem-lab train: unknown option '%s'\n%s", f, kUsage);
+      return 2;
+    }
+    if (!ok) return 2;
+  }
+  if (a.data.empty() || a.out.empty()) {
+    std::fprintf(stderr, "tandem-lab train: --data and --out are required\n%s", kUsage);
+    return 2;
+  }
+  return 0;
+}
+
+// Evenly spaced whole training windows in SI units: they set the fixed-point ranges.
+std::vector<float> calibration_windows(const train::TrainData& d, int count) {
+  std::vector<float> out;
+  std::size_t total = 0;
+  for (const auto& t : d.train) total += t.size() >= est::kWindow ? t.size() - est::kWindow + 1 : 0;
+  if (total == 0) return out;
+  const std::size_t stride = std::max<std::size_t>(1, total / static_cast<std::size_t>(count));
+  std::size_t k = 0;
+  for (const auto& t : d.train) {
+    if (t.size() < est::kWindow) continue;
+    for (std::size_t s = 0; s + est::kWindow <= t.size(); ++s, ++k) {
+      if (k % stride != 0) continue;
+      for (std::size_t p = 0; p < est::kWindow; ++p) out.insert(out.end(), t[s + p].begin(), t[s + p].end());
+    }
+  }
+  return out;
+}
+
+bool write_history(const std::string& path, const train::TrainReport& r) {
+  std::ofstream f(path);
+  if (!f) return false;
+  f << "batch,stage,train_loss,val_loss\n";
+  for (const auto& p : r.history) f << p.batch << ',' << p.stage << ',' << p.train_loss << ',' << p.val_loss << '\n';
+  return static_cast<bool>(f);
+}
+
+int run_train(int argc, char** argv) {
+  Args a;
+  if (const int rc = parse(argc, argv, a); rc != 0) return rc;
+  train::TrainData td;
+  try {
+    const data::Dataset ds = data::load_dataset(a.data);
+    const data::Split split = data::split_by_dyad(ds, static_cast<std::uint64_t>(a.split_seed), 0.75);
+    td.train = data::sample_series(ds, split.train);
+    td.val = data::sample_series(ds, split.val);
+    td.scaler = data::fit_scaler(ds, split.train);
+    std::fprintf(stderr,
+                 "tandem-lab train: %s: %zu trials (%d bad dropped), %zu samples; %zu train dyads, "
+                 "%zu validation dyads\n",
+                 a.data.c_str(), ds.trials.size(), ds.dropped_bad, ds.total_samples(),
+                 split.train_dyads.size(), split.val_dyads.size());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tandem-lab train: %s\n", e.what());
+    return 1;
+  }
+  est::MlpWeights w;
+  train::TrainReport r;
+  std::string err;
+  if (!train::train_mlp(td, a.opt, w, r, err)) {
+    std::fprintf(stderr, "tandem-lab train: %s\n", err.c_str());
+    return 1;
+  }
+  const std::vector<float> calib = calibration_windows(td, 512);
+  est::ModelFile m{w, est::quantize(w, calib)};
+  if (const std::string bad = est::validate_model(m); !bad.empty()) {
+    std::fprintf(stderr, "tandem-lab train: %s: trained model is not valid: %s\n", a.out.c_str(),
+                 bad.c_str());
+    return 1;
+  }
+  if (const std::string e = est::save_model(a.out, m); !e.empty()) {
+    std::fprintf(stderr, "tandem-lab train: %s\n", e.c_str());
+    return 1;
+  }
+  if (!a.history.empty() && !write_history(a.history, r)) {
+    std::fprintf(stderr, "tandem-lab train: %s: cannot write the loss history\n", a.history.c_str());
+    return 1;
+  }
+  std::printf(
+      "method=%s batches=%ld seconds=%.1f one_step_converged=%d stages_converged=%d "
+      "stopped_by_time=%d\n"
+      "val   h1-50 mse: mlp=%.6f const_vel=%.6f ratio=%.3f (m/s)^2, %d fixed windows\n"
+      "train h1-50 mse: mlp=%.6f const_vel=%.6f gap=%.1f%%\nwrote %s\n",
+      a.opt.method == train::Method::engel ? "engel" : "rollout", r.batches, r.seconds,
+      r.one_step_converged ? 1 : 0, r.stages_converged, r.stopped_by_time ? 1 : 0, r.val.mlp_mse,
+      r.val.const_vel_mse, r.val.mlp_mse / r.val.const_vel_mse, a.opt.eval_windows,
+      r.train.mlp_mse, r.train.const_vel_mse,
+      100.0 * (r.val.mlp_mse - r.train.mlp_mse) / r.train.mlp_mse, a.out.c_str());
+  return 0;
+}
+
+#else
+
+int run_train(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::fputs(kUsage, stdout);
+      break;
+    }
+  }
+  std::fprintf(stderr,
+               "tandem-lab train: this tandem-lab was built without libtorch (install "
+               "libtorch-dev and configure with -DTANDEM_WITH_TORCH=ON)\n");
+  return 2;
+}
+
+#endif
+
+const Registrar kTrain{{"train", "train the intent MLP with libtorch (engel | rollout)", &run_train}};
+
+}  // namespace
+}  // namespace tandem::lab

@@ -1,0 +1,94 @@
+#pragma once
+// libtorch trainer for the intent MLP (900-100-100-100-6). This header is torch-free so that
+// tandem-lab's command file compiles quickly; all torch code lives in tools/train/*.cpp.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "estimator/mlp_weights.hpp"
+#include "estimator/types.hpp"
+
+namespace tandem::train {
+
+enum class Method : std::uint8_t { engel, rollout };
+
+// One trial as the robot sees it: 6 channels (vx,vy,vz,ax,ay,az) at 200 Hz, SI units.
+using Series = std::vector<est::Sample>;
+
+// Train/validation trials (split by dyad elsewhere) and the z-score of the training dyads.
+struct TrainData {
+  std::vector<Series> train;
+  std::vector<Series> val;
+  est::Scaler scaler{};
+};
+
+struct TrainOptions {
+  Method method = Method::engel;
+  std::uint64_t seed = 1;
+  est::Activation activation = est::Activation::relu;
+  double learning_rate = 1e-3;
+  int batch = 32;                  // the paper's batch size
+  int threads = 1;                 // fixed so runs repeat bit for bit
+  // Convergence (both methods start with this one-step phase): the validation-batch MSE (z
+  // units, all 6 channels) below `threshold` for `consecutive` batches in a row.
+  double threshold = 0.01;
+  int consecutive = 5;
+  long min_stage_batches = 300;    // so that no stage is skipped by a lucky first 5 batches
+  long stage_batches = 20000;      // a stage that has not converged by then ends training
+  // engel: iterated-prediction stages k = 1..max_stage; `mix` = fraction of each batch made of
+  // windows whose newest samples are the network's own predictions.
+  int max_stage = est::kHorizon;
+  double mix = 0.5;
+  bool depth_up_to_k = true;       // stage k uses depths 1..k (false: exactly k, as the paper)
+  // rollout: unroll K steps on the network's own outputs, loss averaged over the K steps.
+  int rollout_steps = est::kHorizon;
+  long rollout_batches = 1000000;  // normally bounded by max_minutes
+  double max_minutes = 30.0;       // wall budget for the whole run (resumes included)
+  std::string checkpoint_path;     // empty: no checkpoints
+  double checkpoint_every_s = 60.0;
+  std::string resume_path;         // empty: start fresh
+  int eval_windows = 512;          // fixed validation windows for the horizon-1..50 metric
+  int eval_every_batches = 2000;   // rollout: how often to run that metric
+  bool progress = true;            // one updating progress line on stderr
+};
+
+// Mean over horizons 1..kHorizon and over vx,vy,vz of the squared error in (m/s)^2, from the
+// network iterating on its own outputs, on a fixed set of windows.
+struct HorizonMetric {
+  double mlp_mse = 0.0;
+  double const_vel_mse = 0.0;
+};
+
+struct LossPoint {
+  long batch = 0;
+  int stage = 0;
+  double train_loss = 0.0;  // z units, this batch
+  double val_loss = 0.0;    // z units, validation batch
+};
+
+struct TrainReport {
+  int stages_converged = 0;    // engel: highest stage k that converged (0 = only one-step)
+  bool one_step_converged = false;
+  bool stopped_by_time = false;
+  long batches = 0;
+  double seconds = 0.0;        // wall time, summed over resumes
+  HorizonMetric val{};         // of the returned (best) weights
+  HorizonMetric train{};
+  std::vector<LossPoint> history;  // every 100th batch, for plots
+};
+
+// Trains and returns the best weights (by validation horizon metric at stage/eval boundaries),
+// scaler included. On failure returns false and says why in `error` (no exceptions escape).
+bool train_mlp(const TrainData& data, const TrainOptions& options, est::MlpWeights& out,
+               TrainReport& report, std::string& error);
+
+// The horizon metric for any weights (used by the trainer and by tests).
+bool horizon_metric(const std::vector<Series>& trials, const est::MlpWeights& weights,
+                    int windows, std::uint64_t seed, HorizonMetric& out, std::string& error);
+
+// libtorch's forward pass of `weights` on one z-scored 900-input window (for tests that check
+// the runtime MLP against it).
+bool torch_forward(const est::MlpWeights& weights, const std::vector<float>& z_input,
+                   std::vector<float>& z_output, std::string& error);
+
+}  // namespace tandem::train

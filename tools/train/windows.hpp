@@ -1,0 +1,34 @@
+#pragma once
+// Internal to tandem_train: every trial z-scored into one [N, 6] tensor, and the start index of
+// each window that has `future` true samples after its 150 history samples, so a random batch
+// is one index_select.
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "tools/train/trainer.hpp"
+
+namespace tandem::train {
+
+class WindowSet {
+ public:
+  // Trials shorter than kWindow + future are skipped. False (with message) if no window fits.
+  bool build(const std::vector<Series>& trials, const est::Scaler& scaler, int future,
+             const char* what, std::string& error);
+  long size() const { return starts_.size(0); }
+  int length() const { return length_; }
+  // [B, kWindow + future, 6]: history then the true samples that follow.
+  torch::Tensor sample(int batch, at::Generator& gen) const;
+  torch::Tensor gather(const torch::Tensor& starts) const;
+  // `count` distinct-ish windows spread over the set, fixed by `seed` (for metrics).
+  torch::Tensor fixed_starts(int count, std::uint64_t seed) const;
+
+ private:
+  torch::Tensor data_;    // [N, 6] float, z-scored
+  torch::Tensor starts_;  // [W] int64
+  torch::Tensor offsets_; // [L] int64: 0..length-1
+  int length_ = 0;
+};
+
+}  // namespace tandem::train
