@@ -14,7 +14,7 @@ CanFrame frame(std::uint32_t id, std::vector<std::uint8_t> d) {
   CanFrame f;
   f.id = id;
   f.len = static_cast<std::uint8_t>(d.size());
-  std::memcpy(f.data, d.data(), d.size());
+  if (!d.empty()) std::memcpy(f.data, d.data(), d.size());
   return f;
 }
 
