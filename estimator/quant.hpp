@@ -2,7 +2,8 @@
 // Fixed-point parameters of the integer MLP (mlp_fixed.hpp) and the start-up code that derives
 // them from float weights. Scheme (symmetric, zero point 0 everywhere):
 //   - window / output: int16 z-scores, q = round(z / input_scale), |q| <= kInputQMax;
-//   - hidden layers: int16, relu layers with a calibrated hidden_scale, tanh layers Q15;
+//   - hidden layers: int16, relu layers with a calibrated hidden_scale, tanh layers Q15
+//     (the tanh input stays a Q3.20 int32: a 16-bit input would cost 8x the resolution);
 //   - weights: int16 with one scale per output row, chosen per row so that the worst case
 //     sum_i |w_q| * qmax_in + |b_q| fits an int32: no accumulator can overflow for any input,
 //     so integer sums are exact and may be carried from tick to tick in any order;
@@ -21,7 +22,7 @@ namespace tandem::est {
 
 inline constexpr int kQMax = 32767;       // hidden activations and weights: |q| <= kQMax
 inline constexpr int kInputQMax = 8191;   // window and output samples: |q| <= kInputQMax
-inline constexpr int kTanhInFracBits = 12;  // tanh LUT input is Q3.12 (saturates at ~8)
+inline constexpr int kTanhInFracBits = 20;  // tanh LUT input: Q3.20 in an int32, |x| < 8
 inline constexpr float kTanhOutScale = 1.0f / 32768.0f;  // tanh output is Q15
 
 struct QuantParams {

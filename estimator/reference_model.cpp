@@ -112,9 +112,11 @@ std::string write_reference_model(const std::string& path, const ReferenceOption
   return save_model(path, make_reference_model(opt));
 }
 
-std::vector<float> reference_windows(std::uint64_t seed, int count, const Scaler& s) {
+std::vector<float> reference_windows(std::uint64_t seed, int count, const Scaler& s, int length) {
   Draw d(seed);
-  std::vector<float> out(static_cast<std::size_t>(std::max(count, 0)) * kInputs);
+  length = std::max(length, 0);
+  const std::size_t run = static_cast<std::size_t>(length) * kChannels;
+  std::vector<float> out(static_cast<std::size_t>(std::max(count, 0)) * run);
   constexpr int kAxes = 3, kTones = 3;
   for (int n = 0; n < count; ++n) {
     for (int axis = 0; axis < kAxes; ++axis) {
@@ -125,14 +127,14 @@ std::vector<float> reference_windows(std::uint64_t seed, int count, const Scaler
         phase[k] = 2.0 * kPi * d.uniform();
       }
       const double sd_v = static_cast<double>(s.std[axis]);
-      for (int p = 0; p < kWindow; ++p) {
+      for (int p = 0; p < length; ++p) {
         const double t = p * kSamplePeriodS;
         double v = 0.0, a = 0.0;
         for (int k = 0; k < kTones; ++k) {
           v += amp[k] * std::sin(omega[k] * t + phase[k]);
           a += amp[k] * omega[k] * std::cos(omega[k] * t + phase[k]);
         }
-        float* row = &out[static_cast<std::size_t>(n) * kInputs + static_cast<std::size_t>(p) * kChannels];
+        float* row = &out[static_cast<std::size_t>(n) * run + static_cast<std::size_t>(p) * kChannels];
         row[axis] = static_cast<float>(static_cast<double>(s.mean[axis]) + sd_v * (v + 0.01 * d.normal()));
         row[kAxes + axis] = static_cast<float>(sd_v * a + 0.02 * static_cast<double>(s.std[kAxes + axis]) * d.normal());
       }

@@ -31,10 +31,12 @@ ModelFile make_reference_model(const ReferenceOptions& opt);
 // make_reference_model() then save_model(); "" or the error message.
 std::string write_reference_model(const std::string& path, const ReferenceOptions& opt);
 
-// `count` windows (kInputs floats each, SI units, position-major) of smooth motion: per
-// velocity channel a sum of three sinusoids (0.2-1.5 Hz) around the scaler's mean with about
-// its std, the acceleration channel its analytic derivative, plus a little noise.
-std::vector<float> reference_windows(std::uint64_t seed, int count, const Scaler& s);
+// `count` runs of `length` samples (kChannels floats each, SI units, position-major) of smooth
+// motion: per velocity channel a sum of three sinusoids (0.2-1.5 Hz) around the scaler's mean
+// with about its std, the acceleration channel its analytic derivative, plus a little noise.
+// The default length is one window; longer runs give a window plus its true future.
+std::vector<float> reference_windows(std::uint64_t seed, int count, const Scaler& s,
+                                     int length = kWindow);
 
 // Largest |value| seen after each layer (post-activation for hidden layers, the raw output
 // for the last), accumulated over calls.

@@ -1,0 +1,336 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <new>
+#include <vector>
+
+#include "estimator/mlp_fixed.hpp"
+#include "estimator/reference_model.hpp"
+#include "estimator/scaler.hpp"
+
+// Counting global allocator: the real-time test requires zero calls between start and stop.
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+// GCC sees malloc'd memory reach free() through an inlined operator delete and cannot tell
+// that this operator new is malloc underneath.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace tandem::est {
+namespace {
+
+constexpr auto kSizes = MlpWeights::kSizes;
+constexpr std::int64_t kInt32Max = std::numeric_limits<std::int32_t>::max();
+
+const ModelFile& model(Activation a, bool persistence = true) {
+  static const ModelFile relu = make_reference_model({.seed = 21, .activation = Activation::relu});
+  static const ModelFile tanh = make_reference_model({.seed = 22, .activation = Activation::tanh});
+  static const ModelFile raw =
+      make_reference_model({.seed = 23, .activation = Activation::tanh, .persistence = false});
+  if (!persistence) return raw;
+  return a == Activation::relu ? relu : tanh;
+}
+
+// One static network per model: ~221 KB each, too big for the stack by design.
+const FixedMlp& net(Activation a, bool persistence = true) {
+  static FixedMlp nets[3];
+  static bool ready[3] = {false, false, false};
+  const int k = !persistence ? 2 : (a == Activation::relu ? 0 : 1);
+  if (!ready[k]) {
+    const std::string err = nets[k].init(model(a, persistence));
+    EXPECT_EQ(err, "");
+    ready[k] = true;
+  }
+  return nets[k];
+}
+
+std::vector<double> to_z(const Scaler& s, const float* si, int samples) {
+  std::vector<float> f(si, si + static_cast<std::size_t>(samples) * kChannels);
+  normalize_rows(s, f.data(), samples);
+  return {f.begin(), f.end()};
+}
+
+TEST(Quantizer, UsesTheInt32BudgetWithoutOverflow) {
+  for (Activation a : {Activation::relu, Activation::tanh}) {
+    const ModelFile& m = model(a);
+    ASSERT_EQ(check_quant(m.weights, m.quant), "");
+    for (int l = 0; l < MlpWeights::kLayers; ++l)
+      for (int o = 0; o < kSizes[l + 1]; ++o) {
+        const std::int64_t bound = accumulator_bound(m.weights, m.quant, l, o);
+        ASSERT_LE(bound, kInt32Max) << l << "," << o;
+        // No precision thrown away: each row's scale is limited either by the int32 budget
+        // (nearly used up) or by int16 storage (its largest weight at full scale); all-zero
+        // rows (silent units) have nothing to lose.
+        int peak = 0;
+        for (int i = 0; i < kSizes[l]; ++i)
+          peak = std::max(peak, std::abs(static_cast<int>(weight_q(m.weights, m.quant, l, o * kSizes[l] + i))));
+        EXPECT_TRUE(bound == 0 || static_cast<double>(bound) > 0.97 * kInt32Max || peak >= kQMax - 1)
+            << "layer " << l << " row " << o << ": bound " << bound << ", peak " << peak;
+      }
+  }
+  // No calibration data: falls back to synthetic windows and still yields valid parameters.
+  const ModelFile& m = model(Activation::relu);
+  EXPECT_EQ(check_quant(m.weights, quantize(m.weights)), "");
+}
+
+TEST(FixedMlp, TanhTableIsWithinAboutOneLsbOfQ15) {
+  const FixedMlp& n = net(Activation::tanh);
+  double worst = 0.0;
+  // Every third input of the whole Q3.20 range, plus saturation beyond it.
+  for (std::int32_t q = -FixedMlp::kTanhInMax - 5; q <= FixedMlp::kTanhInMax + 5; q += 3) {
+    const double exact = std::clamp(
+        std::tanh(std::ldexp(static_cast<double>(q), -kTanhInFracBits)) * 32768.0, -32767.0, 32767.0);
+    worst = std::max(worst, std::fabs(n.tanh_q15(q) - exact));
+    ASSERT_EQ(n.tanh_q15(q), -n.tanh_q15(-q));
+  }
+  std::printf("tanh table: worst error %.3f LSB of Q15\n", worst);
+  EXPECT_LE(worst, 1.25);  // table rounding + interpolation + output rounding
+}
+
+TEST(FixedMlp, InitRejectsInvalidModelsNamingTheField) {
+  static FixedMlp n;
+  ModelFile bad = model(Activation::relu);
+  bad.weights.w[1][5] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(n.init(bad), "field 'layer[1].weight[0][5]': non-finite value");
+  EXPECT_FALSE(n.initialized());
+  bad = model(Activation::relu);
+  bad.quant.weight_scale[2][50] *= 1e-3f;  // row 50 is a random row: its L1 norm overflows
+  const std::string err = n.init(bad);
+  EXPECT_EQ(err.rfind("field 'layer[2].weight_scale[50]': too small", 0), 0u) << err;
+  EXPECT_EQ(n.init(model(Activation::relu)), "");
+  EXPECT_TRUE(n.initialized());
+}
+
+TEST(FixedMlp, QuantizeSampleSaturatesAndMapsNaNToTheMean) {
+  const FixedMlp& n = net(Activation::relu);
+  const Scaler& s = model(Activation::relu).weights.scaler;
+  Sample x = s.mean;
+  x[0] = std::numeric_limits<float>::quiet_NaN();
+  x[1] = 1e30f;
+  x[2] = -1e30f;
+  x[3] = s.mean[3] + s.std[3];
+  std::int16_t q[kChannels];
+  n.quantize_sample(x, q);
+  EXPECT_EQ(q[0], 0);
+  EXPECT_EQ(q[1], kInputQMax);
+  EXPECT_EQ(q[2], -kInputQMax);
+  EXPECT_EQ(q[4], 0);
+  EXPECT_NEAR(n.dequantize_sample(q)[3], x[3], 2e-3f * s.std[3]);
+}
+
+// Single forward pass, fixed vs double, on smooth reference windows.
+TEST(FixedMlp, OneStepErrorAgainstDoubleIsSmall) {
+  for (Activation a : {Activation::relu, Activation::tanh}) {
+    const ModelFile& m = model(a);
+    const FixedMlp& n = net(a);
+    constexpr int kCount = 200;
+    const std::vector<float> win = reference_windows(77, kCount, m.weights.scaler);
+    double e2 = 0.0, r2 = 0.0, worst = 0.0;
+    for (int w = 0; w < kCount; ++w) {
+      const float* si = &win[static_cast<std::size_t>(w) * kInputs];
+      std::vector<double> z = to_z(m.weights.scaler, si, kWindow);
+      double ref[kChannels];
+      forward_reference(m.weights, z.data(), ref);
+      std::array<std::int16_t, kInputs> q{};
+      for (int p = 0; p < kWindow; ++p) {
+        Sample x;
+        std::memcpy(x.data(), si + p * kChannels, sizeof x);
+        n.quantize_sample(x, &q[static_cast<std::size_t>(p) * kChannels]);
+      }
+      std::int16_t out[kChannels];
+      n.forward(q.data(), out);
+      for (int c = 0; c < kChannels; ++c) {
+        const double e = out[c] * static_cast<double>(m.quant.input_scale) - ref[c];
+        e2 += e * e;
+        r2 += ref[c] * ref[c];
+        worst = std::max(worst, std::fabs(e));
+      }
+    }
+    const double rel = std::sqrt(e2 / r2);
+    std::printf("%s one step: relative rms error %.3g, worst |error| %.3g z\n",
+                a == Activation::relu ? "relu" : "tanh", rel, worst);
+    EXPECT_LT(rel, 1e-3);
+    EXPECT_LT(worst, 5e-3);
+  }
+}
+
+// The 50-step iterated rollout, fixed vs double, and both against the true continuation.
+TEST(FixedIteratedPredictor, RolloutErrorAgainstDoubleIsSmall) {
+  for (Activation a : {Activation::relu, Activation::tanh}) {
+    const ModelFile& m = model(a);
+    FixedIteratedPredictor p(net(a));
+    constexpr int kCount = 100, kLen = kWindow + kHorizon;
+    const std::vector<float> runs = reference_windows(78, kCount, m.weights.scaler, kLen);
+    std::vector<double> e2(kHorizon, 0.0), r2(kHorizon, 0.0);
+    double mse_float = 0.0, mse_fixed = 0.0, disc = 0.0, var = 0.0;
+    Prediction out{};
+    for (int w = 0; w < kCount; ++w) {
+      const float* si = &runs[static_cast<std::size_t>(w) * kLen * kChannels];
+      const std::vector<double> z = to_z(m.weights.scaler, si, kLen);
+      std::vector<double> ref(kHorizon * kChannels);
+      rollout_reference(m.weights, z.data(), kHorizon, ref.data());
+      p.reset();
+      for (int k = 0; k < kWindow; ++k) {
+        Sample x;
+        std::memcpy(x.data(), si + k * kChannels, sizeof x);
+        p.push(x);
+      }
+      ASSERT_TRUE(p.ready());
+      p.predict(kHorizon, out);
+      for (int j = 0; j < kHorizon; ++j) {
+        const Sample zf = normalize(m.weights.scaler, out[j]);
+        for (int c = 0; c < kChannels; ++c) {
+          const double fl = ref[j * kChannels + c];
+          const double truth = z[(kWindow + j) * kChannels + c];
+          const double e = static_cast<double>(zf[c]) - fl;
+          e2[j] += e * e;
+          r2[j] += fl * fl;
+          disc += e * e;
+          mse_float += (fl - truth) * (fl - truth);
+          mse_fixed += (static_cast<double>(zf[c]) - truth) * (static_cast<double>(zf[c]) - truth);
+          var += truth * truth;
+        }
+      }
+    }
+    double all_e = 0.0, all_r = 0.0;
+    for (int j = 0; j < kHorizon; ++j) {
+      all_e += e2[j];
+      all_r += r2[j];
+    }
+    const double rel_all = std::sqrt(all_e / all_r);
+    const double rel1 = std::sqrt(e2[0] / r2[0]), rel50 = std::sqrt(e2[kHorizon - 1] / r2[kHorizon - 1]);
+    std::printf(
+        "%s 50-step rollout: relative rms error step 1 %.3g, step 50 %.3g, all %.3g; "
+        "MSE vs truth [z^2] float %.4g fixed %.4g (ratio %.6f); E[(fixed-float)^2] = %.3g of "
+        "float MSE, %.3g of signal power\n",
+        a == Activation::relu ? "relu" : "tanh", rel1, rel50, rel_all, mse_float / (kCount * kHorizon * kChannels), mse_fixed / (kCount * kHorizon * kChannels),
+        mse_fixed / mse_float, disc / mse_float, disc / var);
+    // Measured (x86-64, seeds 21/22/78): relu step 1 3.1e-4, step 50 3.1e-3, all 2.1e-3;
+    // tanh 3.9e-4, 1.1e-2, 4.1e-3; E[(fixed-float)^2] 4e-6 (relu) and 2e-6 (tanh) of the
+    // float MSE. Rounding errors ride the persistence path and add up over the rollout.
+    EXPECT_LT(rel1, 1e-3);
+    EXPECT_LT(rel50, 2.5e-2);
+    EXPECT_LT(rel_all, 1e-2);
+    EXPECT_LT(std::fabs(mse_fixed / mse_float - 1.0), 0.02);  // the brief's criterion
+    EXPECT_LT(disc / mse_float, 1e-4);
+  }
+}
+
+void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t seed, int ticks) {
+  FixedIteratedPredictor carry(n, FixedIteratedPredictor::Mode::carry);
+  FixedIteratedPredictor plain(n, FixedIteratedPredictor::Mode::plain);
+  EXPECT_STREQ(carry.name(), "mlp-fixed");
+  EXPECT_STREQ(plain.name(), "mlp-fixed-plain");
+  const std::vector<float> run = reference_windows(seed, 1, s, ticks);
+  Prediction a{}, b{};
+  int compared = 0, moving = 0, since_ready = 0;
+  for (int t = 0; t < ticks; ++t) {
+    if (t == ticks / 2) {  // a reset must forget everything, including the carried sums
+      carry.reset();
+      plain.reset();
+    }
+    Sample x;
+    std::memcpy(x.data(), &run[static_cast<std::size_t>(t) * kChannels], sizeof x);
+    carry.push(x);
+    plain.push(x);
+    ASSERT_EQ(carry.ready(), plain.ready());
+    if (!carry.ready()) {
+      since_ready = 0;
+      continue;
+    }
+    // The carried sums advance on every push; the (expensive) plain rollout is compared on
+    // every tick for a while after each (re)fill and on every third tick after that, so
+    // drift anywhere in the run would still show.
+    ++since_ready;
+    if (since_ready > 200 && t % 3 != 0) continue;
+    const int horizon = t % 97 == 0 ? kMaxHorizon : kHorizon;
+    carry.predict(horizon, a);
+    plain.predict(horizon, b);
+    ASSERT_EQ(std::memcmp(carry.rollout_q(), plain.rollout_q(),
+                          sizeof(std::int16_t) * static_cast<std::size_t>(horizon) * kChannels),
+              0)
+        << "tick " << t;
+    for (int j = 0; j < horizon; ++j) ASSERT_EQ(a[j], b[j]) << "tick " << t << " step " << j;
+    ++compared;
+    // Guard against a vacuous comparison: the rollouts must vary and not sit at the rails.
+    const std::int16_t* r = carry.rollout_q();
+    if (r[0] != r[(horizon - 1) * kChannels] && std::abs(r[0]) < kInputQMax) ++moving;
+  }
+  EXPECT_GE(compared, 2 * 200 + (ticks - 2 * kWindow - 2 * 200) / 3 - 10);
+  EXPECT_GT(moving, compared / 2);
+}
+
+TEST(FixedIteratedPredictor, CarryEqualsPlainBitForBitOnReferenceWeights) {
+  expect_carry_equals_plain(net(Activation::relu), model(Activation::relu).weights.scaler, 5, 1300);
+  expect_carry_equals_plain(net(Activation::tanh), model(Activation::tanh).weights.scaler, 6, 1300);
+}
+
+TEST(FixedIteratedPredictor, CarryEqualsPlainBitForBitOnRandomWeights) {
+  expect_carry_equals_plain(net(Activation::tanh, false), model(Activation::tanh, false).weights.scaler,
+                            7, 1300);
+}
+
+TEST(FixedIteratedPredictor, ReadyOnlyAfterAFullWindow) {
+  FixedIteratedPredictor p(net(Activation::relu));
+  const Sample x = model(Activation::relu).weights.scaler.mean;
+  for (int k = 0; k < kWindow; ++k) {
+    EXPECT_FALSE(p.ready()) << k;
+    p.push(x);
+  }
+  EXPECT_TRUE(p.ready());
+  p.reset();
+  EXPECT_FALSE(p.ready());
+}
+
+TEST(FixedIteratedPredictor, NoHeapAllocationPerTick) {
+  for (auto mode : {FixedIteratedPredictor::Mode::carry, FixedIteratedPredictor::Mode::plain}) {
+    const bool carry = mode == FixedIteratedPredictor::Mode::carry;
+    const int ticks = carry ? 10000 : 100;
+    auto p = std::make_unique<FixedIteratedPredictor>(net(Activation::tanh), mode);
+    const std::vector<float> run =
+        reference_windows(9, 1, model(Activation::tanh).weights.scaler, ticks + kWindow);
+    Prediction out{};
+    Sample x;
+    for (int t = 0; t < kWindow; ++t) {
+      std::memcpy(x.data(), &run[static_cast<std::size_t>(t) * kChannels], sizeof x);
+      p->push(x);
+    }
+    g_allocations = 0;
+    g_counting = true;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int t = kWindow; t < kWindow + ticks; ++t) {
+      std::memcpy(x.data(), &run[static_cast<std::size_t>(t) * kChannels], sizeof x);
+      p->push(x);
+      p->predict(kHorizon, out);
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << p->name();
+    std::printf("%s: %.1f us per tick (push + 50-step predict), %d ticks, 0 allocations\n",
+                p->name(), std::chrono::duration<double, std::micro>(t1 - t0).count() / ticks, ticks);
+  }
+}
+
+}  // namespace
+}  // namespace tandem::est
