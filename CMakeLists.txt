@@ -38,7 +38,19 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
-find_package(yaml-cpp REQUIRED)
+find_package(yaml-cpp QUIET)
+if(NOT yaml-cpp_FOUND AND CMAKE_CROSSCOMPILING)
+  # Debian's libyaml-cpp-dev is not co-installable across architectures (installing the arm64
+  # one removes the host's), so a cross build links the target's runtime library
+  # (libyaml-cpp0.7:arm64) against the host's headers, which are architecture-independent.
+  find_library(TANDEM_YAML_LIBRARY NAMES yaml-cpp libyaml-cpp.so.0.7 REQUIRED)
+  find_path(TANDEM_YAML_INCLUDE yaml-cpp/yaml.h REQUIRED)
+  add_library(yaml-cpp UNKNOWN IMPORTED)
+  set_target_properties(yaml-cpp PROPERTIES IMPORTED_LOCATION ${TANDEM_YAML_LIBRARY}
+                                            INTERFACE_INCLUDE_DIRECTORIES ${TANDEM_YAML_INCLUDE})
+elseif(NOT yaml-cpp_FOUND)
+  message(FATAL_ERROR "yaml-cpp not found: run tools/deps.sh base (Debian libyaml-cpp-dev)")
+endif()
 
 enable_testing()
 

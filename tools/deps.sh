@@ -22,7 +22,8 @@ missing=()
 for p in "${want[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 arm_missing=()
 if [[ $cross_arm64 == 1 ]]; then
-  for p in libgtest-dev:arm64 libyaml-cpp-dev:arm64; do dpkg -s "$p" >/dev/null 2>&1 || arm_missing+=("$p"); done
+  # libyaml-cpp-dev is not multi-arch co-installable: the target gets the runtime library only.
+  for p in libgtest-dev:arm64 libyaml-cpp0.7:arm64; do dpkg -s "$p" >/dev/null 2>&1 || arm_missing+=("$p"); done
 fi
 if (( ${#missing[@]} + ${#arm_missing[@]} == 0 )); then exit 0; fi
 SUDO=""; [[ $(id -u) == 0 ]] || SUDO=sudo
