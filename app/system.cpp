@@ -21,11 +21,11 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
   // duration 0: the whole plan of the simulated task plus a second to settle.
   if (duration_s <= 0.0) duration_s = s->backend_->plan_duration_s() + 1.0;
   s->duration_ticks_ = static_cast<std::uint64_t>(std::llround(duration_s / period_s));
-  s->fault_linger_ticks_ = static_cast<int>(std::lround(0.5 / period_s));
-  // Hard cap: the stop ramp, the fault linger and a margin beyond the requested duration.
+  s->linger_ticks_ = static_cast<int>(std::lround(0.5 / period_s));
+  // Hard cap: the stop ramp, the linger and a margin beyond the requested duration.
   const auto ramp_ticks = static_cast<std::uint64_t>(std::ceil(c.safety.safe_stop_ramp_s / period_s));
   s->max_ticks_ = s->duration_ticks_ + 2 * ramp_ticks +
-                  static_cast<std::uint64_t>(s->fault_linger_ticks_) + 400;
+                  static_cast<std::uint64_t>(s->linger_ticks_) + 400;
 
   RobotBackend& b = *s->backend_;
   s->runner_ = std::make_unique<Runner>(b.loop_clock(), s->wall_, c.loop.period_ns);
@@ -46,7 +46,7 @@ void System::build_tick(est::Predictor* predictor) {
   RobotBackend& b = *backend_;
   TickSettings ts;
   ts.duration_ticks = duration_ticks_;
-  ts.fault_linger_ticks = fault_linger_ticks_;
+  ts.linger_ticks = linger_ticks_;
   tick_ = std::make_unique<ControlTick>(b.loop_clock(), b.arms(), b.base(), *estimator_, predictor,
                                         *controller_, *safety_, ts);
   tick_->set_reference(b.reference());

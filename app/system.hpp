@@ -80,7 +80,7 @@ class System final : private Periodic {
   TickHook* hook_ = nullptr;
   std::uint64_t duration_ticks_ = 0;
   std::uint64_t max_ticks_ = 0;
-  int fault_linger_ticks_ = 0;
+  int linger_ticks_ = 0;
   bool finished_run_ = false;
 };
 

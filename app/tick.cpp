@@ -83,10 +83,12 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
 
   if (settings_.auto_start && !stop_sent_ && s.state == ctrl::SafetyState::ready) safety_.start();
-  if (s.state == ctrl::SafetyState::fault) ++fault_ticks_;
+  // A completed stop (requested or after a fault) keeps being commanded for a while, so the
+  // drives really receive it and the log shows the base standing still.
+  if (s.stop_complete || s.state == ctrl::SafetyState::fault) ++stopped_ticks_;
   const bool idle_stop = stop_sent_ && (s.state == ctrl::SafetyState::init ||
                                         s.state == ctrl::SafetyState::ready);
-  finished_ = s.stop_complete || idle_stop || fault_ticks_ > settings_.fault_linger_ticks;
+  finished_ = idle_stop || stopped_ticks_ > settings_.linger_ticks;
 
   update_metrics(e, c);
   fill_row(t, e, c, s);

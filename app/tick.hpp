@@ -28,9 +28,9 @@ inline constexpr const char* kWatchdogFault = "watchdog_trip";
 struct TickSettings {
   std::uint64_t duration_ticks = 0;  // request a safe stop after this many ticks; 0 = never
   bool auto_start = true;            // ready -> running as soon as every check passes
-  // After a fault, keep commanding the held state this long before the run ends, so the log
-  // shows the stop and the drives really received their quick-stop.
-  int fault_linger_ticks = 100;
+  // After a completed stop or a fault, keep commanding the stopped state this long before the
+  // run ends.
+  int linger_ticks = 100;
 };
 
 struct TickMetrics {
@@ -96,7 +96,7 @@ class ControlTick final : public Periodic {
   bool stop_sent_ = false;
   bool watchdog_seen_ = false;
   bool finished_ = false;
-  int fault_ticks_ = 0;
+  int stopped_ticks_ = 0;
   std::uint64_t write_failures_ = 0;
 };
 

@@ -42,7 +42,7 @@ control:
   mode: follow               # follow | intent
   stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
   damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
-  gain_xy_per_s: 2.0         # base velocity per metre of gripper displacement
+  gain_xy_per_s: 6.0          # base velocity per metre of gripper displacement (1/s)
   gain_yaw_per_s: 2.0
   deadband_m: 0.002
   deadband_rad: 0.005
@@ -59,7 +59,7 @@ control:
 safety:
   joint_position_margin_rad: 0.02
   max_effort_nm: [25, 25, 25, 25, 8, 8, 8]
-  max_gripper_displacement_m: 0.15
+  max_gripper_displacement_m: 0.25   # lift tasks move the table 0.1-0.2 m vertically
   max_base_speed_mps: 1.2
   max_base_yaw_rate_radps: 1.5
   max_base_accel_mps2: 3.0
