@@ -175,14 +175,25 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
     }
   }
 
-  // Feedback: the base moves by the displacement the human imposed on the grippers.
+  // Feedback: the base moves by the displacement the human imposed on the grippers, taken as the
+  // planar rigid motion that maps the handle's start pose (p0, line yaw 0) onto its current pose
+  // (p, dyaw): base rotation dyaw and base translation t = p - R(dyaw) p0. Using the mean
+  // gripper displacement p - p0 alone would rotate the base about its own centre, swinging the
+  // arms (mounted ahead of it) sideways by |p0| * dyaw, which the human then has to push back.
   double dx = 0.0;
   double dy = 0.0;
   double dyaw = 0.0;
   if (estimate.reference_set && estimate.arms_valid) {
-    dx = estimate.mean_displacement_m[0];
-    dy = estimate.mean_displacement_m[1];
+    const auto& g = estimate.gripper_position_m;
+    const double px = 0.5 * (g[0][0] + g[1][0]);
+    const double py = 0.5 * (g[0][1] + g[1][1]);
+    const double p0x = px - estimate.mean_displacement_m[0];
+    const double p0y = py - estimate.mean_displacement_m[1];
     dyaw = estimate.yaw_displacement_rad;
+    const double c = std::cos(dyaw);
+    const double s = std::sin(dyaw);
+    dx = px - (c * p0x - s * p0y);
+    dy = py - (s * p0x + c * p0y);
   }
   out_.displacement_m = {dx, dy, estimate.reference_set ? estimate.mean_displacement_m[2] : 0.0};
   out_.yaw_displacement_rad = dyaw;

@@ -69,7 +69,9 @@ struct ControlOutput {
   BaseTwist twist_cmd{};     // base frame, after saturation and rate limiting (= wheels)
   BaseTwist feedback{};      // base frame, gain * displacement (after deadband)
   BaseTwist feedforward{};   // base frame, ff_gain * prediction (zero when not used)
-  Vec3 displacement_m{};     // base frame, what the feedback acted on
+  // Base frame: the base translation (x, y) that restores the handle's start pose given the
+  // yaw below (= mean gripper displacement when the yaw is zero); z = mean gripper z displacement.
+  Vec3 displacement_m{};
   double yaw_displacement_rad = 0.0;
   bool saturated = false;     // speed limit cut the command this tick
   bool rate_limited = false;  // acceleration limit cut the command this tick

@@ -26,11 +26,24 @@ ControllerConfig config(ControlMode mode = ControlMode::follow) {
   return c;
 }
 
+// Start pose of the handle (mid-point of the grippers) in the base frame, grippers 0.4 m apart.
+constexpr double kP0x = 0.7;
+constexpr double kP0y = 0.0;
+constexpr double kHalfGrip = 0.2;
+
+// A consistent estimate: the handle moved by (dx, dy) and the gripper line turned by dyaw.
 StateEstimate estimate_with(double dx, double dy, double dyaw = 0.0) {
   StateEstimate e;
   e.arms_valid = e.odometry_valid = e.reference_set = e.filter_ready = e.valid = true;
   e.mean_displacement_m = {dx, dy, 0.0};
   e.yaw_displacement_rad = dyaw;
+  const double px = kP0x + dx;
+  const double py = kP0y + dy;
+  // left gripper at +y: the left -> right line points along -y, turned by dyaw
+  const double ox = -std::sin(dyaw) * kHalfGrip;
+  const double oy = std::cos(dyaw) * kHalfGrip;
+  e.gripper_position_m[0] = {px + ox, py + oy, 0.1};
+  e.gripper_position_m[1] = {px - ox, py - oy, 0.1};
   e.reference_q_rad[0] = {0.1, -0.2, 0.3, 1.0, 0.0, 0.5, 0.0};
   e.reference_q_rad[1] = {-0.1, -0.2, -0.3, 1.0, 0.0, 0.5, 0.0};
   return e;
@@ -114,7 +127,10 @@ TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
   for (int k = 0; k < 1000; ++k) out = ctl.step(e, kNoPrediction, 0);
   EXPECT_TRUE(out.saturated);
   EXPECT_NEAR(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps), c.max_speed_mps, 1e-12);
-  EXPECT_NEAR(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps, 1e-12);  // direction kept
+  // direction kept: parallel to the displacement the feedback acted on
+  EXPECT_NEAR(out.twist_cmd.vx_mps * out.displacement_m[1] -
+                  out.twist_cmd.vy_mps * out.displacement_m[0],
+              0.0, 1e-12);
   EXPECT_NEAR(out.twist_cmd.wz_radps, c.max_yaw_rate_radps, 1e-12);
   // Dropping the displacement decelerates at the acceleration limit, not in one step.
   out = ctl.step(estimate_with(0.0, 0.0), kNoPrediction, 0);
@@ -125,11 +141,17 @@ TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
 TEST(Controller, DeadbandAndYawSign) {
   Controller ctl(config());
   ControlOutput out;
-  for (int k = 0; k < 100; ++k) out = ctl.step(estimate_with(0.0015, 0.0, 0.003), kNoPrediction, 0);
+  for (int k = 0; k < 100; ++k) out = ctl.step(estimate_with(0.0015, 0.0), kNoPrediction, 0);
   EXPECT_EQ(out.twist_cmd.vx_mps, 0.0);
+  for (int k = 0; k < 100; ++k) out = ctl.step(estimate_with(0.0, 0.0, 0.002), kNoPrediction, 0);
+  EXPECT_EQ(out.twist_cmd.vy_mps, 0.0);  // 0.7 m * 0.002 rad = 1.4 mm < 2 mm
   EXPECT_EQ(out.twist_cmd.wz_radps, 0.0);
   for (int k = 0; k < 300; ++k) out = ctl.step(estimate_with(0.0, 0.0, 0.1), kNoPrediction, 0);
   EXPECT_NEAR(out.twist_cmd.wz_radps, 2.0 * (0.1 - 0.005), 1e-9);  // CCW line -> CCW base
+  // ... about the handle, not about the base centre: the base also slides to -y.
+  EXPECT_NEAR(out.displacement_m[0], kP0x * (1 - std::cos(0.1)), 1e-12);
+  EXPECT_NEAR(out.displacement_m[1], -kP0x * std::sin(0.1), 1e-12);
+  EXPECT_LT(out.twist_cmd.vy_mps, -0.1);
   // Invalid arm readings: no feedback from stale displacements.
   StateEstimate bad = estimate_with(0.3, 0.0);
   bad.arms_valid = false;
@@ -166,6 +188,39 @@ TEST(Controller, FollowConvergesAndIntentRemovesTheSteadyLag) {
   const double intent = steady_lag(ControlMode::intent);
   EXPECT_NEAR(follow, 0.4 / 2.0 + 0.002, 1e-3);  // v / gain (+ deadband)
   EXPECT_LT(std::fabs(intent), 0.0025);           // within the deadband
+}
+
+// The human turned the table about the handle and holds it there. A kinematic base driven by the
+// command must end up turned by the same angle with the handle back at its start pose in the base
+// frame, and on the way the handle must not be dragged far from where the human holds it.
+TEST(Controller, FollowRestoresTheHandlePoseAfterATurn) {
+  ControllerConfig c = config();
+  c.gain_yaw_per_s = 2.0;
+  Controller ctl(c);
+  const double turn = 0.4;
+  const double hx = kP0x;  // handle (world), base starts at the origin with yaw 0
+  const double hy = kP0y;
+  double bx = 0.0, by = 0.0, byaw = 0.0;
+  double worst = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    // handle in the base frame, and its displacement from the start pose
+    const double cb = std::cos(byaw), sb = std::sin(byaw);
+    const double px = cb * (hx - bx) + sb * (hy - by);
+    const double py = -sb * (hx - bx) + cb * (hy - by);
+    const StateEstimate e = estimate_with(px - kP0x, py - kP0y, turn - byaw);
+    worst = std::max(worst, std::hypot(px - kP0x, py - kP0y));
+    const ControlOutput& out = ctl.step(e, kNoPrediction, 0);
+    const BaseTwist& t = out.twist_cmd;
+    bx += (cb * t.vx_mps - sb * t.vy_mps) * c.period_s;
+    by += (sb * t.vx_mps + cb * t.vy_mps) * c.period_s;
+    byaw += t.wz_radps * c.period_s;
+  }
+  EXPECT_NEAR(byaw, turn, c.deadband_rad + 1e-6);
+  const double cb = std::cos(byaw), sb = std::sin(byaw);
+  EXPECT_NEAR(cb * (hx - bx) + sb * (hy - by), kP0x, 0.01);
+  EXPECT_NEAR(-sb * (hx - bx) + cb * (hy - by), kP0y, 0.01);
+  // Rotating about the base centre instead would swing the handle by ~kP0x * turn = 0.28 m.
+  EXPECT_LT(worst, 0.05);
 }
 
 TEST(Controller, IntentFeedForwardIsRotatedIntoTheBaseFrame) {
