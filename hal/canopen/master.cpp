@@ -73,6 +73,19 @@ bool config_error(const MasterConfig& c, std::string& error) {
     error = "MasterConfig.sdo_timeout_ns / boot_timeout_ns / poll_ns: expected > 0";
     return true;
   }
+  if (c.sync_period_ns <= 0 || c.tpdo_stale_ns <= c.sync_period_ns) {
+    error = "MasterConfig.tpdo_stale_ns = " + std::to_string(c.tpdo_stale_ns) +
+            ": expected more than sync_period_ns = " + std::to_string(c.sync_period_ns) + " (> 0)";
+    return true;
+  }
+  if (c.drive_heartbeat_ms > 0 &&
+      c.drive_heartbeat_timeout_ns <= static_cast<std::int64_t>(c.drive_heartbeat_ms) * kMs) {
+    error = "MasterConfig.drive_heartbeat_timeout_ns = " +
+            std::to_string(c.drive_heartbeat_timeout_ns) +
+            ": expected more than drive_heartbeat_ms = " + std::to_string(c.drive_heartbeat_ms) +
+            " ms";
+    return true;
+  }
   if (c.master_heartbeat_ms > 0 && c.drive_consumer_timeout_ms <= c.master_heartbeat_ms) {
     error = "MasterConfig.drive_consumer_timeout_ms = " +
             std::to_string(c.drive_consumer_timeout_ms) +
@@ -292,6 +305,7 @@ bool CanopenWheelBase::start(std::string& error) {
   }
   started_ = true;
   next_master_hb_ns_ = clock_.now_ns();
+  last_write_ns_ = 0;
   return true;
 }
 
@@ -338,6 +352,9 @@ void CanopenWheelBase::send_counted(const hal::CanFrame& f, int& failures) {
 hal::Status CanopenWheelBase::write(const hal::WheelCommand& cmd) {
   if (!started_) return hal::Status::failed;
   const std::int64_t now = clock_.now_ns();
+  // SYNC goes out once per write(): a gap of two periods means the drives saw a late SYNC.
+  if (last_write_ns_ != 0 && now - last_write_ns_ > 2 * config_.sync_period_ns) ++counters_.late_writes;
+  last_write_ns_ = now;
   hal::Status status = hal::Status::ok;
   std::array<double, hal::kWheels> v = cmd.velocity_radps;
   for (double x : v) {

@@ -18,6 +18,8 @@
 //            Target velocity is sent as 0 while a drive is not in operation enabled.
 //            Non-finite velocities: all targets 0, returns invalid_arg; |v| above
 //            max_velocity_radps is clamped and returns invalid_arg.
+// A drive that sends a boot-up after start() has lost its configuration: it stays reported as
+// heartbeat_ok = false (read() failed) until start() runs again.
 // The drives must use the fixed PDO mapping above (the emulator does; for real drives the
 // mapping objects 0x1600/0x1A00/0x1A01 must be configured accordingly - not done by start()).
 //
@@ -48,7 +50,7 @@ struct MasterConfig {
   std::array<std::uint8_t, hal::kWheels> node_ids{1, 2, 3, 4};
   std::array<std::int8_t, hal::kWheels> polarity{1, 1, 1, 1};
   OperationMode mode = OperationMode::cyclic_sync_velocity;
-  std::int64_t sync_period_ns = 5'000'000;  // the loop period; write() is called at this rate
+  std::int64_t sync_period_ns = 5'000'000;  // the loop period: write() sends one SYNC per call
   std::uint8_t master_node_id = 0x7F;       // heartbeat id the drives consume
   std::uint16_t master_heartbeat_ms = 10;   // master heartbeat producer period
   std::uint16_t drive_heartbeat_ms = 10;    // written to 0x1017 on every drive
@@ -76,6 +78,7 @@ struct MasterCounters {
   std::uint64_t unknown = 0;    // a COB-ID the master does not consume
   std::uint64_t tx_failed = 0;
   std::uint64_t syncs = 0;
+  std::uint64_t late_writes = 0;  // write() called more than 2 sync periods after the last
 };
 
 class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
@@ -138,6 +141,7 @@ class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
   std::array<Drive, hal::kWheels> drives_{};
   bool started_ = false;
   std::int64_t next_master_hb_ns_ = 0;
+  std::int64_t last_write_ns_ = 0;
   MasterCounters counters_;
 };
 

@@ -67,6 +67,10 @@ TEST(CanopenSim, DrivesEnableAndFollowCommandedVelocities) {
   }
   EXPECT_EQ(w.base->counters().malformed, 0U);
   EXPECT_EQ(w.base->counters().unknown, 0U);
+  EXPECT_EQ(w.base->counters().late_writes, 0U);
+  w.run({}, 3, false);  // the loop skips three ticks
+  w.tick(command(DriveRequest::enable, v));
+  EXPECT_EQ(w.base->counters().late_writes, 1U);
 }
 
 TEST(CanopenSim, PolarityFlipsTheDriveNotTheApi) {
@@ -244,6 +248,60 @@ TEST(CanopenSim, RebootedDriveIsReported) {
   EXPECT_FALSE(w.state.drive[0].heartbeat_ok);
   EXPECT_EQ(w.last_read, hal::Status::failed);
   EXPECT_EQ(w.base->counters().boot_ups, 1U);
+}
+
+TEST(CanopenSim, MissingTpdoIsStaleAndMissingHeartbeatIsFailed) {
+  World w;
+  w.start();
+  const auto cmd = command(DriveRequest::enable, {1, 1, 1, 1});
+  w.run(cmd, 40);
+  ASSERT_EQ(w.last_read, hal::Status::ok);
+  w.bus.set_drop({{0x182, 0x182}, 1, 0.0});  // every TPDO1 of node 2 is lost
+  w.run(cmd, 4);
+  EXPECT_EQ(w.last_read, hal::Status::stale);
+  EXPECT_TRUE(w.state.drive[1].heartbeat_ok);
+  EXPECT_GT(w.state.stamp_ns - w.state.drive[1].last_tpdo_ns, w.base->config().tpdo_stale_ns);
+  w.bus.clear_faults();
+  w.run(cmd, 2);
+  EXPECT_EQ(w.last_read, hal::Status::ok);
+  w.drive(3).set_heartbeat_enabled(false);  // PDOs continue, heartbeat stops
+  w.run(cmd, 10);
+  EXPECT_EQ(w.last_read, hal::Status::failed);
+  EXPECT_FALSE(w.state.drive[3].heartbeat_ok);
+  EXPECT_EQ(w.state.drive[3].state, DriveState::operation_enabled);
+}
+
+TEST(CanopenSim, MasterBusOffFailsReadAndWrite) {
+  World w;
+  w.start();
+  w.run(command(DriveRequest::enable, {1, 1, 1, 1}), 20);
+  w.bus.set_bus_off(w.master_ep->index(), true);
+  w.tick(command(DriveRequest::enable, {1, 1, 1, 1}));
+  EXPECT_EQ(w.last_read, hal::Status::failed);
+  EXPECT_EQ(w.last_write, hal::Status::failed);
+  EXPECT_GT(w.base->counters().tx_failed, 0U);
+}
+
+TEST(CanopenSim, ProfileVelocityModeAndRpmUnits) {
+  MasterConfig mc;
+  mc.mode = canopen::OperationMode::profile_velocity;
+  mc.velocity_unit_radps = 2.0 * 3.14159265358979323846 / 60.0;  // drive works in rpm
+  canopen::DriveParams dp;
+  dp.velocity_unit_radps = mc.velocity_unit_radps;
+  World w(mc, dp);
+  w.start();
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(w.drive(i).mode_of_operation(), 3);
+  w.run(command(DriveRequest::enable, {3.1416, 0, 0, 0}), 200);  // 30 rpm
+  EXPECT_NEAR(w.drive(0).actual_velocity_radps(), 30.0 * mc.velocity_unit_radps, 1e-6);
+  EXPECT_NEAR(w.state.velocity_radps[0], 3.1416, 1e-3);
+}
+
+TEST(CanopenSim, StartFailsWhenTheMasterIsBusOff) {
+  World w;
+  w.bus.set_bus_off(w.master_ep->index(), true);
+  std::string err;
+  EXPECT_FALSE(w.base->start(err));
+  EXPECT_NE(err.find("bus_off"), std::string::npos) << err;
 }
 
 TEST(CanopenSim, SurvivesLossyBusAndIsDeterministic) {
