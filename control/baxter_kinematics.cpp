@@ -73,11 +73,12 @@ ArmPose walk(Arm arm, const JointVector& q, double tip_offset_m, Jacobian6x7* ja
     // The joint axis is the child frame's z before the joint rotation is applied.
     axis[static_cast<std::size_t>(i)] = r.col(2);
     origin[static_cast<std::size_t>(i)] = p;
+    // r * Rz(q): only the x and y columns change.
     const double c = std::cos(q(i));
     const double s = std::sin(q(i));
-    Eigen::Matrix3d rz;
-    rz << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
-    r = r * rz;
+    const Eigen::Vector3d x = r.col(0);
+    r.col(0) = c * x + s * r.col(1);
+    r.col(1) = c * r.col(1) - s * x;
   }
   ArmPose pose;
   pose.rotation = r;
