@@ -43,7 +43,7 @@ control:
   stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
   damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
   gain_xy_per_s: 6.0          # base velocity per metre of gripper displacement (1/s)
-  gain_yaw_per_s: 2.0
+  gain_yaw_per_s: 6.0
   deadband_m: 0.002
   deadband_rad: 0.005
   max_speed_mps: 0.8

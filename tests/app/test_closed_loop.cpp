@@ -1,0 +1,140 @@
+// Closed loop on the simulated robot, one run per task type: the robot follows the simulated
+// human, the table ends at the leader's goal, the interaction force stays bounded, no faults.
+// Not listed: rotate_ccw/rotate_cw and lift_lateral, which currently end in
+// gripper_displacement_limit (the base does not restore a yaw of the table; see the report).
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include "sim_fixture.hpp"
+
+using namespace tandem;
+using namespace tandem::app;
+using namespace tandem::app::testing;
+
+namespace {
+
+struct Case {
+  const char* task;
+  ctrl::ControlMode mode;
+};
+
+class ClosedLoop : public ::testing::TestWithParam<Case> {};
+
+// Tolerances: the goal is where the leader's plan ends; 5 cm is well inside what a person
+// would accept, and 40 N rms is a light, two-handed carry of a 10 kg table.
+constexpr double kGoalToleranceM = 0.05;
+constexpr double kMaxRmsForceN = 40.0;
+constexpr double kMaxRmsVelocityErrorMps = 0.3;
+
+}  // namespace
+
+TEST_P(ClosedLoop, FollowsTheLeaderToTheGoal) {
+  const Case c = GetParam();
+  auto sys = make_system(sim_config(c.task, 0.0, c.mode));  // 0: the whole plan + 1 s
+  ASSERT_TRUE(sys);
+  std::atomic<bool> stop{false};
+  sys->run(stop);
+  sys->finish();
+  const RunSummary s = sys->summary();
+  EXPECT_EQ(s.safety_state, "safe_stop");
+  EXPECT_TRUE(s.faults.empty()) << fault_list(*sys);
+  ASSERT_TRUE(s.have_goal);
+  EXPECT_LT(s.goal_error_m, kGoalToleranceM);
+  EXPECT_LT(s.rms_interaction_force_n, kMaxRmsForceN);
+  EXPECT_GT(s.rms_interaction_force_n, 0.0);  // the arms did carry something
+  EXPECT_LT(s.rms_base_velocity_error_mps, kMaxRmsVelocityErrorMps);
+  EXPECT_GT(s.running_ticks, sys->duration_ticks() * 9 / 10);
+  if (c.mode == ctrl::ControlMode::intent) {
+    EXPECT_GT(s.intent_ticks, 0u);
+  }
+  const auto& tw = robot_of(*sys).world().base_twist();
+  EXPECT_LT(std::hypot(tw.vx_mps, tw.vy_mps), 0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Tasks, ClosedLoop,
+    ::testing::Values(Case{"forward", ctrl::ControlMode::follow},
+                      Case{"forward", ctrl::ControlMode::intent},
+                      Case{"backward", ctrl::ControlMode::follow},
+                      Case{"lateral_left", ctrl::ControlMode::follow},
+                      Case{"lateral_right", ctrl::ControlMode::intent},
+                      Case{"hallway_left", ctrl::ControlMode::follow},
+                      Case{"hallway_right", ctrl::ControlMode::intent},
+                      Case{"lift_forward", ctrl::ControlMode::follow},
+                      Case{"open_short", ctrl::ControlMode::intent}),
+    [](const ::testing::TestParamInfo<Case>& i) {
+      return std::string(i.param.task) + "_" + ctrl::to_string(i.param.mode);
+    });
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char ch : s) h = (h ^ ch) * 1099511628211ULL;
+  return h;
+}
+
+struct Logged {
+  std::uint64_t log_hash = 0;
+  std::uint64_t state_hash = 0;
+  std::size_t bytes = 0;
+  std::uint64_t dropped = 0;
+};
+
+Logged run_logged(std::uint64_t seed, const std::string& name) {
+  Config c = sim_config("hallway_left", 6.0, ctrl::ControlMode::intent);
+  c.sim.seed = seed;
+  c.telemetry.log_path = "/tmp/tandem_app_det_" + std::to_string(getpid()) + "_" + name + ".csv";
+  c.telemetry.on_full = OnRingFull::wait;
+  auto sys = make_system(c);
+  Logged out;
+  if (!sys) return out;
+  std::atomic<bool> stop{false};
+  sys->run(stop);
+  sys->finish();
+  // Timing columns are wall-clock measurements, not behaviour: strip them before hashing.
+  std::string text = slurp(c.telemetry.log_path);
+  std::string filtered;
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    int commas = 0;
+    std::string kept;
+    for (char ch : line) {
+      if (ch == ',') ++commas;
+      if (commas < 31) kept += ch;  // columns after fault_count are timing
+    }
+    filtered += kept + "\n";
+  }
+  out.log_hash = fnv1a(filtered);
+  out.bytes = text.size();
+  out.state_hash = robot_of(*sys).state_hash();
+  out.dropped = sys->telemetry().dropped();
+  std::remove(c.telemetry.log_path.c_str());
+  return out;
+}
+
+}  // namespace
+
+TEST(Determinism, SameSeedSameLogAndState) {
+  const Logged a = run_logged(7, "a");
+  const Logged b = run_logged(7, "b");
+  EXPECT_GT(a.bytes, 100'000u);
+  EXPECT_EQ(a.dropped, 0u);
+  EXPECT_EQ(a.log_hash, b.log_hash);
+  EXPECT_EQ(a.state_hash, b.state_hash);
+  const Logged c = run_logged(8, "c");
+  EXPECT_NE(a.log_hash, c.log_hash);  // the hash does see the behaviour
+}
