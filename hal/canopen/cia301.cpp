@@ -8,7 +8,9 @@ namespace {
 
 constexpr std::uint32_t kFlagMask = CanFrame::kEffFlag | CanFrame::kRtrFlag | CanFrame::kErrFlag;
 
-bool plain_data_frame(const CanFrame& f) { return (f.id & kFlagMask) == 0 && f.len <= 8; }
+bool plain_data_frame(const CanFrame& f) {
+  return (f.id & kFlagMask) == 0 && f.len <= 8;
+}
 
 CanFrame make_frame(std::uint32_t id, std::uint8_t len) {
   CanFrame f;
@@ -62,14 +64,22 @@ std::uint32_t truncate(std::uint32_t value, std::uint8_t size) {
 
 const char* to_string(DecodeError e) {
   switch (e) {
-    case DecodeError::ok: return "ok";
-    case DecodeError::wrong_length: return "wrong length";
-    case DecodeError::wrong_cob_id: return "wrong COB-ID";
-    case DecodeError::bad_frame_type: return "not a standard data frame";
-    case DecodeError::bad_node_id: return "bad node id";
-    case DecodeError::bad_command: return "bad command";
-    case DecodeError::bad_value: return "bad value";
-    case DecodeError::unsupported: return "unsupported";
+    case DecodeError::ok:
+      return "ok";
+    case DecodeError::wrong_length:
+      return "wrong length";
+    case DecodeError::wrong_cob_id:
+      return "wrong COB-ID";
+    case DecodeError::bad_frame_type:
+      return "not a standard data frame";
+    case DecodeError::bad_node_id:
+      return "bad node id";
+    case DecodeError::bad_command:
+      return "bad command";
+    case DecodeError::bad_value:
+      return "bad value";
+    case DecodeError::unsupported:
+      return "unsupported";
   }
   return "unknown";
 }
@@ -85,10 +95,10 @@ CobId classify(const CanFrame& f) {
     FrameKind kind;
   };
   static constexpr Range kRanges[] = {
-      {kCobEmcy, FrameKind::emcy},          {kCobTpdo1, FrameKind::tpdo1},
-      {kCobRpdo1, FrameKind::rpdo1},        {kCobTpdo2, FrameKind::tpdo2},
-      {kCobRpdo2, FrameKind::rpdo2},        {kCobSdoTx, FrameKind::sdo_response},
-      {kCobSdoRx, FrameKind::sdo_request},  {kCobHeartbeat, FrameKind::heartbeat},
+      {kCobEmcy, FrameKind::emcy},         {kCobTpdo1, FrameKind::tpdo1},
+      {kCobRpdo1, FrameKind::rpdo1},       {kCobTpdo2, FrameKind::tpdo2},
+      {kCobRpdo2, FrameKind::rpdo2},       {kCobSdoTx, FrameKind::sdo_response},
+      {kCobSdoRx, FrameKind::sdo_request}, {kCobHeartbeat, FrameKind::heartbeat},
   };
   for (const Range& r : kRanges) {
     const std::uint8_t node = node_in(id, r.base);
@@ -100,11 +110,16 @@ CobId classify(const CanFrame& f) {
 // ----------------------------------------------------------------------------------- NMT
 const char* to_string(NmtCommand c) {
   switch (c) {
-    case NmtCommand::start: return "start";
-    case NmtCommand::stop: return "stop";
-    case NmtCommand::enter_pre_operational: return "enter pre-operational";
-    case NmtCommand::reset_node: return "reset node";
-    case NmtCommand::reset_communication: return "reset communication";
+    case NmtCommand::start:
+      return "start";
+    case NmtCommand::stop:
+      return "stop";
+    case NmtCommand::enter_pre_operational:
+      return "enter pre-operational";
+    case NmtCommand::reset_node:
+      return "reset node";
+    case NmtCommand::reset_communication:
+      return "reset communication";
   }
   return "unknown";
 }
@@ -130,7 +145,9 @@ DecodeError decode_nmt(const CanFrame& f, NmtMessage& out) {
 }
 
 // ---------------------------------------------------------------------------------- SYNC
-CanFrame encode_sync() { return make_frame(kCobSync, 0); }
+CanFrame encode_sync() {
+  return make_frame(kCobSync, 0);
+}
 
 DecodeError decode_sync(const CanFrame& f) {
   if (!plain_data_frame(f)) return DecodeError::bad_frame_type;
@@ -142,10 +159,14 @@ DecodeError decode_sync(const CanFrame& f) {
 // ----------------------------------------------------------------------------- heartbeat
 const char* to_string(NmtState s) {
   switch (s) {
-    case NmtState::boot_up: return "boot-up";
-    case NmtState::stopped: return "stopped";
-    case NmtState::operational: return "operational";
-    case NmtState::pre_operational: return "pre-operational";
+    case NmtState::boot_up:
+      return "boot-up";
+    case NmtState::stopped:
+      return "stopped";
+    case NmtState::operational:
+      return "operational";
+    case NmtState::pre_operational:
+      return "pre-operational";
   }
   return "unknown";
 }
@@ -193,22 +214,31 @@ const char* emcy_code_class(std::uint16_t code) {
   if (code == 0x0000) return "error reset / no error";
   const unsigned hi = code >> 8U;
   switch (hi >> 4U) {
-    case 0x1: return "generic error";
-    case 0x2: return "current";
-    case 0x3: return "voltage";
-    case 0x4: return "temperature";
-    case 0x5: return "device hardware";
-    case 0x6: return "device software";
-    case 0x7: return "additional modules";
+    case 0x1:
+      return "generic error";
+    case 0x2:
+      return "current";
+    case 0x3:
+      return "voltage";
+    case 0x4:
+      return "temperature";
+    case 0x5:
+      return "device hardware";
+    case 0x6:
+      return "device software";
+    case 0x7:
+      return "additional modules";
     case 0x8:
       if (hi == 0x81) return "communication";
       if (hi == 0x82) return "protocol error";
       return "monitoring";
-    case 0x9: return "external error";
+    case 0x9:
+      return "external error";
     case 0xF:
       if (hi == 0xFF) return "device specific";
       return "additional functions";
-    default: return "reserved";
+    default:
+      return "reserved";
   }
 }
 
@@ -251,7 +281,7 @@ DecodeError decode_sdo_request(const CanFrame& f, SdoRequest& out) {
   r.index = get_u16(&f.data[1]);
   r.subindex = f.data[3];
   switch (cmd >> 5) {
-    case 1:  // initiate download
+    case 1:                                                    // initiate download
       if ((cmd & 0x02) == 0) return DecodeError::unsupported;  // segmented
       r.kind = SdoKind::download;
       r.size = expedited_size(cmd);
@@ -269,7 +299,8 @@ DecodeError decode_sdo_request(const CanFrame& f, SdoRequest& out) {
     case 5:  // block upload
     case 6:  // block download
       return DecodeError::unsupported;
-    default: return DecodeError::bad_command;
+    default:
+      return DecodeError::bad_command;
   }
   out = r;
   return DecodeError::ok;
@@ -286,7 +317,7 @@ DecodeError decode_sdo_response(const CanFrame& f, SdoResponse& out) {
   r.index = get_u16(&f.data[1]);
   r.subindex = f.data[3];
   switch (cmd >> 5) {
-    case 2:  // initiate upload response
+    case 2:                                                    // initiate upload response
       if ((cmd & 0x02) == 0) return DecodeError::unsupported;  // segmented
       r.kind = SdoKind::upload;
       r.size = expedited_size(cmd);
@@ -302,8 +333,10 @@ DecodeError decode_sdo_response(const CanFrame& f, SdoResponse& out) {
     case 0:
     case 1:
     case 5:
-    case 6: return DecodeError::unsupported;
-    default: return DecodeError::bad_command;
+    case 6:
+      return DecodeError::unsupported;
+    default:
+      return DecodeError::bad_command;
   }
   out = r;
   return DecodeError::ok;
@@ -312,38 +345,70 @@ DecodeError decode_sdo_response(const CanFrame& f, SdoResponse& out) {
 const char* sdo_abort_to_string(std::uint32_t code) {
   using namespace sdo_abort;
   switch (code) {
-    case kToggleBit: return "toggle bit not alternated";
-    case kTimeout: return "SDO protocol timed out";
-    case kUnknownCommand: return "client/server command specifier not valid or unknown";
-    case kInvalidBlockSize: return "invalid block size";
-    case kInvalidSequence: return "invalid sequence number";
-    case kCrcError: return "CRC error";
-    case kOutOfMemory: return "out of memory";
-    case kUnsupportedAccess: return "unsupported access to an object";
-    case kWriteOnly: return "attempt to read a write only object";
-    case kReadOnly: return "attempt to write a read only object";
-    case kNoObject: return "object does not exist in the object dictionary";
-    case kCannotMap: return "object cannot be mapped to the PDO";
-    case kPdoLength: return "number and length of mapped objects would exceed PDO length";
-    case kParameterIncompatible: return "general parameter incompatibility";
-    case kInternalIncompatible: return "general internal incompatibility in the device";
-    case kHardwareError: return "access failed due to a hardware error";
-    case kLengthMismatch: return "data type does not match, length of service parameter does not match";
-    case kLengthTooHigh: return "data type does not match, length of service parameter too high";
-    case kLengthTooLow: return "data type does not match, length of service parameter too low";
-    case kNoSubindex: return "sub-index does not exist";
-    case kInvalidValue: return "invalid value for parameter (download only)";
-    case kValueTooHigh: return "value of parameter written too high (download only)";
-    case kValueTooLow: return "value of parameter written too low (download only)";
-    case kMaxBelowMin: return "maximum value is less than minimum value";
-    case kResourceUnavailable: return "resource not available: SDO connection";
-    case kGeneral: return "general error";
-    case kCannotStore: return "data cannot be transferred or stored to the application";
-    case kLocalControl: return "data cannot be transferred or stored because of local control";
-    case kDeviceState: return "data cannot be transferred or stored because of the present device state";
-    case kNoDictionary: return "object dictionary dynamic generation fails or no object dictionary";
-    case kNoData: return "no data available";
-    default: return "unknown abort code";
+    case kToggleBit:
+      return "toggle bit not alternated";
+    case kTimeout:
+      return "SDO protocol timed out";
+    case kUnknownCommand:
+      return "client/server command specifier not valid or unknown";
+    case kInvalidBlockSize:
+      return "invalid block size";
+    case kInvalidSequence:
+      return "invalid sequence number";
+    case kCrcError:
+      return "CRC error";
+    case kOutOfMemory:
+      return "out of memory";
+    case kUnsupportedAccess:
+      return "unsupported access to an object";
+    case kWriteOnly:
+      return "attempt to read a write only object";
+    case kReadOnly:
+      return "attempt to write a read only object";
+    case kNoObject:
+      return "object does not exist in the object dictionary";
+    case kCannotMap:
+      return "object cannot be mapped to the PDO";
+    case kPdoLength:
+      return "number and length of mapped objects would exceed PDO length";
+    case kParameterIncompatible:
+      return "general parameter incompatibility";
+    case kInternalIncompatible:
+      return "general internal incompatibility in the device";
+    case kHardwareError:
+      return "access failed due to a hardware error";
+    case kLengthMismatch:
+      return "data type does not match, length of service parameter does not match";
+    case kLengthTooHigh:
+      return "data type does not match, length of service parameter too high";
+    case kLengthTooLow:
+      return "data type does not match, length of service parameter too low";
+    case kNoSubindex:
+      return "sub-index does not exist";
+    case kInvalidValue:
+      return "invalid value for parameter (download only)";
+    case kValueTooHigh:
+      return "value of parameter written too high (download only)";
+    case kValueTooLow:
+      return "value of parameter written too low (download only)";
+    case kMaxBelowMin:
+      return "maximum value is less than minimum value";
+    case kResourceUnavailable:
+      return "resource not available: SDO connection";
+    case kGeneral:
+      return "general error";
+    case kCannotStore:
+      return "data cannot be transferred or stored to the application";
+    case kLocalControl:
+      return "data cannot be transferred or stored because of local control";
+    case kDeviceState:
+      return "data cannot be transferred or stored because of the present device state";
+    case kNoDictionary:
+      return "object dictionary dynamic generation fails or no object dictionary";
+    case kNoData:
+      return "no data available";
+    default:
+      return "unknown abort code";
   }
 }
 

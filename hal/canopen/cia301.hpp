@@ -14,31 +14,41 @@ using hal::CanFrame;
 // Pre-defined connection set (CiA 301 7.3.5), function code part of the 11-bit COB-ID.
 inline constexpr std::uint32_t kCobNmt = 0x000;
 inline constexpr std::uint32_t kCobSync = 0x080;
-inline constexpr std::uint32_t kCobEmcy = 0x080;    // + node id (1..127)
-inline constexpr std::uint32_t kCobTpdo1 = 0x180;   // + node id
-inline constexpr std::uint32_t kCobRpdo1 = 0x200;   // + node id
-inline constexpr std::uint32_t kCobTpdo2 = 0x280;   // + node id
-inline constexpr std::uint32_t kCobRpdo2 = 0x300;   // + node id
-inline constexpr std::uint32_t kCobSdoTx = 0x580;   // server -> client (response), + node id
-inline constexpr std::uint32_t kCobSdoRx = 0x600;   // client -> server (request), + node id
+inline constexpr std::uint32_t kCobEmcy = 0x080;       // + node id (1..127)
+inline constexpr std::uint32_t kCobTpdo1 = 0x180;      // + node id
+inline constexpr std::uint32_t kCobRpdo1 = 0x200;      // + node id
+inline constexpr std::uint32_t kCobTpdo2 = 0x280;      // + node id
+inline constexpr std::uint32_t kCobRpdo2 = 0x300;      // + node id
+inline constexpr std::uint32_t kCobSdoTx = 0x580;      // server -> client (response), + node id
+inline constexpr std::uint32_t kCobSdoRx = 0x600;      // client -> server (request), + node id
 inline constexpr std::uint32_t kCobHeartbeat = 0x700;  // + node id
 inline constexpr std::uint8_t kMaxNodeId = 127;
 
 enum class DecodeError : std::uint8_t {
   ok,
-  wrong_length,     // DLC does not match what the protocol requires
-  wrong_cob_id,     // the COB-ID is not the one this decoder handles
-  bad_frame_type,   // extended id, RTR or error frame where a plain data frame was expected
-  bad_node_id,      // node id 0 or > 127 where a node id is required
-  bad_command,      // unknown NMT command / SDO command specifier
-  bad_value,        // a field holds a value the protocol does not define
-  unsupported,      // valid CANopen but outside our subset (segmented / block SDO)
+  wrong_length,    // DLC does not match what the protocol requires
+  wrong_cob_id,    // the COB-ID is not the one this decoder handles
+  bad_frame_type,  // extended id, RTR or error frame where a plain data frame was expected
+  bad_node_id,     // node id 0 or > 127 where a node id is required
+  bad_command,     // unknown NMT command / SDO command specifier
+  bad_value,       // a field holds a value the protocol does not define
+  unsupported,     // valid CANopen but outside our subset (segmented / block SDO)
 };
 const char* to_string(DecodeError e);
 
 // ---------------------------------------------------------------------------------- COB-ID
 enum class FrameKind : std::uint8_t {
-  nmt, sync, emcy, tpdo1, tpdo2, rpdo1, rpdo2, sdo_response, sdo_request, heartbeat, unknown
+  nmt,
+  sync,
+  emcy,
+  tpdo1,
+  tpdo2,
+  rpdo1,
+  rpdo2,
+  sdo_response,
+  sdo_request,
+  heartbeat,
+  unknown
 };
 struct CobId {
   FrameKind kind = FrameKind::unknown;
@@ -88,8 +98,8 @@ DecodeError decode_heartbeat(const CanFrame& f, Heartbeat& out);
 // -------------------------------------------------------------------------------------- EMCY
 struct Emcy {
   std::uint8_t node = 0;
-  std::uint16_t error_code = 0;    // 0x0000 = error reset / no error
-  std::uint8_t error_register = 0; // object 0x1001
+  std::uint16_t error_code = 0;     // 0x0000 = error reset / no error
+  std::uint8_t error_register = 0;  // object 0x1001
   std::uint8_t vendor[5] = {};
 };
 CanFrame encode_emcy(const Emcy& e);

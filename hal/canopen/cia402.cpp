@@ -5,47 +5,75 @@ namespace tandem::canopen {
 DriveState decode_statusword(std::uint16_t s) {
   // CiA 402 table 30: states with a 0x4F mask do not define the quick-stop bit.
   switch (s & 0x4F) {
-    case 0x00: return DriveState::not_ready_to_switch_on;
-    case 0x40: return DriveState::switch_on_disabled;
-    case 0x0F: return DriveState::fault_reaction_active;
-    case 0x08: return DriveState::fault;
-    default: break;
+    case 0x00:
+      return DriveState::not_ready_to_switch_on;
+    case 0x40:
+      return DriveState::switch_on_disabled;
+    case 0x0F:
+      return DriveState::fault_reaction_active;
+    case 0x08:
+      return DriveState::fault;
+    default:
+      break;
   }
   switch (s & 0x6F) {
-    case 0x21: return DriveState::ready_to_switch_on;
-    case 0x23: return DriveState::switched_on;
-    case 0x27: return DriveState::operation_enabled;
-    case 0x07: return DriveState::quick_stop_active;
-    default: return DriveState::unknown;
+    case 0x21:
+      return DriveState::ready_to_switch_on;
+    case 0x23:
+      return DriveState::switched_on;
+    case 0x27:
+      return DriveState::operation_enabled;
+    case 0x07:
+      return DriveState::quick_stop_active;
+    default:
+      return DriveState::unknown;
   }
 }
 
 std::uint16_t encode_statusword(DriveState state) {
   switch (state) {
-    case DriveState::not_ready_to_switch_on: return 0x0000;
-    case DriveState::switch_on_disabled: return 0x0040;
-    case DriveState::ready_to_switch_on: return 0x0031;
-    case DriveState::switched_on: return 0x0033;
-    case DriveState::operation_enabled: return 0x0037;
-    case DriveState::quick_stop_active: return 0x0017;
-    case DriveState::fault_reaction_active: return 0x001F;
-    case DriveState::fault: return 0x0008;
-    case DriveState::unknown: return 0x0000;
+    case DriveState::not_ready_to_switch_on:
+      return 0x0000;
+    case DriveState::switch_on_disabled:
+      return 0x0040;
+    case DriveState::ready_to_switch_on:
+      return 0x0031;
+    case DriveState::switched_on:
+      return 0x0033;
+    case DriveState::operation_enabled:
+      return 0x0037;
+    case DriveState::quick_stop_active:
+      return 0x0017;
+    case DriveState::fault_reaction_active:
+      return 0x001F;
+    case DriveState::fault:
+      return 0x0008;
+    case DriveState::unknown:
+      return 0x0000;
   }
   return 0x0000;
 }
 
 const char* to_string(DriveState s) {
   switch (s) {
-    case DriveState::not_ready_to_switch_on: return "not ready to switch on";
-    case DriveState::switch_on_disabled: return "switch on disabled";
-    case DriveState::ready_to_switch_on: return "ready to switch on";
-    case DriveState::switched_on: return "switched on";
-    case DriveState::operation_enabled: return "operation enabled";
-    case DriveState::quick_stop_active: return "quick stop active";
-    case DriveState::fault_reaction_active: return "fault reaction active";
-    case DriveState::fault: return "fault";
-    case DriveState::unknown: return "unknown";
+    case DriveState::not_ready_to_switch_on:
+      return "not ready to switch on";
+    case DriveState::switch_on_disabled:
+      return "switch on disabled";
+    case DriveState::ready_to_switch_on:
+      return "ready to switch on";
+    case DriveState::switched_on:
+      return "switched on";
+    case DriveState::operation_enabled:
+      return "operation enabled";
+    case DriveState::quick_stop_active:
+      return "quick stop active";
+    case DriveState::fault_reaction_active:
+      return "fault reaction active";
+    case DriveState::fault:
+      return "fault";
+    case DriveState::unknown:
+      return "unknown";
   }
   return "unknown";
 }
@@ -73,17 +101,22 @@ DriveState next_state(DriveState current, std::uint16_t controlword, bool fault_
       return current;
     case DriveState::switched_on:
       if (c == Command::enable_operation) return DriveState::operation_enabled;  // T4
-      if (c == Command::shutdown) return DriveState::ready_to_switch_on;        // T6
+      if (c == Command::shutdown) return DriveState::ready_to_switch_on;         // T6
       if (c == Command::disable_voltage || c == Command::quick_stop)
         return DriveState::switch_on_disabled;  // T10
       return current;
     case DriveState::operation_enabled:
       switch (c) {
-        case Command::switch_on: return DriveState::switched_on;              // T5
-        case Command::shutdown: return DriveState::ready_to_switch_on;        // T8
-        case Command::disable_voltage: return DriveState::switch_on_disabled; // T9
-        case Command::quick_stop: return DriveState::quick_stop_active;       // T11
-        case Command::enable_operation: return current;
+        case Command::switch_on:
+          return DriveState::switched_on;  // T5
+        case Command::shutdown:
+          return DriveState::ready_to_switch_on;  // T8
+        case Command::disable_voltage:
+          return DriveState::switch_on_disabled;  // T9
+        case Command::quick_stop:
+          return DriveState::quick_stop_active;  // T11
+        case Command::enable_operation:
+          return current;
       }
       return current;
     case DriveState::quick_stop_active:
@@ -94,7 +127,8 @@ DriveState next_state(DriveState current, std::uint16_t controlword, bool fault_
                                                       : current;
     case DriveState::not_ready_to_switch_on:
     case DriveState::fault_reaction_active:
-    case DriveState::unknown: return current;
+    case DriveState::unknown:
+      return current;
   }
   return current;
 }
@@ -120,11 +154,19 @@ std::uint16_t PowerStateMachine::step(hal::DriveRequest request, std::uint16_t s
       out = s == DriveState::quick_stop_active ? cw::kDisableVoltage : cw::kShutdown;
     } else {  // enable
       switch (s) {
-        case DriveState::switch_on_disabled: out = cw::kShutdown; break;
-        case DriveState::ready_to_switch_on: out = cw::kSwitchOn; break;
+        case DriveState::switch_on_disabled:
+          out = cw::kShutdown;
+          break;
+        case DriveState::ready_to_switch_on:
+          out = cw::kSwitchOn;
+          break;
         case DriveState::switched_on:
-        case DriveState::operation_enabled: out = cw::kEnableOperation; break;
-        default: out = cw::kDisableVoltage; break;  // not ready, quick stop, unknown
+        case DriveState::operation_enabled:
+          out = cw::kEnableOperation;
+          break;
+        default:
+          out = cw::kDisableVoltage;
+          break;  // not ready, quick stop, unknown
       }
     }
   }

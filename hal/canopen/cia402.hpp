@@ -78,8 +78,7 @@ DriveState next_state(DriveState current, std::uint16_t controlword, bool fault_
 class PowerStateMachine {
  public:
   PowerStateMachine() = default;
-  explicit PowerStateMachine(std::int64_t fault_reset_retry_ns)
-      : retry_ns_(fault_reset_retry_ns) {}
+  explicit PowerStateMachine(std::int64_t fault_reset_retry_ns) : retry_ns_(fault_reset_retry_ns) {}
 
   std::uint16_t step(hal::DriveRequest request, std::uint16_t statusword, std::int64_t now_ns);
 

@@ -8,7 +8,9 @@ namespace {
 constexpr std::int64_t kMs = 1'000'000;
 constexpr double kMaxStepS = 0.001;  // integration sub-step: keeps the lag exact enough
 
-double clamp_abs(double v, double limit) { return v > limit ? limit : (v < -limit ? -limit : v); }
+double clamp_abs(double v, double limit) {
+  return v > limit ? limit : (v < -limit ? -limit : v);
+}
 
 }  // namespace
 
@@ -88,7 +90,9 @@ void DriveEmulator::inject_fault(std::uint16_t emcy_code, std::uint8_t error_reg
   enter_fault(emcy_code, error_register);
 }
 
-void DriveEmulator::clear_fault_cause() { fault_persistent_ = false; }
+void DriveEmulator::clear_fault_cause() {
+  fault_persistent_ = false;
+}
 
 void DriveEmulator::enter_fault(std::uint16_t code, std::uint8_t reg) {
   if (state_ == DriveState::fault || state_ == DriveState::fault_reaction_active) return;
@@ -114,7 +118,9 @@ void DriveEmulator::on_frame(const hal::CanFrame& f, std::int64_t now_ns) {
   ++counters_.frames_in;
   const CobId c = classify(f);
   switch (c.kind) {
-    case FrameKind::nmt: handle_nmt(f, now_ns); return;
+    case FrameKind::nmt:
+      handle_nmt(f, now_ns);
+      return;
     case FrameKind::sync:
       if (nmt_ == NmtState::operational && decode_sync(f) == DecodeError::ok) handle_sync();
       return;
@@ -132,8 +138,7 @@ void DriveEmulator::on_frame(const hal::CanFrame& f, std::int64_t now_ns) {
       return;
     }
     case FrameKind::sdo_request:
-      if (c.node == node_ &&
-          (nmt_ == NmtState::pre_operational || nmt_ == NmtState::operational))
+      if (c.node == node_ && (nmt_ == NmtState::pre_operational || nmt_ == NmtState::operational))
         handle_sdo(f);
       return;
     case FrameKind::heartbeat: {
@@ -150,7 +155,8 @@ void DriveEmulator::on_frame(const hal::CanFrame& f, std::int64_t now_ns) {
       consumer_timed_out_ = false;
       return;
     }
-    default: return;  // other nodes' traffic
+    default:
+      return;  // other nodes' traffic
   }
 }
 
@@ -162,7 +168,9 @@ void DriveEmulator::handle_nmt(const hal::CanFrame& f, std::int64_t now_ns) {
   }
   if (m.node != 0 && m.node != node_) return;
   switch (m.command) {
-    case NmtCommand::start: nmt_ = NmtState::operational; break;
+    case NmtCommand::start:
+      nmt_ = NmtState::operational;
+      break;
     case NmtCommand::stop:
     case NmtCommand::enter_pre_operational:
       // Losing operational while the power stage runs: 0x6007 = 3, quick stop.
@@ -174,7 +182,9 @@ void DriveEmulator::handle_nmt(const hal::CanFrame& f, std::int64_t now_ns) {
       reset_application();
       reset_communication(now_ns);
       break;
-    case NmtCommand::reset_communication: reset_communication(now_ns); break;
+    case NmtCommand::reset_communication:
+      reset_communication(now_ns);
+      break;
   }
 }
 
@@ -200,8 +210,7 @@ void DriveEmulator::handle_sdo(const hal::CanFrame& f) {
   }
   if (e != DecodeError::ok) {
     ++counters_.sdo_aborts;
-    send(encode_sdo_abort(node_, get_u16(&f.data[1]), f.data[3], sdo_abort::kUnknownCommand,
-                          true));
+    send(encode_sdo_abort(node_, get_u16(&f.data[1]), f.data[3], sdo_abort::kUnknownCommand, true));
     return;
   }
   if (r.kind == SdoKind::abort) return;  // the client gave up; nothing to answer
@@ -225,12 +234,18 @@ void DriveEmulator::handle_sdo(const hal::CanFrame& f) {
   send(encode_sdo_abort(node_, r.index, r.subindex, abort, true));
 }
 
-std::uint32_t DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t sub,
-                                      std::uint32_t& value, std::uint8_t& size) const {
+std::uint32_t DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
+                                      std::uint8_t& size) const {
   const bool sub0 = sub == 0;
   switch (index) {
-    case 0x1000: value = params_.device_type; size = 4; break;
-    case 0x1001: value = error_register_; size = 1; break;
+    case 0x1000:
+      value = params_.device_type;
+      size = 4;
+      break;
+    case 0x1001:
+      value = error_register_;
+      size = 1;
+      break;
     case 0x1016:
       if (sub == 0) {
         value = 1;
@@ -241,15 +256,37 @@ std::uint32_t DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t sub,
       value = consumer_hb_;
       size = 4;
       return 0;
-    case 0x1017: value = producer_hb_ms_; size = 2; break;
-    case 0x6040: value = controlword_; size = 2; break;
-    case 0x6041: value = static_cast<std::uint16_t>(statusword() ^ sw_xor_); size = 2; break;
+    case 0x1017:
+      value = producer_hb_ms_;
+      size = 2;
+      break;
+    case 0x6040:
+      value = controlword_;
+      size = 2;
+      break;
+    case 0x6041:
+      value = static_cast<std::uint16_t>(statusword() ^ sw_xor_);
+      size = 2;
+      break;
     case 0x6060:
-    case 0x6061: value = static_cast<std::uint8_t>(mode_); size = 1; break;
-    case 0x6064: value = static_cast<std::uint32_t>(position_units()); size = 4; break;
-    case 0x606C: value = static_cast<std::uint32_t>(velocity_units()); size = 4; break;
-    case 0x60FF: value = static_cast<std::uint32_t>(target_units_); size = 4; break;
-    default: return sdo_abort::kNoObject;
+    case 0x6061:
+      value = static_cast<std::uint8_t>(mode_);
+      size = 1;
+      break;
+    case 0x6064:
+      value = static_cast<std::uint32_t>(position_units());
+      size = 4;
+      break;
+    case 0x606C:
+      value = static_cast<std::uint32_t>(velocity_units());
+      size = 4;
+      break;
+    case 0x60FF:
+      value = static_cast<std::uint32_t>(target_units_);
+      size = 4;
+      break;
+    default:
+      return sdo_abort::kNoObject;
   }
   return sub0 ? 0 : sdo_abort::kNoSubindex;
 }
@@ -259,21 +296,45 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
   std::uint8_t want = 0;
   bool writable = true;
   switch (index) {
-    case 0x1000: want = 4; writable = false; break;
-    case 0x1001: want = 1; writable = false; break;
+    case 0x1000:
+      want = 4;
+      writable = false;
+      break;
+    case 0x1001:
+      want = 1;
+      writable = false;
+      break;
     case 0x1016:
       if (sub == 0) return sdo_abort::kReadOnly;
       want = 4;
       break;
-    case 0x1017: want = 2; break;
-    case 0x6040: want = 2; break;
-    case 0x6041: want = 2; writable = false; break;
-    case 0x6060: want = 1; break;
-    case 0x6061: want = 1; writable = false; break;
+    case 0x1017:
+      want = 2;
+      break;
+    case 0x6040:
+      want = 2;
+      break;
+    case 0x6041:
+      want = 2;
+      writable = false;
+      break;
+    case 0x6060:
+      want = 1;
+      break;
+    case 0x6061:
+      want = 1;
+      writable = false;
+      break;
     case 0x6064:
-    case 0x606C: want = 4; writable = false; break;
-    case 0x60FF: want = 4; break;
-    default: return sdo_abort::kNoObject;
+    case 0x606C:
+      want = 4;
+      writable = false;
+      break;
+    case 0x60FF:
+      want = 4;
+      break;
+    default:
+      return sdo_abort::kNoObject;
   }
   if (sub != (index == 0x1016 ? 1 : 0)) return sdo_abort::kNoSubindex;
   if (!writable) return sdo_abort::kReadOnly;
@@ -289,7 +350,9 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
       producer_hb_ms_ = static_cast<std::uint16_t>(value);
       next_hb_ns_ = now_ns_ + static_cast<std::int64_t>(producer_hb_ms_) * kMs;
       break;
-    case 0x6040: apply_controlword(static_cast<std::uint16_t>(value)); break;
+    case 0x6040:
+      apply_controlword(static_cast<std::uint16_t>(value));
+      break;
     case 0x6060: {
       const auto m = static_cast<std::int8_t>(value & 0xFF);
       if (m != static_cast<std::int8_t>(OperationMode::profile_velocity) &&
@@ -298,8 +361,11 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
       mode_ = m;
       break;
     }
-    case 0x60FF: target_units_ = static_cast<std::int32_t>(value); break;
-    default: break;
+    case 0x60FF:
+      target_units_ = static_cast<std::int32_t>(value);
+      break;
+    default:
+      break;
   }
   return 0;
 }
@@ -323,10 +389,10 @@ void DriveEmulator::integrate(double dt_s) {
   const bool enabled = state_ == DriveState::operation_enabled && mode_ok && !killed_;
   const bool ramping = !killed_ && (state_ == DriveState::quick_stop_active ||
                                     state_ == DriveState::fault_reaction_active);
-  target_radps_ = enabled ? clamp_abs(static_cast<double>(target_units_) *
-                                          params_.velocity_unit_radps,
-                                      params_.max_velocity_radps)
-                          : 0.0;
+  target_radps_ = enabled
+                      ? clamp_abs(static_cast<double>(target_units_) * params_.velocity_unit_radps,
+                                  params_.max_velocity_radps)
+                      : 0.0;
   double left = dt_s;
   while (left > 0.0) {
     const double h = left < kMaxStepS ? left : kMaxStepS;

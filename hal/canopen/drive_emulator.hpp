@@ -130,12 +130,12 @@ class DriveEmulator {
   bool heartbeat_enabled_ = true;
 
   // object dictionary
-  std::uint16_t producer_hb_ms_ = 0;      // 0x1017
-  std::uint32_t consumer_hb_ = 0;         // 0x1016:01
-  std::uint16_t controlword_ = 0;         // 0x6040 (last applied)
-  std::int8_t mode_ = 0;                  // 0x6060 / 0x6061
-  std::int32_t target_units_ = 0;         // 0x60FF
-  std::uint8_t error_register_ = 0;       // 0x1001
+  std::uint16_t producer_hb_ms_ = 0;  // 0x1017
+  std::uint32_t consumer_hb_ = 0;     // 0x1016:01
+  std::uint16_t controlword_ = 0;     // 0x6040 (last applied)
+  std::int8_t mode_ = 0;              // 0x6060 / 0x6061
+  std::int32_t target_units_ = 0;     // 0x60FF
+  std::uint8_t error_register_ = 0;   // 0x1001
 
   // RPDO latched until SYNC
   bool rpdo_pending_ = false;

@@ -61,8 +61,8 @@ bool config_error(const MasterConfig& c, std::string& error) {
     }
   }
   if (c.master_node_id < 1 || c.master_node_id > kMaxNodeId) {
-    error = "MasterConfig.master_node_id = " + std::to_string(c.master_node_id) +
-            ": expected 1..127";
+    error =
+        "MasterConfig.master_node_id = " + std::to_string(c.master_node_id) + ": expected 1..127";
     return true;
   }
   if (!(c.velocity_unit_radps > 0.0) || !(c.position_unit_rad > 0.0)) {
@@ -87,9 +87,9 @@ bool config_error(const MasterConfig& c, std::string& error) {
     return true;
   }
   if (c.master_heartbeat_ms > 0 && c.drive_consumer_timeout_ms <= c.master_heartbeat_ms) {
-    error = "MasterConfig.drive_consumer_timeout_ms = " +
-            std::to_string(c.drive_consumer_timeout_ms) +
-            ": expected more than master_heartbeat_ms = " + std::to_string(c.master_heartbeat_ms);
+    error =
+        "MasterConfig.drive_consumer_timeout_ms = " + std::to_string(c.drive_consumer_timeout_ms) +
+        ": expected more than master_heartbeat_ms = " + std::to_string(c.master_heartbeat_ms);
     return true;
   }
   return false;
@@ -98,7 +98,10 @@ bool config_error(const MasterConfig& c, std::string& error) {
 }  // namespace
 
 CanopenWheelBase::CanopenWheelBase(hal::CanBus& bus, hal::Clock& clock, const MasterConfig& config)
-    : bus_(bus), clock_(clock), config_(config), sdo_(bus, clock, config.sdo_timeout_ns, config.poll_ns) {
+    : bus_(bus),
+      clock_(clock),
+      config_(config),
+      sdo_(bus, clock, config.sdo_timeout_ns, config.poll_ns) {
   sdo_.set_sink(this);
   for (int i = 0; i < hal::kWheels; ++i) {
     Drive& d = drives_[static_cast<std::size_t>(i)];
@@ -171,7 +174,8 @@ void CanopenWheelBase::on_frame(const hal::CanFrame& f) {
       d.emcy_pending = e.error_code != kEmcyNoError;
       return;
     }
-    default: return;
+    default:
+      return;
   }
   ++counters_.malformed;
 }
@@ -240,11 +244,10 @@ bool CanopenWheelBase::configure_drive(int w, std::string& error) {
     error = sdo_failure(n, w, "SDO download of the producer heartbeat time", 0x1017, 0, r);
     return false;
   }
-  const std::uint32_t consumer =
-      config_.master_heartbeat_ms == 0
-          ? 0U
-          : (static_cast<std::uint32_t>(config_.master_node_id) << 16) |
-                config_.drive_consumer_timeout_ms;
+  const std::uint32_t consumer = config_.master_heartbeat_ms == 0
+                                     ? 0U
+                                     : (static_cast<std::uint32_t>(config_.master_node_id) << 16) |
+                                           config_.drive_consumer_timeout_ms;
   r = sdo_.download(n, 0x1016, 1, consumer, 4);
   if (!r.ok()) {
     error = sdo_failure(n, w, "SDO download of the consumer heartbeat time", 0x1016, 1, r);
@@ -274,9 +277,9 @@ bool CanopenWheelBase::start(std::string& error) {
     for (int w = 0; w < hal::kWheels; ++w) {
       const Drive& d = drives_[static_cast<std::size_t>(w)];
       if (d.booted) continue;
-      error = node_prefix(d.node, w) + "no boot-up message (COB-ID " + hex(kCobHeartbeat + d.node, 3) +
-              ") within " + std::to_string(config_.boot_timeout_ns / kMs) + " ms after NMT " +
-              to_string(reset);
+      error = node_prefix(d.node, w) + "no boot-up message (COB-ID " +
+              hex(kCobHeartbeat + d.node, 3) + ") within " +
+              std::to_string(config_.boot_timeout_ns / kMs) + " ms after NMT " + to_string(reset);
       return false;
     }
   }
@@ -325,8 +328,9 @@ hal::Status CanopenWheelBase::read(hal::WheelBaseState& out) {
     hal::DriveStatus& s = out.drive[i];
     s.statusword = d.statusword;
     s.state = d.tpdo1_seen ? decode_statusword(d.statusword) : hal::DriveState::unknown;
-    const bool hb_fresh = config_.drive_heartbeat_ms == 0 ||
-                          (d.heartbeat_seen && now - d.last_heartbeat_ns <= config_.drive_heartbeat_timeout_ns);
+    const bool hb_fresh =
+        config_.drive_heartbeat_ms == 0 ||
+        (d.heartbeat_seen && now - d.last_heartbeat_ns <= config_.drive_heartbeat_timeout_ns);
     s.heartbeat_ok = started_ && hb_fresh && !d.rebooted && d.nmt == NmtState::operational;
     s.emcy_pending = d.emcy_pending;
     s.emcy_code = d.emcy_code;
@@ -353,7 +357,8 @@ hal::Status CanopenWheelBase::write(const hal::WheelCommand& cmd) {
   if (!started_) return hal::Status::failed;
   const std::int64_t now = clock_.now_ns();
   // SYNC goes out once per write(): a gap of two periods means the drives saw a late SYNC.
-  if (last_write_ns_ != 0 && now - last_write_ns_ > 2 * config_.sync_period_ns) ++counters_.late_writes;
+  if (last_write_ns_ != 0 && now - last_write_ns_ > 2 * config_.sync_period_ns)
+    ++counters_.late_writes;
   last_write_ns_ = now;
   hal::Status status = hal::Status::ok;
   std::array<double, hal::kWheels> v = cmd.velocity_radps;

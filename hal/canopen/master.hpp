@@ -50,13 +50,13 @@ struct MasterConfig {
   std::array<std::uint8_t, hal::kWheels> node_ids{1, 2, 3, 4};
   std::array<std::int8_t, hal::kWheels> polarity{1, 1, 1, 1};
   OperationMode mode = OperationMode::cyclic_sync_velocity;
-  std::int64_t sync_period_ns = 5'000'000;  // the loop period: write() sends one SYNC per call
-  std::uint8_t master_node_id = 0x7F;       // heartbeat id the drives consume
-  std::uint16_t master_heartbeat_ms = 10;   // master heartbeat producer period
-  std::uint16_t drive_heartbeat_ms = 10;    // written to 0x1017 on every drive
+  std::int64_t sync_period_ns = 5'000'000;       // the loop period: write() sends one SYNC per call
+  std::uint8_t master_node_id = 0x7F;            // heartbeat id the drives consume
+  std::uint16_t master_heartbeat_ms = 10;        // master heartbeat producer period
+  std::uint16_t drive_heartbeat_ms = 10;         // written to 0x1017 on every drive
   std::uint16_t drive_consumer_timeout_ms = 50;  // written to 0x1016:01 on every drive
   std::int64_t drive_heartbeat_timeout_ns = 35'000'000;  // master side: drive heartbeat late
-  std::int64_t tpdo_stale_ns = 12'500'000;  // 2.5 sync periods
+  std::int64_t tpdo_stale_ns = 12'500'000;               // 2.5 sync periods
   std::int64_t sdo_timeout_ns = 50'000'000;
   std::int64_t boot_timeout_ns = 2'000'000'000;
   std::int64_t poll_ns = 1'000'000;  // start-up wait granularity

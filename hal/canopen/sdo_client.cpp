@@ -4,11 +4,16 @@ namespace tandem::canopen {
 
 const char* to_string(SdoError e) {
   switch (e) {
-    case SdoError::ok: return "ok";
-    case SdoError::timeout: return "no SDO response (timeout)";
-    case SdoError::aborted: return "SDO aborted";
-    case SdoError::send_failed: return "SDO request could not be sent";
-    case SdoError::bad_response: return "unexpected SDO response";
+    case SdoError::ok:
+      return "ok";
+    case SdoError::timeout:
+      return "no SDO response (timeout)";
+    case SdoError::aborted:
+      return "SDO aborted";
+    case SdoError::send_failed:
+      return "SDO request could not be sent";
+    case SdoError::bad_response:
+      return "unexpected SDO response";
   }
   return "unknown";
 }
@@ -23,8 +28,8 @@ SdoResult SdoClient::download(std::uint8_t node, std::uint16_t index, std::uint8
 SdoResult SdoClient::upload(std::uint8_t node, std::uint16_t index, std::uint8_t sub,
                             std::uint32_t& value_out, std::uint8_t expected_size) {
   SdoResponse r;
-  SdoResult res = transfer(encode_sdo_upload_request(node, index, sub), SdoKind::upload, node,
-                           index, sub, r);
+  SdoResult res =
+      transfer(encode_sdo_upload_request(node, index, sub), SdoKind::upload, node, index, sub, r);
   if (!res.ok()) return res;
   if (expected_size != 0 && r.size != 0 && r.size != expected_size) {
     res.error = SdoError::bad_response;

@@ -20,10 +20,10 @@ class FrameSink {
 
 enum class SdoError : std::uint8_t {
   ok,
-  timeout,         // no response within the timeout
-  aborted,         // the server answered with an abort (abort_code)
-  send_failed,     // the bus refused the request
-  bad_response,    // download answered by an upload (or vice versa), or an unexpected size
+  timeout,       // no response within the timeout
+  aborted,       // the server answered with an abort (abort_code)
+  send_failed,   // the bus refused the request
+  bad_response,  // download answered by an upload (or vice versa), or an unexpected size
 };
 const char* to_string(SdoError e);
 
@@ -45,8 +45,8 @@ class SdoClient {
 
   void set_sink(FrameSink* sink) { sink_ = sink; }
 
-  SdoResult download(std::uint8_t node, std::uint16_t index, std::uint8_t sub,
-                     std::uint32_t value, std::uint8_t size);
+  SdoResult download(std::uint8_t node, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                     std::uint8_t size);
   // size_out: the size the server indicated (0 if it did not). When expected_size is non-zero
   // and the server indicated a different size, the result is bad_response.
   SdoResult upload(std::uint8_t node, std::uint16_t index, std::uint8_t sub,

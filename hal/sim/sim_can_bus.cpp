@@ -61,7 +61,8 @@ void SimCanBus::clear_faults() {
   drop_ = LossFault{};
   corrupt_ = LossFault{};
   flood_.period_ns = 0;
-  for (int i = 0; i < endpoint_count_; ++i) endpoints_[static_cast<std::size_t>(i)].bus_off_ = false;
+  for (int i = 0; i < endpoint_count_; ++i)
+    endpoints_[static_cast<std::size_t>(i)].bus_off_ = false;
 }
 
 bool SimCanBus::hit(const LossFault& f, std::uint64_t& seen, std::uint32_t id) {

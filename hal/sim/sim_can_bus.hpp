@@ -97,8 +97,14 @@ class SimCanBus {
   int endpoint_count() const { return endpoint_count_; }
   Endpoint& endpoint(int i) { return endpoints_[static_cast<std::size_t>(i)]; }
 
-  void set_drop(const LossFault& f) { drop_ = f; drop_seen_ = 0; }
-  void set_corrupt(const LossFault& f) { corrupt_ = f; corrupt_seen_ = 0; }
+  void set_drop(const LossFault& f) {
+    drop_ = f;
+    drop_seen_ = 0;
+  }
+  void set_corrupt(const LossFault& f) {
+    corrupt_ = f;
+    corrupt_seen_ = 0;
+  }
   void set_flood(const FloodFault& f);
   void set_bus_off(int endpoint_index, bool off);
   void clear_faults();

@@ -1,14 +1,16 @@
-#include "hal/canopen/cia301.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <vector>
 
+#include "hal/canopen/cia301.hpp"
+
 namespace tandem::canopen {
 namespace {
 
-std::vector<std::uint8_t> bytes(const CanFrame& f) { return {f.data, f.data + f.len}; }
+std::vector<std::uint8_t> bytes(const CanFrame& f) {
+  return {f.data, f.data + f.len};
+}
 
 CanFrame frame(std::uint32_t id, std::vector<std::uint8_t> d) {
   CanFrame f;

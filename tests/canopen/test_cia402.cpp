@@ -1,6 +1,6 @@
-#include "hal/canopen/cia402.hpp"
-
 #include <gtest/gtest.h>
+
+#include "hal/canopen/cia402.hpp"
 
 namespace tandem::canopen {
 namespace {
@@ -42,10 +42,10 @@ TEST(Cia402Statusword, BitMaskTable) {
 }
 
 TEST(Cia402Statusword, EncodeDecodeRoundTrip) {
-  for (DriveState s : {DriveState::not_ready_to_switch_on, DriveState::switch_on_disabled,
-                       DriveState::ready_to_switch_on, DriveState::switched_on,
-                       DriveState::operation_enabled, DriveState::quick_stop_active,
-                       DriveState::fault_reaction_active, DriveState::fault}) {
+  for (DriveState s :
+       {DriveState::not_ready_to_switch_on, DriveState::switch_on_disabled,
+        DriveState::ready_to_switch_on, DriveState::switched_on, DriveState::operation_enabled,
+        DriveState::quick_stop_active, DriveState::fault_reaction_active, DriveState::fault}) {
     EXPECT_EQ(decode_statusword(encode_statusword(s)), s) << to_string(s);
   }
 }

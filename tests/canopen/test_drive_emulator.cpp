@@ -1,11 +1,10 @@
-#include "hal/canopen/drive_emulator.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
 #include "fake_bus.hpp"
+#include "hal/canopen/drive_emulator.hpp"
 
 namespace tandem::canopen {
 namespace {
@@ -13,7 +12,9 @@ namespace {
 using testing::FakeBus;
 constexpr std::int64_t kMs = 1'000'000;
 
-std::vector<std::uint8_t> bytes(const hal::CanFrame& f) { return {f.data, f.data + f.len}; }
+std::vector<std::uint8_t> bytes(const hal::CanFrame& f) {
+  return {f.data, f.data + f.len};
+}
 
 struct Rig {
   FakeBus bus;

@@ -1,5 +1,3 @@
-#include "hal/canopen/sdo_client.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -7,6 +5,7 @@
 
 #include "fake_bus.hpp"
 #include "hal/canopen/drive_emulator.hpp"
+#include "hal/canopen/sdo_client.hpp"
 
 namespace tandem::canopen {
 namespace {

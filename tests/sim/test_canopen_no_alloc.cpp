@@ -26,8 +26,12 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 namespace tandem::sim {
 namespace {
@@ -84,8 +88,9 @@ TEST(CanopenNoAlloc, MasterReadWriteCost) {
   std::sort(us.begin(), us.end());
   const double median = us[us.size() / 2];
   const double p99 = us[us.size() * 99 / 100];
-  std::printf("master read()+write(), 4 drives on SimCanBus: median %.2f us, p99 %.2f us, max %.2f us\n",
-              median, p99, us.back());
+  std::printf(
+      "master read()+write(), 4 drives on SimCanBus: median %.2f us, p99 %.2f us, max %.2f us\n",
+      median, p99, us.back());
   RecordProperty("median_us", std::to_string(median));
   EXPECT_LT(median, 1000.0);  // a generous bound: a 5 ms tick must never be dominated by this
 }

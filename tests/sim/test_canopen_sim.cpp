@@ -49,7 +49,8 @@ TEST(CanopenSim, DrivesEnableAndFollowCommandedVelocities) {
   // First-order lag: after 3 time constants about 95 % of the target, after 1 s all of it.
   w.run(command(DriveRequest::enable, v), 30);  // 150 ms
   for (int i = 0; i < 4; ++i) {
-    const double ratio = w.state.velocity_radps[static_cast<std::size_t>(i)] / v[static_cast<std::size_t>(i)];
+    const double ratio =
+        w.state.velocity_radps[static_cast<std::size_t>(i)] / v[static_cast<std::size_t>(i)];
     EXPECT_GT(ratio, 0.85) << i;
     EXPECT_LT(ratio, 0.97) << i;
   }

@@ -1,10 +1,9 @@
-#include "hal/sim/sim_can_bus.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cstdint>
 #include <vector>
 
+#include "hal/sim/sim_can_bus.hpp"
 #include "hal/sim/sim_clock.hpp"
 
 namespace tandem::sim {
