@@ -309,8 +309,6 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
       want = 4;
       break;
     case 0x1017:
-      want = 2;
-      break;
     case 0x6040:
       want = 2;
       break;

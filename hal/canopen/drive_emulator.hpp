@@ -148,7 +148,6 @@ class DriveEmulator {
 
   // CiA 402 + dynamics
   DriveState state_ = DriveState::not_ready_to_switch_on;
-  bool fault_cause_ = false;
   bool fault_persistent_ = false;
   std::uint16_t last_emcy_ = 0;
   std::uint16_t sw_xor_ = 0;

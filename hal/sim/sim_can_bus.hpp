@@ -116,8 +116,8 @@ class SimCanBus {
 
  private:
   struct WireFrame {
-    std::int64_t due_ns;
-    int sender;  // endpoint index, -1 for the flood generator
+    std::int64_t due_ns = 0;
+    int sender = 0;  // endpoint index, -1 for the flood generator
     hal::CanFrame frame;
   };
 
