@@ -103,6 +103,7 @@ CanopenWheelBase::CanopenWheelBase(hal::CanBus& bus, hal::Clock& clock, const Ma
       config_(config),
       sdo_(bus, clock, config.sdo_timeout_ns, config.poll_ns) {
   sdo_.set_sink(this);
+  if (config_.tpdo_stale_ns <= 0) config_.tpdo_stale_ns = config_.sync_period_ns * 5 / 2;
   for (int i = 0; i < hal::kWheels; ++i) {
     Drive& d = drives_[static_cast<std::size_t>(i)];
     d.node = config_.node_ids[static_cast<std::size_t>(i)];

@@ -56,7 +56,7 @@ struct MasterConfig {
   std::uint16_t drive_heartbeat_ms = 10;         // written to 0x1017 on every drive
   std::uint16_t drive_consumer_timeout_ms = 50;  // written to 0x1016:01 on every drive
   std::int64_t drive_heartbeat_timeout_ns = 35'000'000;  // master side: drive heartbeat late
-  std::int64_t tpdo_stale_ns = 12'500'000;               // 2.5 sync periods
+  std::int64_t tpdo_stale_ns = 0;  // TPDO1 older than this is stale; 0 = 2.5 sync periods
   std::int64_t sdo_timeout_ns = 50'000'000;
   std::int64_t boot_timeout_ns = 2'000'000'000;
   std::int64_t poll_ns = 1'000'000;  // start-up wait granularity
