@@ -15,7 +15,9 @@
 
 namespace tandem::est {
 
-// ~221 KB: place it in static storage (or allocate it once at start-up), never on the stack.
+// ~240 KB: place it in static storage (or allocate it once at start-up), never on the stack.
+// Kernels use AVX2 (pmaddwd) when compiled for it and portable loops otherwise; both give the
+// same bits.
 class FixedMlp {
  public:
   // Layer-0 sums are padded to a multiple of 8 outputs so the SIMD kernel needs no tail;
@@ -41,6 +43,9 @@ class FixedMlp {
   void accumulate_position(int position, const std::int16_t* q, std::int32_t* acc) const;
   // From layer 0's bias-free sum over all positions to the int16 output sample.
   void finish(const std::int32_t* acc, std::int16_t* out) const;
+  // The same two without SIMD: what non-AVX2 targets run; tests check both agree bit for bit.
+  void accumulate_position_portable(int position, const std::int16_t* q, std::int32_t* acc) const;
+  void finish_portable(const std::int32_t* acc, std::int16_t* out) const;
   // Plain forward pass of a whole int16 window (kInputs, position-major).
   void forward(const std::int16_t* window, std::int16_t* out) const;
 
@@ -48,15 +53,25 @@ class FixedMlp {
   std::int16_t tanh_q15(std::int32_t q20) const;
 
  private:
-  struct Requant {
-    std::int32_t multiplier = 0;  // in [2^30, 2^31)
-    int shift = 1;                // right shift of the int64 product, 1..62
+  // Requantization of 8 rows, round(acc * multiplier / 2^shift), stored in the lane order of
+  // the AVX2 code (even rows, odd rows). The product (|p| < 2^62) is offset by 2^62 so that a
+  // logical shift (all AVX2 has for 64-bit lanes) gives the floor: ((p + 2^62 + 2^(s-1)) >> s)
+  // - 2^(62-s). Padding rows have multiplier 0 and produce 0.
+  struct Requant8 {
+    std::array<std::int32_t, 8> multiplier{};  // in [2^30, 2^31)
+    std::array<std::int64_t, 8> add{};         // [even rows | odd rows]: 2^62 + 2^(s-1)
+    std::array<std::int64_t, 8> shift{};       // 1..62
+    std::array<std::int64_t, 8> unbias{};      // 2^62 >> s
+    void set(int row, double multiplier_real);
+    std::int64_t apply(int row, std::int32_t acc) const;
   };
-  static std::int64_t apply(std::int32_t acc, Requant r) {
-    const std::int64_t p = static_cast<std::int64_t>(acc) * r.multiplier;
-    return (p + (std::int64_t{1} << (r.shift - 1))) >> r.shift;
-  }
-  std::int16_t activate(std::int32_t acc, Requant r) const;
+  enum class Act : std::uint8_t { relu, tanh, output };
+  template <bool kSimd>
+  void accumulate_impl(int position, const std::int16_t* q, std::int32_t* acc) const;
+  template <bool kSimd>
+  void finish_impl(const std::int32_t* acc, std::int16_t* out) const;
+  template <bool kSimd>
+  void activate8(Act act, const std::int32_t* sum, const Requant8& r, std::int16_t* out) const;
 
   bool initialized_ = false;
   Activation activation_ = Activation::relu;
@@ -74,8 +89,8 @@ class FixedMlp {
   std::array<std::int16_t, kBlockLen> w_out_{};  // 6 outputs padded to one block
   std::array<std::array<std::int32_t, kAccLen>, kHiddenLayers> b_hidden_{};
   std::array<std::int32_t, 8> b_out_{};
-  std::array<std::array<Requant, kHidden>, kHiddenLayers> rq_hidden_{};
-  std::array<Requant, kChannels> rq_out_{};
+  std::array<std::array<Requant8, kAccLen / 8>, kHiddenLayers> rq_hidden_{};
+  Requant8 rq_out_{};
   std::array<std::int16_t, kTanhTableSize> tanh_table_{};
 };
 

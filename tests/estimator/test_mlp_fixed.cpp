@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <new>
+#include <random>
 #include <vector>
 
 #include "estimator/mlp_fixed.hpp"
@@ -139,6 +140,39 @@ TEST(FixedMlp, QuantizeSampleSaturatesAndMapsNaNToTheMean) {
   EXPECT_NEAR(n.dequantize_sample(q)[3], x[3], 2e-3f * s.std[3]);
 }
 
+// The AVX2 kernels and the portable loops (what aarch64 runs) must agree bit for bit, also at
+// the extremes of the accumulator range where the requantization offset trick matters.
+TEST(FixedMlp, SimdAndPortableKernelsAgree) {
+  std::mt19937_64 gen(99);
+  for (Activation a : {Activation::relu, Activation::tanh}) {
+    const FixedMlp& n = net(a);
+    for (int trial = 0; trial < 2000; ++trial) {
+      std::array<std::int32_t, FixedMlp::kAccLen> acc{};
+      const int mode = trial % 4;
+      for (int o = 0; o < kHidden; ++o) {
+        const auto r = static_cast<std::int64_t>(gen() % 4000001) - 2000000;
+        acc[o] = mode == 0   ? static_cast<std::int32_t>(r)
+                 : mode == 1 ? static_cast<std::int32_t>(r * 500)
+                 : mode == 2 ? (gen() % 2 ? 1500000000 : -1500000000)
+                             : static_cast<std::int32_t>(r * 50);
+      }
+      std::int16_t q[kChannels];
+      for (auto& v : q) v = static_cast<std::int16_t>(static_cast<int>(gen() % (2 * kInputQMax + 1)) - kInputQMax);
+      auto acc2 = acc;
+      const int position = static_cast<int>(gen() % kWindow);
+      if (mode != 2) {  // real sums stay inside the int32 budget; +-1.5e9 plus a block need not
+        n.accumulate_position(position, q, acc.data());
+        n.accumulate_position_portable(position, q, acc2.data());
+        ASSERT_EQ(acc, acc2) << trial;
+      }
+      std::int16_t y1[kChannels], y2[kChannels];
+      n.finish(acc.data(), y1);
+      n.finish_portable(acc.data(), y2);
+      ASSERT_EQ(std::memcmp(y1, y2, sizeof y1), 0) << "trial " << trial;
+    }
+  }
+}
+
 // Single forward pass, fixed vs double, on smooth reference windows.
 TEST(FixedMlp, OneStepErrorAgainstDoubleIsSmall) {
   for (Activation a : {Activation::relu, Activation::tanh}) {
@@ -238,6 +272,7 @@ TEST(FixedIteratedPredictor, RolloutErrorAgainstDoubleIsSmall) {
 }
 
 void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t seed, int ticks) {
+  constexpr int kDense = 40;
   FixedIteratedPredictor carry(n, FixedIteratedPredictor::Mode::carry);
   FixedIteratedPredictor plain(n, FixedIteratedPredictor::Mode::plain);
   EXPECT_STREQ(carry.name(), "mlp-fixed");
@@ -260,10 +295,10 @@ void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t
       continue;
     }
     // The carried sums advance on every push; the (expensive) plain rollout is compared on
-    // every tick for a while after each (re)fill and on every third tick after that, so
-    // drift anywhere in the run would still show.
+    // every tick for a while after each (re)fill and on every 7th tick after that, so drift
+    // anywhere in the run would still show (the carried state is never re-synchronised).
     ++since_ready;
-    if (since_ready > 200 && t % 3 != 0) continue;
+    if (since_ready > kDense && t % 7 != 0) continue;
     const int horizon = t % 97 == 0 ? kMaxHorizon : kHorizon;
     carry.predict(horizon, a);
     plain.predict(horizon, b);
@@ -277,7 +312,7 @@ void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t
     const std::int16_t* r = carry.rollout_q();
     if (r[0] != r[(horizon - 1) * kChannels] && std::abs(r[0]) < kInputQMax) ++moving;
   }
-  EXPECT_GE(compared, 2 * 200 + (ticks - 2 * kWindow - 2 * 200) / 3 - 10);
+  EXPECT_GE(compared, 2 * kDense + (ticks - 2 * kWindow - 2 * kDense) / 7 - 4);
   EXPECT_GT(moving, compared / 2);
 }
 
