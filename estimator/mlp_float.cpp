@@ -16,7 +16,10 @@ constexpr int kPad = MlpFloat::kRowsPad;
 constexpr int kOut = MlpFloat::kOutPad;
 
 // Eight floats: one AVX register on the host; GCC lowers it to two NEON registers on aarch64
-// and to SSE pairs without AVX, so the same code serves every build.
+// and to SSE pairs without AVX, so the same code serves every build. Without AVX GCC warns that
+// passing such a vector by value has a different ABI; these helpers have internal linkage and
+// are inlined, so no call crosses that ABI.
+#pragma GCC diagnostic ignored "-Wpsabi"
 using V8 = float __attribute__((vector_size(32)));
 constexpr int kLanes = 8;
 
@@ -26,6 +29,8 @@ inline V8 load8(const float* p) {
   return v;
 }
 inline void store8(float* p, V8 v) { std::memcpy(p, &v, sizeof v); }
+// Not `V8{} + s`: 0 + s is not an identity for s = -0, so GCC keeps the add.
+inline V8 splat8(float s) { return V8{s, s, s, s, s, s, s, s}; }
 
 // acc[0..Rows) += W x for a column-major Rows x cols slab W. The accumulator column lives in
 // registers for the whole slab, so each weight is loaded once and never a partial sum. Every
@@ -37,14 +42,17 @@ inline void gemv_acc(const float* __restrict w, const float* __restrict x, int c
                      float* __restrict acc) {
   static_assert(Rows % kLanes == 0);
   constexpr int kV = Rows / kLanes;
+  // Fully unrolled loads and stores let GCC keep a[] in registers instead of on the stack.
   V8 a[kV];
+#pragma GCC unroll 16
   for (int v = 0; v < kV; ++v) a[v] = load8(acc + kLanes * v);
   for (int i = 0; i < cols; ++i) {
-    const V8 xi = V8{} + x[i];
+    const V8 xi = splat8(x[i]);
     const float* col = w + static_cast<std::ptrdiff_t>(i) * Rows;
 #pragma GCC unroll 16
     for (int v = 0; v < kV; ++v) a[v] += load8(col + kLanes * v) * xi;
   }
+#pragma GCC unroll 16
   for (int v = 0; v < kV; ++v) store8(acc + kLanes * v, a[v]);
 }
 
@@ -56,8 +64,8 @@ inline void gemv_out(const float* __restrict w, const float* __restrict x, int c
   int i = 0;
   for (; i + 4 <= cols; i += 4)
     for (int u = 0; u < 4; ++u)
-      a[u] += load8(w + static_cast<std::ptrdiff_t>(i + u) * kOut) * (V8{} + x[i + u]);
-  for (; i < cols; ++i) a[0] += load8(w + static_cast<std::ptrdiff_t>(i) * kOut) * (V8{} + x[i]);
+      a[u] += load8(w + static_cast<std::ptrdiff_t>(i + u) * kOut) * splat8(x[i + u]);
+  for (; i < cols; ++i) a[0] += load8(w + static_cast<std::ptrdiff_t>(i) * kOut) * splat8(x[i]);
   store8(acc, load8(acc) + ((a[0] + a[1]) + (a[2] + a[3])));
 }
 

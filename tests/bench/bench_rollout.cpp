@@ -5,11 +5,15 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <string>
 
+#include "estimator/baselines.hpp"
 #include "estimator/denormals.hpp"
 #include "estimator/iterated_predictor.hpp"
+#include "estimator/mlp_fixed.hpp"
 #include "estimator/mlp_float.hpp"
 #include "estimator/random_mlp.hpp"
+#include "estimator/reference_model.hpp"
 #include "estimator/window.hpp"
 
 namespace tandem::est {
@@ -44,6 +48,26 @@ void BM_RolloutFloatPlain(benchmark::State& state) {
   run_ticks(state, p);
 }
 BENCHMARK(BM_RolloutFloatPlain)->Unit(benchmark::kMicrosecond);
+
+// e1's integer predictor with its carried layer-0 sums, on a reference model (its tanh table
+// and requantisation make the time value-independent as well).
+void BM_RolloutFixed(benchmark::State& state) {
+  const ModelFile model = make_reference_model({.seed = 1, .activation = Activation::relu});
+  auto net = std::make_unique<FixedMlp>();
+  if (const std::string err = net->init(model); !err.empty()) {
+    state.SkipWithError(err.c_str());
+    return;
+  }
+  auto p = std::make_unique<FixedIteratedPredictor>(*net);
+  run_ticks(state, *p);
+}
+BENCHMARK(BM_RolloutFixed)->Unit(benchmark::kMicrosecond);
+
+void BM_RolloutPoly8(benchmark::State& state) {
+  auto p = std::make_unique<Poly8Predictor>();
+  run_ticks(state, *p);
+}
+BENCHMARK(BM_RolloutPoly8)->Unit(benchmark::kMicrosecond);
 
 void BM_ForwardFloat(benchmark::State& state) {
   flush_denormals();

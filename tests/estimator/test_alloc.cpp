@@ -14,7 +14,10 @@
 #include "estimator/baselines.hpp"
 #include "estimator/denormals.hpp"
 #include "estimator/iterated_predictor.hpp"
+#include "estimator/emulation.hpp"
+#include "estimator/mlp_fixed.hpp"
 #include "estimator/random_mlp.hpp"
+#include "estimator/reference_model.hpp"
 
 namespace {
 
@@ -156,12 +159,12 @@ TEST(AllocCounter, SeesMallocWhereItCanBeReplaced) {
   EXPECT_GE(n, 1);
 }
 
-constexpr int kTicks = 10000;
-
 // Start-up (construction, first full window, one prediction at each horizon) happens outside
 // the counted region; then 10,000 ticks of push + predict, mostly at the controller's horizon
-// and every tenth at the evaluation's.
-void expect_no_allocation(Predictor& p) {
+// and every tenth at the evaluation's. Float-MLP rollouts take ~25-70 ms each under qemu, so
+// emulated runs do fewer ticks (the code path per tick is the same every tick).
+void expect_no_allocation(Predictor& p, bool heavy) {
+  const int ticks = heavy ? testing::scaled(10000, 300, "ticks") : 10000;
   flush_denormals();
   auto out = std::make_unique<Prediction>();
   long t = 0;
@@ -172,35 +175,46 @@ void expect_no_allocation(Predictor& p) {
   long n = 0;
   {
     CountAllocations c;
-    for (int i = 0; i < kTicks; ++i, ++t) {
+    for (int i = 0; i < ticks; ++i, ++t) {
       p.push(testing::table_signal(t, 3));
       p.predict(i % 10 == 0 ? kMaxHorizon : kHorizon, *out);
       checksum += static_cast<double>((*out)[kHorizon - 1][0]);
     }
     n = c.count();
   }
-  EXPECT_EQ(n, 0) << p.name() << " allocated during " << kTicks << " ticks";
+  EXPECT_EQ(n, 0) << p.name() << " allocated during " << ticks << " ticks";
   EXPECT_TRUE(std::isfinite(checksum)) << p.name();
 }
 
 TEST(NoAllocation, FloatIteratedPredictor) {
   auto p = std::make_unique<FloatIteratedPredictor>(testing::random_mlp(1, Activation::tanh, 1.0));
-  expect_no_allocation(*p);
+  expect_no_allocation(*p, true);
 }
 
 TEST(NoAllocation, FloatPlainPredictor) {
   auto p = std::make_unique<FloatPlainPredictor>(testing::random_mlp(2, Activation::relu, 1.2));
-  expect_no_allocation(*p);
+  expect_no_allocation(*p, true);
 }
 
 TEST(NoAllocation, Poly8Predictor) {
   auto p = std::make_unique<Poly8Predictor>();
-  expect_no_allocation(*p);
+  expect_no_allocation(*p, false);
 }
 
 TEST(NoAllocation, ConstVelPredictor) {
   auto p = std::make_unique<ConstVelPredictor>();
-  expect_no_allocation(*p);
+  expect_no_allocation(*p, false);
+}
+
+// e1's integer predictor (estimator/mlp_fixed.hpp), both modes, on a reference model.
+TEST(NoAllocation, FixedIteratedPredictor) {
+  const ModelFile model = make_reference_model({.seed = 5, .activation = Activation::tanh});
+  auto net = std::make_unique<FixedMlp>();
+  ASSERT_EQ(net->init(model), "");
+  for (const auto mode : {FixedIteratedPredictor::Mode::carry, FixedIteratedPredictor::Mode::plain}) {
+    auto p = std::make_unique<FixedIteratedPredictor>(*net, mode);
+    expect_no_allocation(*p, true);
+  }
 }
 
 }  // namespace

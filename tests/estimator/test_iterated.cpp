@@ -10,7 +10,9 @@
 #include <vector>
 
 #include "estimator/mlp_float.hpp"
+#include "estimator/emulation.hpp"
 #include "estimator/random_mlp.hpp"
+#include "estimator/reference_model.hpp"
 #include "estimator/scaler.hpp"
 
 namespace tandem::est {
@@ -38,30 +40,34 @@ void compare(const Prediction& a, const Prediction& b, int horizon, long tick, W
     }
 }
 
-// Feeds both predictors the same stream and compares the rollouts every tick once full.
+// Feeds both predictors the same stream of `ticks` consecutive ticks after the window is full
+// and compares the rollouts every tick (every 10th under emulation, where a plain rollout
+// costs ~70 ms; predict() does not change state, so drift in the carried sums still shows).
 void expect_reuse_equals_plain(const MlpWeights& w, int ticks, int horizon, std::uint64_t seed) {
+  const int every = testing::emulated() ? 10 : 1;
   auto reuse = std::make_unique<FloatIteratedPredictor>(w);
   auto plain = std::make_unique<FloatPlainPredictor>(w);
   auto a = std::make_unique<Prediction>();
   auto b = std::make_unique<Prediction>();
   Worst worst;
   int compared = 0;
-  for (long t = 0; compared < ticks; ++t) {
+  for (long t = 0, full = 0; full < ticks; ++t) {
     const Sample x = testing::table_signal(t, seed);
     reuse->push(x);
     plain->push(x);
     ASSERT_EQ(reuse->ready(), plain->ready());
     if (!reuse->ready()) continue;
+    if (full++ % every != 0) continue;
     reuse->predict(horizon, *a);
     plain->predict(horizon, *b);
     compare(*a, *b, horizon, t, worst);
     if (::testing::Test::HasFatalFailure()) return;
     ++compared;
   }
-  EXPECT_EQ(compared, ticks);
+  EXPECT_EQ(compared, (ticks + every - 1) / every);
   ::testing::Test::RecordProperty("worst_rel", std::to_string(worst.rel));
-  std::printf("  reuse vs plain over %d ticks, horizon %d: worst abs %.3g, worst rel %.3g\n",
-              ticks, horizon, worst.abs, worst.rel);
+  std::printf("  reuse vs plain, %d consecutive ticks (%d compared), horizon %d: worst abs %.3g, "
+              "worst rel %.3g\n", ticks, compared, horizon, worst.abs, worst.rel);
 }
 
 TEST(FloatIterated, ReuseEqualsPlainRandomReluWeights) {
@@ -75,6 +81,58 @@ TEST(FloatIterated, ReuseEqualsPlainRandomTanhWeights) {
 
 TEST(FloatIterated, ReuseEqualsPlainAtMaxHorizon) {
   expect_reuse_equals_plain(testing::random_mlp(23, Activation::tanh, 1.0), 1000, kMaxHorizon, 5);
+}
+
+// e1's reference models behave like a trained predictor (persistence plus a small learned
+// correction), so the rollout stays in the range real inputs produce.
+TEST(FloatIterated, ReuseEqualsPlainReferenceRelu) {
+  expect_reuse_equals_plain(make_reference_weights({.seed = 3, .activation = Activation::relu}),
+                            1000, kHorizon, 6);
+}
+
+TEST(FloatIterated, ReuseEqualsPlainReferenceTanhAtMaxHorizon) {
+  expect_reuse_equals_plain(make_reference_weights({.seed = 4, .activation = Activation::tanh}),
+                            1000, kMaxHorizon, 7);
+}
+
+// The float rollout against e1's independent double-precision one (reference_model.cpp), from
+// SI input to SI output: catches a shared mistake in scaling or in the rollout order.
+TEST(FloatIterated, RolloutMatchesDoubleReference) {
+  for (const Activation act : {Activation::relu, Activation::tanh}) {
+    const MlpWeights w = make_reference_weights({.seed = 8, .activation = act});
+    auto reuse = std::make_unique<FloatIteratedPredictor>(w);
+    std::deque<Sample> history;
+    for (long t = 0; t < kWindow + 60; ++t) {
+      const Sample x = testing::table_signal(t, 11);
+      reuse->push(x);
+      history.push_back(x);
+      if (history.size() > static_cast<std::size_t>(kWindow)) history.pop_front();
+    }
+    std::vector<double> z;
+    for (const Sample& x : history)
+      for (int c = 0; c < kChannels; ++c)
+        z.push_back((static_cast<double>(x[static_cast<std::size_t>(c)]) - static_cast<double>(w.scaler.mean[static_cast<std::size_t>(c)])) /
+                    static_cast<double>(w.scaler.std[static_cast<std::size_t>(c)]));
+    std::vector<double> z_ref(static_cast<std::size_t>(kMaxHorizon) * kChannels);
+    rollout_reference(w, z.data(), kMaxHorizon, z_ref.data());
+    auto out = std::make_unique<Prediction>();
+    reuse->predict(kMaxHorizon, *out);
+    double worst = 0.0;
+    for (int h = 0; h < kMaxHorizon; ++h)
+      for (int c = 0; c < kChannels; ++c) {
+        const auto cs = static_cast<std::size_t>(c);
+        const double ref = z_ref[static_cast<std::size_t>(h * kChannels + c)] * static_cast<double>(w.scaler.std[cs]) +
+                           static_cast<double>(w.scaler.mean[cs]);
+        const double got = static_cast<double>((*out)[static_cast<std::size_t>(h)][cs]);
+        // Relative to the channel's spread: float rounding of 900-term sums, compounded over
+        // up to 100 fed-back steps.
+        const double err = std::abs(got - ref) / static_cast<double>(w.scaler.std[cs]);
+        worst = std::max(worst, err);
+        EXPECT_LT(err, 1e-4) << "activation " << static_cast<int>(act) << " step " << h << " channel " << c;
+      }
+    std::printf("  float vs double rollout (%s): worst error %.3g std\n",
+                act == Activation::relu ? "relu" : "tanh", worst);
+  }
 }
 
 // The paper's rollout written out with a deque of samples and the network called on a copy of

@@ -8,29 +8,10 @@
 #include <vector>
 
 #include "estimator/random_mlp.hpp"
+#include "estimator/reference_model.hpp"
 
 namespace tandem::est {
 namespace {
-
-// The network straight from its definition, in double, on the row-major MlpWeights.
-std::vector<double> reference_forward(const MlpWeights& w, const std::vector<float>& in) {
-  std::vector<double> x(in.begin(), in.end());
-  for (int l = 0; l < MlpWeights::kLayers; ++l) {
-    const int n_in = MlpWeights::kSizes[static_cast<std::size_t>(l)];
-    const int n_out = MlpWeights::kSizes[static_cast<std::size_t>(l) + 1];
-    std::vector<double> y(static_cast<std::size_t>(n_out));
-    for (int o = 0; o < n_out; ++o) {
-      double s = w.b[static_cast<std::size_t>(l)][static_cast<std::size_t>(o)];
-      for (int i = 0; i < n_in; ++i)
-        s += static_cast<double>(w.w[static_cast<std::size_t>(l)][static_cast<std::size_t>(o * n_in + i)]) *
-             x[static_cast<std::size_t>(i)];
-      if (l + 1 < MlpWeights::kLayers) s = w.activation == Activation::tanh ? std::tanh(s) : std::max(s, 0.0);
-      y[static_cast<std::size_t>(o)] = s;
-    }
-    x = y;
-  }
-  return x;
-}
 
 std::vector<float> random_input(std::uint64_t seed) {
   sim::Rng rng(seed);
@@ -46,14 +27,16 @@ void expect_matches_reference(Activation act, double gain) {
   double worst = 0.0;
   for (std::uint64_t s = 0; s < 20; ++s) {
     const auto in = random_input(100 + s);
-    const auto ref = reference_forward(w, in);
+    const std::vector<double> in_d(in.begin(), in.end());
+    double ref[kChannels];
+    forward_reference(w, in_d.data(), ref);  // e1's double-precision network
     float out[kChannels];
     mlp.forward(in.data(), out);
     for (int c = 0; c < kChannels; ++c) {
-      const double err = std::abs(static_cast<double>(out[c]) - ref[static_cast<std::size_t>(c)]);
+      const double err = std::abs(static_cast<double>(out[c]) - ref[c]);
       worst = std::max(worst, err);
       // float32 sums of 900 and 100 terms of unit size: ~1e-6 absolute is the expected level.
-      EXPECT_LT(err, 2e-5 * (1.0 + std::abs(ref[static_cast<std::size_t>(c)]))) << "sample " << s << " channel " << c;
+      EXPECT_LT(err, 2e-5 * (1.0 + std::abs(ref[c]))) << "sample " << s << " channel " << c;
     }
   }
   ::testing::Test::RecordProperty("worst_abs_error", std::to_string(worst));
