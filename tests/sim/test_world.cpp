@@ -198,7 +198,6 @@ TEST(World, OpenLoopBaseMovesAsMecanumFkPredicts) {
 TEST(World, HumanPullMovesTheGrippersWhenTheBaseStandsStill) {
   SimRobot robot(SimRobotConfig{}, 5, still_plan());
   SimWorld& w = robot.world();
-  const Eigen::Vector3d g0 = w.gripper_position_m(0);
   robot.clock().sleep_until_ns(10'000'000);
   const Eigen::Vector3d g_before = w.gripper_position_m(0);
   // Pull along the table's axis, away from the robot.
@@ -213,7 +212,6 @@ TEST(World, HumanPullMovesTheGrippersWhenTheBaseStandsStill) {
   double effort = 0;
   for (double e : s.effort_nm) effort += std::abs(e);
   EXPECT_GT(effort, 1.0);
-  (void)g0;
 }
 
 TEST(World, TableStaysHeldWhenTheBaseFollows) {
