@@ -18,6 +18,10 @@ endfunction()
 
 tandem_test_folder(estimator tandem_estimator)
 tandem_test_folder(control tandem_control)
+# The fk tests run the tandem-lab binary, so it must be built before them.
+if(TARGET tandem-lab AND TARGET control_test_kinematics)
+  add_dependencies(control_test_kinematics tandem-lab)
+endif()
 tandem_test_folder(hal tandem_hal)
 tandem_test_folder(canopen tandem_canopen)
 tandem_test_folder(sim tandem_sim)
