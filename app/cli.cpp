@@ -90,8 +90,8 @@ ParsedArgs parse_args(const std::vector<std::string>& args) {
       o.config_path = v;
     } else if (a == "--duration") {
       double d = 0;
-      if (!parse_double(v, d) || d <= 0 || d > 86400) {
-        p.error = "option --duration: expected seconds in (0, 86400], got '" + v + "'";
+      if (!parse_double(v, d) || d < 0 || d > 86400) {
+        p.error = "option --duration: expected seconds in [0, 86400] (0 = the task's whole plan), got '" + v + "'";
         return p;
       }
       o.duration_s = d;

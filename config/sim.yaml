@@ -25,7 +25,7 @@ telemetry:
 sim:
   seed: 1
   task: forward              # see hal/sim/dyad_motion.hpp (forward, lateral_left, hallway_left, ...)
-  duration_s: 20.0
+  duration_s: 0              # 0 = the whole task plan plus 1 s; tandem run --duration S overrides
   substep_us: 1000
 
 model:
@@ -46,9 +46,9 @@ control:
   gain_yaw_per_s: 6.0
   deadband_m: 0.002
   deadband_rad: 0.005
-  max_speed_mps: 0.8
+  max_speed_mps: 1.3          # a brisk leader walks at up to 1.2 m/s
   max_yaw_rate_radps: 0.8
-  max_accel_mps2: 1.0
+  max_accel_mps2: 1.5
   max_yaw_accel_radps2: 2.0
   ff_gain: 1.0               # intent mode: predicted velocity feed-forward
   ff_horizon_steps: 10
@@ -60,7 +60,7 @@ safety:
   joint_position_margin_rad: 0.02
   max_effort_nm: [25, 25, 25, 25, 8, 8, 8]
   max_gripper_displacement_m: 0.25   # lift tasks move the table 0.1-0.2 m vertically
-  max_base_speed_mps: 1.2
+  max_base_speed_mps: 1.5
   max_base_yaw_rate_radps: 1.5
   max_base_accel_mps2: 3.0
   accel_window_ticks: 10

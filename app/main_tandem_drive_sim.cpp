@@ -1,0 +1,249 @@
+// tandem-drive-sim: CiA 402 drive emulators (hal/canopen/drive_emulator.hpp) on a SocketCAN
+// interface, one process for the listed nodes. Used by the hardware-in-loop harness on vcan and
+// for bench tests against the real controller.
+//
+//   tandem-drive-sim --can IFACE --nodes 1,2,3,4 [--duration S] [--fault SPEC]...
+//   SPEC: emcy:NODE:CODE@SECONDS   fault with that EMCY code (hex 0x2310 or decimal)
+//         kill:NODE@SECONDS        the node stops answering (no frames in or out)
+//         noheartbeat:NODE@SECONDS the node stops its heartbeat producer
+//
+// Output (stdout, one line each, for scripts): `drive-sim ready`, every drive state or NMT
+// change `drive t=S node=N nmt=... state=... velocity_radps=V`, and at exit one
+// `drive-summary node=N ...` per node. Exits on SIGINT/SIGTERM or after --duration.
+#include <poll.h>
+#include <signal.h>
+
+#include <cerrno>
+#include <cinttypes>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/posix_clock.hpp"
+#include "hal/canopen/drive_emulator.hpp"
+#include "hal/socketcan/canopen_ids.hpp"
+#include "hal/socketcan/socketcan_bus.hpp"
+
+namespace {
+
+using namespace tandem;
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+enum class FaultKind { emcy, kill, no_heartbeat };
+struct Fault {
+  FaultKind kind = FaultKind::emcy;
+  int node = 0;
+  std::uint16_t code = 0;
+  double at_s = 0.0;
+  bool done = false;
+};
+
+bool parse_int(const std::string& s, long lo, long hi, long& out) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  const long v = std::strtol(s.c_str(), &end, 0);
+  if (errno != 0 || *end != '\0' || v < lo || v > hi) return false;
+  out = v;
+  return true;
+}
+
+bool parse_fault(const std::string& spec, Fault& f, std::string& error) {
+  const auto at = spec.rfind('@');
+  if (at == std::string::npos) {
+    error = "--fault " + spec + ": expected KIND:NODE[:CODE]@SECONDS";
+    return false;
+  }
+  char* end = nullptr;
+  f.at_s = std::strtod(spec.c_str() + at + 1, &end);
+  if (*end != '\0' || !(f.at_s >= 0.0)) {
+    error = "--fault " + spec + ": expected a time in seconds >= 0 after '@'";
+    return false;
+  }
+  std::vector<std::string> parts;
+  std::string body = spec.substr(0, at), cur;
+  for (char ch : body) {
+    if (ch == ':') {
+      parts.push_back(cur);
+      cur.clear();
+    } else {
+      cur += ch;
+    }
+  }
+  parts.push_back(cur);
+  long v = 0;
+  if (parts.size() < 2 || !parse_int(parts[1], 1, 127, v)) {
+    error = "--fault " + spec + ": expected a node id 1..127 after the kind";
+    return false;
+  }
+  f.node = static_cast<int>(v);
+  if (parts[0] == "emcy" && parts.size() == 3 && parse_int(parts[2], 1, 0xFFFF, v)) {
+    f.kind = FaultKind::emcy;
+    f.code = static_cast<std::uint16_t>(v);
+  } else if (parts[0] == "kill" && parts.size() == 2) {
+    f.kind = FaultKind::kill;
+  } else if (parts[0] == "noheartbeat" && parts.size() == 2) {
+    f.kind = FaultKind::no_heartbeat;
+  } else {
+    error = "--fault " + spec + ": expected emcy:NODE:CODE, kill:NODE or noheartbeat:NODE";
+    return false;
+  }
+  return true;
+}
+
+struct Args {
+  std::string iface;
+  std::vector<std::uint8_t> nodes;
+  double duration_s = 0.0;  // 0 = until a signal
+  std::vector<Fault> faults;
+};
+
+int usage(const std::string& msg) {
+  std::fprintf(stderr,
+               "tandem-drive-sim: %s\nusage: tandem-drive-sim --can IFACE --nodes 1,2,3,4 "
+               "[--duration S] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]...\n",
+               msg.c_str());
+  return 2;
+}
+
+struct Seen {
+  canopen::NmtState nmt = canopen::NmtState::boot_up;
+  canopen::DriveState state = canopen::DriveState::not_ready_to_switch_on;
+  bool first = true;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (i + 1 >= argc) return usage(k + ": expected a value");
+    const std::string v = argv[++i];
+    if (k == "--can") {
+      a.iface = v;
+    } else if (k == "--nodes") {
+      std::string cur;
+      for (std::size_t j = 0; j <= v.size(); ++j) {
+        if (j == v.size() || v[j] == ',') {
+          long n = 0;
+          if (!parse_int(cur, 1, 127, n)) return usage("--nodes " + v + ": expected ids 1..127");
+          a.nodes.push_back(static_cast<std::uint8_t>(n));
+          cur.clear();
+        } else {
+          cur += v[j];
+        }
+      }
+    } else if (k == "--duration") {
+      char* end = nullptr;
+      a.duration_s = std::strtod(v.c_str(), &end);
+      if (*end != '\0' || !(a.duration_s >= 0.0)) return usage("--duration " + v + ": expected seconds >= 0");
+    } else if (k == "--fault") {
+      Fault f;
+      std::string error;
+      if (!parse_fault(v, f, error)) return usage(error);
+      a.faults.push_back(f);
+    } else {
+      return usage("unknown option " + k);
+    }
+  }
+  if (a.iface.empty() || a.nodes.empty()) return usage("--can and --nodes are required");
+
+  socketcan::SocketCanOptions o;
+  o.interface = a.iface;
+  o.rx_ids = socketcan::drive_rx_ids(a.nodes, 0x7F);
+  std::string error;
+  auto bus = socketcan::SocketCanBus::open(o, error);
+  if (!bus) {
+    std::fprintf(stderr, "tandem-drive-sim: %s\n", error.c_str());
+    return 1;
+  }
+  std::vector<std::unique_ptr<canopen::DriveEmulator>> drives;
+  for (std::uint8_t n : a.nodes) drives.push_back(std::make_unique<canopen::DriveEmulator>(n, *bus));
+  std::vector<Seen> seen(drives.size());
+
+  struct sigaction sa{};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  app::PosixClock clock;
+  const std::int64_t t0 = clock.now_ns();
+  const std::int64_t step_ns = 1'000'000;  // dynamics and timers at 1 kHz between frames
+  std::int64_t last_ns = t0;
+  std::printf("drive-sim ready iface=%s nodes=%zu\n", a.iface.c_str(), drives.size());
+  std::fflush(stdout);
+  auto rel = [&](std::int64_t t) { return static_cast<double>(t - t0) * 1e-9; };
+  auto report = [&](std::int64_t now) {
+    for (std::size_t i = 0; i < drives.size(); ++i) {
+      const auto& d = *drives[i];
+      Seen& s = seen[i];
+      if (!s.first && s.nmt == d.nmt_state() && s.state == d.state()) continue;
+      s.first = false;
+      s.nmt = d.nmt_state();
+      s.state = d.state();
+      std::printf("drive t=%.3f node=%u nmt=%s state=%s velocity_radps=%.3f emcy=0x%04X\n",
+                  rel(now), d.node_id(), canopen::to_string(d.nmt_state()),
+                  canopen::to_string(d.state()), d.actual_velocity_radps(), d.last_emcy_code());
+      std::fflush(stdout);
+    }
+  };
+
+  while (g_stop == 0) {
+    const std::int64_t now = clock.now_ns();
+    if (a.duration_s > 0.0 && rel(now) >= a.duration_s) break;
+    for (Fault& f : a.faults) {
+      if (f.done || rel(now) < f.at_s) continue;
+      f.done = true;
+      for (auto& d : drives) {
+        if (d->node_id() != f.node) continue;
+        if (f.kind == FaultKind::emcy) d->inject_fault(f.code);
+        if (f.kind == FaultKind::kill) d->kill();
+        if (f.kind == FaultKind::no_heartbeat) d->set_heartbeat_enabled(false);
+        std::printf("drive-fault t=%.3f node=%d\n", rel(now), f.node);
+      }
+    }
+    pollfd p{bus->fd(), POLLIN, 0};
+    const std::int64_t wait_ns = last_ns + step_ns - now;
+    ::poll(&p, 1, wait_ns > 0 ? static_cast<int>((wait_ns + 999'999) / 1'000'000) : 0);
+    hal::CanFrame f;
+    while (bus->receive(f)) {
+      const std::int64_t t = f.stamp_ns > last_ns ? f.stamp_ns : last_ns;
+      for (auto& d : drives) {
+        d->advance_to(t - t0);
+        d->on_frame(f, t - t0);
+      }
+      last_ns = t;
+    }
+    const std::int64_t t = clock.now_ns();
+    if (t > last_ns) last_ns = t;
+    for (auto& d : drives) d->advance_to(last_ns - t0);
+    bus->poll_link();
+    socketcan::BusEvent e;
+    while (bus->next_event(e)) {
+      std::printf("drive-bus t=%.3f event=%s from=%s to=%s\n", rel(e.time_ns),
+                  socketcan::to_string(e.kind), hal::to_string(e.from), hal::to_string(e.to));
+    }
+    report(last_ns);
+  }
+  const hal::BusCounters bc = bus->counters();
+  for (const auto& d : drives) {
+    const auto& c = d->counters();
+    std::printf("drive-summary node=%u nmt=%s state=%s velocity_radps=%.4f emcy=0x%04X syncs=%" PRIu64
+                " rpdos=%" PRIu64 " sdo=%" PRIu64 " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64
+                " malformed=%" PRIu64 "\n",
+                d->node_id(), canopen::to_string(d->nmt_state()), canopen::to_string(d->state()),
+                d->actual_velocity_radps(), d->last_emcy_code(), c.syncs, c.rpdos, c.sdo_requests,
+                c.heartbeat_timeouts, c.send_failures, c.malformed);
+  }
+  std::printf("drive-bus-summary tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
+              " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 "\n",
+              bc.tx_frames, bc.rx_frames, bc.tx_dropped, bc.rx_dropped, bc.error_frames);
+  return 0;
+}

@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# Usage: cli_test.sh TANDEM_BINARY CASE   (run from the repository root)
+set -uo pipefail
+tandem=$1
+case_name=$2
+tmp=$(mktemp -d /tmp/tandem_cli.XXXXXX)
+trap 'rm -rf "$tmp"' EXIT
+
+fail() { echo "FAIL [$case_name]: $*" >&2; echo "--- stdout:" >&2; cat "$tmp/out" >&2 2>/dev/null; echo "--- stderr:" >&2; cat "$tmp/err" >&2 2>/dev/null; exit 1; }
+run() { "$tandem" "$@" >"$tmp/out" 2>"$tmp/err"; echo $?; }
+expect_rc() { [[ $1 == "$2" ]] || fail "exit code $1, expected $2"; }
+expect_err() { grep -qF -- "$1" "$tmp/err" || fail "stderr lacks: $1"; }
+expect_out() { grep -qF -- "$1" "$tmp/out" || fail "stdout lacks: $1"; }
+json_check() {  # json_check FILE PYTHON_EXPR (s = the parsed summary)
+  python3 -c "import json,sys; s=json.load(open('$1')); sys.exit(0 if ($2) else 1)" || fail "summary check failed: $2 ($(cat "$1"))"
+}
+
+case $case_name in
+  help)
+    expect_rc "$(run help)" 0; expect_out "tandem run --config FILE" ;;
+  no_args)
+    expect_rc "$(run)" 2; expect_err "missing command: expected run, check-config or help" ;;
+  missing_config)
+    expect_rc "$(run run --duration 1)" 2; expect_err "run: missing --config FILE" ;;
+  bad_duration)
+    expect_rc "$(run run --config config/sim.yaml --duration abc)" 2
+    expect_err "option --duration: expected seconds in [0, 86400] (0 = the task's whole plan), got 'abc'" ;;
+  bad_mode)
+    expect_rc "$(run run --config config/sim.yaml --mode lead)" 2
+    expect_err "option --mode: expected follow or intent, got 'lead'" ;;
+  bad_seed)
+    expect_rc "$(run run --config config/sim.yaml --seed -4)" 2
+    expect_err "option --seed: expected an unsigned integer, got '-4'" ;;
+  unknown_option)
+    expect_rc "$(run run --config config/sim.yaml --speed 3)" 2
+    expect_err "unknown option '--speed': expected one of --config" ;;
+  bad_task)
+    expect_rc "$(run run --config config/sim.yaml --task dance)" 2
+    expect_err "config/sim.yaml: 'sim.task': expected one of" ;;
+  check_ok)
+    expect_rc "$(run check-config config/sim.yaml)" 0; expect_out "config/sim.yaml: ok" ;;
+  check_bad)
+    sed -e 's/^  period_us: 5000.*/  period_us: fast/' -e 's/^  mode: follow.*/  mode: lead/' \
+      config/sim.yaml >"$tmp/bad.yaml"
+    echo "extra_section: 1" >>"$tmp/bad.yaml"
+    expect_rc "$(run check-config "$tmp/bad.yaml")" 2
+    expect_err "$tmp/bad.yaml:6: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""
+    expect_err "'control.mode': expected one of follow, intent, got \"lead\""
+    expect_err "unknown key 'extra_section'"
+    expect_err "3 error(s)" ;;
+  run_summary)
+    # Duration 0: the whole forward plan, so the stop happens with the table at rest.
+    expect_rc "$(run run --config config/sim.yaml --duration 0 --seed 5 --mode intent --quiet \
+      --log "$tmp/log.csv" --summary-json "$tmp/s.json")" 0
+    expect_out "== tandem run: backend sim, task forward, mode intent, seed 5"
+    for k in ticks overruns watchdog_trips tick_compute_us wakeup_latency_us safety_state faults \
+             rms_interaction_force_n rms_base_velocity_error_mps prediction_mse_mps2 log_rows_dropped; do
+      json_check "$tmp/s.json" "'$k' in s"
+    done
+    json_check "$tmp/s.json" "s['ticks'] >= 3000 and s['safety_state'] == 'safe_stop' and s['faults'] == []"
+    json_check "$tmp/s.json" "s['goal_error_m'] < 0.05 and s['intent_ticks'] > 0" 
+    json_check "$tmp/s.json" "all(k in s['tick_compute_us'] for k in ('median','p99','max'))"
+    json_check "$tmp/s.json" "s['tick_compute_us']['max'] > 0 and s['log_rows_dropped'] == 0"
+    rows=$(( $(wc -l <"$tmp/log.csv") - 1 ))
+    json_check "$tmp/s.json" "s['log_rows'] == $rows" ;;
+  sigint|sigterm)
+    sig=INT; [[ $case_name == sigterm ]] && sig=TERM
+    # Lockstep with a long duration: still running when the signal arrives; the signal lands
+    # at whatever tick, and the run must still end with a completed, fault-free stop.
+    "$tandem" run --config config/sim.yaml --task lateral_left --duration 600 --quiet \
+      --log "$tmp/log.csv" --summary-json "$tmp/s.json" >"$tmp/out" 2>"$tmp/err" &
+    pid=$!
+    sleep 1.5
+    kill -s "$sig" "$pid"
+    wait "$pid"; rc=$?
+    expect_rc "$rc" 0
+    json_check "$tmp/s.json" "s['stopped_by_signal'] and s['safety_state'] == 'safe_stop'"
+    json_check "$tmp/s.json" "s['ticks'] < 600 * 200"
+    rows=$(( $(wc -l <"$tmp/log.csv") - 1 ))
+    json_check "$tmp/s.json" "s['log_rows'] == $rows and $rows == s['ticks']"
+    # The last logged row shows the completed stop: state safe_stop (3), wheels commanded 0.
+    tail -1 "$tmp/log.csv" | awk -F, '{ exit !($29 == 3 && $21 == 0 && $22 == 0) }' \
+      || fail "last row is not a completed stop: $(tail -1 "$tmp/log.csv")" ;;
+  realtime)
+    # Real time on a shared machine: latencies are whatever the machine gives. The run must
+    # pace itself (wall time >= simulated time), measure latency and end in a stop; a late tick
+    # may legitimately end it in a timing fault (exit 1), but never in any other fault.
+    start=$(python3 -c 'import time; print(time.monotonic())')
+    rc=$(run run --config config/sim.yaml --duration 2 --realtime --quiet --summary-json "$tmp/s.json")
+    wall=$(python3 -c "import time; print(time.monotonic() - $start)")
+    [[ $rc == 0 || $rc == 1 ]] || fail "exit code $rc"
+    json_check "$tmp/s.json" "s['wakeup_latency_us']['max'] > 0 and s['ticks'] >= 400"
+    json_check "$tmp/s.json" "$wall >= 2.0"
+    json_check "$tmp/s.json" "all(f.split('[')[0].split(' ')[0] in ('loop_overrun','joint_data_stale','base_data_stale','drive_tpdo_stale','drive_heartbeat_lost') for f in s['faults'])"
+    [[ $rc == 0 ]] || echo "note: real-time run ended in a timing fault on this machine" ;;
+  *) fail "unknown case" ;;
+esac
+echo "ok [$case_name]"
