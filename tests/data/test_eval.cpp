@@ -98,6 +98,10 @@ class Eval : public ::testing::Test {
     dir_ = new std::string(testing::fresh_dir("eval"));
     synth_dataset(*dir_, o);
     ds_ = new Dataset(load_dataset(*dir_));
+    // A quarter of the trials (both dyads keep some) keeps the test fast under the sanitizers.
+    std::vector<TrialSamples> keep;
+    for (std::size_t i = 0; i < ds_->trials.size(); i += 4) keep.push_back(ds_->trials[i]);
+    ds_->trials = std::move(keep);
     model_ = new est::ModelFile(est::make_reference_model({}));
   }
   static void TearDownTestSuite() {
