@@ -99,6 +99,7 @@ std::string temp_path(const char* name) {
 
 TEST(Trainer, EngelLossFallsAndBeatsUntrainedNetwork) {
   TrainOptions o = tiny_options();
+  o.init = Init::random;  // from noise, so the loss has somewhere to fall from
   est::MlpWeights w;
   TrainReport r;
   std::string err;
@@ -116,8 +117,24 @@ TEST(Trainer, EngelLossFallsAndBeatsUntrainedNetwork) {
   ASSERT_TRUE(train_mlp(tiny_data(), untrained, w0, r0, err)) << err;
   EXPECT_FALSE(r0.one_step_converged);
   EXPECT_LT(r.val.mlp_mse, 0.5 * r0.val.mlp_mse);
-  EXPECT_LT(r.val.mlp_mse, r.val.const_vel_mse);
   for (int c = 0; c < est::kChannels; ++c) EXPECT_EQ(w.scaler.std[c], tiny_data().scaler.std[c]);
+}
+
+TEST(Trainer, PersistenceInitIsConstantVelocityAndTrainingBeatsIt) {
+  TrainOptions o = tiny_options();
+  o.stage_batches = 0;
+  est::MlpWeights w0;
+  TrainReport r0;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w0, r0, err)) << err;
+  // Carrier units copy the newest sample; the small random units add a little.
+  EXPECT_NEAR(r0.val.mlp_mse, r0.val.const_vel_mse, 0.05 * r0.val.const_vel_mse);
+
+  o = tiny_options();
+  est::MlpWeights w;
+  TrainReport r;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w, r, err)) << err;
+  EXPECT_LT(r.val.mlp_mse, 0.5 * r0.val.mlp_mse);
 }
 
 TEST(Trainer, SameSeedSameWeights) {

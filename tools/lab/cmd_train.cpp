@@ -35,6 +35,10 @@ constexpr const char* kUsage =
     "  --rollout-steps K        rollout: steps unrolled and back-propagated (50)\n"
     "  --rollout-batches N      rollout: batches after the one-step phase (until the budget)\n"
     "  --activation relu|tanh   hidden activation (relu)\n"
+    "  --init random|persistence|const-accel  start weights (persistence: carries the newest\n"
+    "                           sample through 12 units per layer, so training starts at const vel)\n"
+    "  --accel-weight X         loss weight of ax,ay,az relative to vx,vy,vz (1)\n"
+    "  --eval-every N           rollout: horizon metric (and best-model pick) every N batches (250)\n"
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
     "  --checkpoint FILE        write a checkpoint every minute and after every stage\n"
     "  --resume FILE            continue a checkpointed run (same method and activation)\n"
@@ -110,6 +114,11 @@ int parse(int argc, char** argv, Args& a) {
       if (std::strcmp(v, "relu") == 0) a.opt.activation = est::Activation::relu;
       else if (std::strcmp(v, "tanh") == 0) a.opt.activation = est::Activation::tanh;
       else ok = (std::fprintf(stderr, "tandem-lab train: --activation expects relu or tanh, got '%s'\n", v), false);
+    } else if (std::strcmp(f, "--init") == 0) {
+      if (std::strcmp(v, "random") == 0) a.opt.init = train::Init::random;
+      else if (std::strcmp(v, "persistence") == 0) a.opt.init = train::Init::persistence;
+      else if (std::strcmp(v, "const-accel") == 0) a.opt.init = train::Init::const_accel;
+      else ok = (std::fprintf(stderr, "tandem-lab train: --init expects random, persistence or const-accel, got '%s'\n", v), false);
     } else if (std::strcmp(f, "--depth") == 0) {
       if (std::strcmp(v, "upto") == 0) a.opt.depth_up_to_k = true;
       else if (std::strcmp(v, "exact") == 0) a.opt.depth_up_to_k = false;
@@ -140,6 +149,11 @@ int parse(int argc, char** argv, Args& a) {
       a.opt.rollout_steps = static_cast<int>(n);
     } else if (std::strcmp(f, "--rollout-batches") == 0) {
       ok = parse_long(f, v, 0, 1L << 40, a.opt.rollout_batches);
+    } else if (std::strcmp(f, "--accel-weight") == 0) {
+      ok = parse_double(f, v, 0.0, 1e3, a.opt.accel_weight);
+    } else if (std::strcmp(f, "--eval-every") == 0) {
+      ok = parse_long(f, v, 1, 1L << 40, n);
+      a.opt.eval_every_batches = static_cast<int>(n);
     } else if (std::strcmp(f, "--lr") == 0) {
       ok = parse_double(f, v, 1e-9, 1.0, a.opt.learning_rate);
     } else if (std::strcmp(f, "--batch") == 0) {

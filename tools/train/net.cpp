@@ -33,6 +33,49 @@ torch::nn::Linear& layer(Net& net, int l) {
 }
 }  // namespace
 
+void init_carriers(Net& net, Init init, const est::Scaler& scaler) {
+  if (init == Init::random) return;
+  torch::NoGradGuard ng;
+  constexpr int kCarriers = 2 * est::kChannels;
+  // tanh is only linear near 0: carriers see x * kTanhIn and the output undoes it.
+  const bool tanh = net->activation == est::Activation::tanh;
+  const float in_gain = tanh ? 0.1f : 1.0f;
+  const int newest = (est::kWindow - 1) * est::kChannels;
+  auto w0 = net->l0->weight;
+  w0.narrow(0, 0, kCarriers).zero_();
+  net->l0->bias.narrow(0, 0, kCarriers).zero_();
+  for (int c = 0; c < est::kChannels; ++c) {
+    w0[2 * c][newest + c] = in_gain;
+    w0[2 * c + 1][newest + c] = -in_gain;
+  }
+  for (torch::nn::Linear* l : {&net->l1, &net->l2}) {
+    auto w = (*l)->weight;
+    w.narrow(0, 0, kCarriers).zero_();
+    (*l)->bias.narrow(0, 0, kCarriers).zero_();
+    for (int u = 0; u < kCarriers; ++u) w[u][u] = 1.0f;
+  }
+  auto w3 = net->l3->weight;
+  w3.mul_(0.01);
+  net->l3->bias.zero_();
+  // relu carriers are x+ and x-; tanh carriers are tanh(gain x) and tanh(-gain x), and
+  // (tanh(g x) - tanh(-g x)) / 2 ~ g x.
+  const float out_gain = tanh ? 0.5f / in_gain : 1.0f;
+  for (int c = 0; c < est::kChannels; ++c) {
+    w3[c].narrow(0, 0, kCarriers).zero_();
+    w3[c][2 * c] = out_gain;
+    w3[c][2 * c + 1] = -out_gain;
+  }
+  if (init == Init::const_accel) {
+    for (int c = 0; c < 3; ++c) {
+      // z_v' = z_v + dt * a / std_v = z_v + dt * (z_a * std_a + mean_a) / std_v
+      const double k = est::kSamplePeriodS * scaler.std[c + 3] / scaler.std[c];
+      w3[c][2 * (c + 3)] = static_cast<float>(k * out_gain);
+      w3[c][2 * (c + 3) + 1] = static_cast<float>(-k * out_gain);
+      net->l3->bias[c] = static_cast<float>(est::kSamplePeriodS * scaler.mean[c + 3] / scaler.std[c]);
+    }
+  }
+}
+
 void export_weights(Net& net, const est::Scaler& scaler, est::MlpWeights& out) {
   torch::NoGradGuard ng;
   out.activation = net->activation;

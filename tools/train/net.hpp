@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "estimator/mlp_weights.hpp"
+#include "tools/train/trainer.hpp"
 
 namespace tandem::train {
 
@@ -14,6 +15,13 @@ struct NetImpl : torch::nn::Module {
   torch::nn::Linear l0{nullptr}, l1{nullptr}, l2{nullptr}, l3{nullptr};
 };
 TORCH_MODULE(Net);
+
+// Starts the network at a known-good predictor instead of noise: 12 units of every hidden layer
+// carry the newest sample through (relu(x) - relu(-x) = x; tanh units near the origin), the
+// output copies it (persistence, i.e. constant velocity) or also adds a * dt to each velocity
+// (constant acceleration). The other units start random with a small output weight, so
+// training learns a correction to a sensible rollout rather than the identity from scratch.
+void init_carriers(Net& net, Init init, const est::Scaler& scaler);
 
 // Linear weights are [out, in] row-major, which is exactly MlpWeights' w[l][o * in + i].
 void export_weights(Net& net, const est::Scaler& scaler, est::MlpWeights& out);

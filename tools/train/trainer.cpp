@@ -99,12 +99,19 @@ Batch engel_batch(Net& net, const torch::Tensor& seq, int k, double mix, bool up
   return Batch{window.reshape({b, -1}), seq.select(1, est::kWindow + k)};
 }
 
-torch::Tensor rollout_loss(Net& net, const torch::Tensor& seq, int steps) {
+// Mean squared error with per-channel weights [6] (normalised so equal weights = plain MSE).
+torch::Tensor weighted_mse(const torch::Tensor& pred, const torch::Tensor& target,
+                           const torch::Tensor& channel_w) {
+  return ((pred - target).pow(2) * channel_w).mean();
+}
+
+torch::Tensor rollout_loss(Net& net, const torch::Tensor& seq, int steps,
+                           const torch::Tensor& channel_w) {
   auto window = seq.narrow(1, 0, est::kWindow);
   torch::Tensor loss = torch::zeros({});
   for (int t = 0; t < steps; ++t) {
     auto pred = predict_next(net, window);
-    loss = loss + torch::mse_loss(pred, seq.select(1, est::kWindow + t));
+    loss = loss + weighted_mse(pred, seq.select(1, est::kWindow + t), channel_w);
     window = shift_in(window, pred);
   }
   return loss / static_cast<double>(steps);
@@ -124,9 +131,10 @@ class Run {
   bool start(std::string& error) {
     if (o_.batch < 2 || o_.consecutive < 1 || o_.max_stage < 0 ||
         o_.max_stage > est::kHorizon || o_.rollout_steps < 1 || o_.threshold <= 0.0 ||
-        o_.mix < 0.0 || o_.mix > 1.0) {
+        o_.mix < 0.0 || o_.mix > 1.0 || !(o_.accel_weight >= 0.0) || o_.eval_every_batches < 1) {
       error = "train options: need batch >= 2, consecutive >= 1, 0 <= max_stage <= 50, "
-              "rollout_steps >= 1, threshold > 0, 0 <= mix <= 1";
+              "rollout_steps >= 1, threshold > 0, 0 <= mix <= 1, accel_weight >= 0, "
+              "eval_every_batches >= 1";
       return false;
     }
     pin_threads(std::max(1, o_.threads));
@@ -139,6 +147,10 @@ class Run {
     metric_val_ = val_w_.fixed_starts(o_.eval_windows, o_.seed + 1);
     metric_train_ = train_w_.fixed_starts(o_.eval_windows, o_.seed + 2);
     net_ = Net(o_.activation);
+    init_carriers(net_, o_.init, data_.scaler);
+    const double aw = o_.accel_weight;
+    const double norm = 6.0 / (3.0 + 3.0 * aw);
+    channel_w_ = torch::tensor({norm, norm, norm, aw * norm, aw * norm, aw * norm}, torch::kFloat32);
     adam_ = std::make_unique<torch::optim::Adam>(
         net_->parameters(), torch::optim::AdamOptions(o_.learning_rate));
     export_weights(net_, data_.scaler, best_);
@@ -148,6 +160,8 @@ class Run {
         return false;
       }
       s_ = st;
+    } else {
+      consider_best();  // the starting point (e.g. persistence) is a candidate too
     }
     return true;
   }
@@ -188,23 +202,23 @@ class Run {
     double train_loss = 0.0;
     double val_loss = 0.0;
     if (o_.method == Method::rollout && k > 0) {
-      auto loss = rollout_loss(net_, train_seq, o_.rollout_steps);
+      auto loss = rollout_loss(net_, train_seq, o_.rollout_steps, channel_w_);
       adam_->zero_grad();
       loss.backward();
       adam_->step();
       train_loss = loss.item<double>();
       torch::NoGradGuard ng;
-      val_loss = rollout_loss(net_, val_seq, o_.rollout_steps).item<double>();
+      val_loss = rollout_loss(net_, val_seq, o_.rollout_steps, channel_w_).item<double>();
     } else {
       auto b = engel_batch(net_, train_seq, k, o_.mix, o_.depth_up_to_k, gen_);
-      auto loss = torch::mse_loss(net_->forward(b.input), b.target);
+      auto loss = weighted_mse(net_->forward(b.input), b.target, channel_w_);
       adam_->zero_grad();
       loss.backward();
       adam_->step();
       train_loss = loss.item<double>();
       torch::NoGradGuard ng;
       auto v = engel_batch(net_, val_seq, k, o_.mix, o_.depth_up_to_k, gen_);
-      val_loss = torch::mse_loss(net_->forward(v.input), v.target).item<double>();
+      val_loss = weighted_mse(net_->forward(v.input), v.target, channel_w_).item<double>();
     }
     last_train_ = train_loss;
     last_val_ = val_loss;
@@ -345,6 +359,7 @@ class Run {
   TrainOptions o_;
   WindowSet train_w_, val_w_;
   torch::Tensor metric_val_, metric_train_;
+  torch::Tensor channel_w_;
   Net net_{nullptr};
   std::unique_ptr<torch::optim::Adam> adam_;
   at::Generator gen_;

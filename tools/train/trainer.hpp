@@ -11,6 +11,9 @@
 namespace tandem::train {
 
 enum class Method : std::uint8_t { engel, rollout };
+// Starting point of the weights: random, or the network as a persistence / constant-
+// acceleration predictor plus small random units (see init_carriers in net.hpp).
+enum class Init : std::uint8_t { random, persistence, const_accel };
 
 // One trial as the robot sees it: 6 channels (vx,vy,vz,ax,ay,az) at 200 Hz, SI units.
 using Series = std::vector<est::Sample>;
@@ -26,6 +29,7 @@ struct TrainOptions {
   Method method = Method::engel;
   std::uint64_t seed = 1;
   est::Activation activation = est::Activation::relu;
+  Init init = Init::persistence;
   double learning_rate = 1e-3;
   int batch = 32;                  // the paper's batch size
   int threads = 1;                 // fixed so runs repeat bit for bit
@@ -47,8 +51,11 @@ struct TrainOptions {
   std::string checkpoint_path;     // empty: no checkpoints
   double checkpoint_every_s = 60.0;
   std::string resume_path;         // empty: start fresh
+  // Loss weight of the acceleration channels relative to velocity (the metric scores velocity;
+  // predicted accelerations matter only as the network's own next inputs).
+  double accel_weight = 1.0;
   int eval_windows = 512;          // fixed validation windows for the horizon-1..50 metric
-  int eval_every_batches = 2000;   // rollout: how often to run that metric
+  int eval_every_batches = 250;    // rollout: how often to run that metric
   bool progress = true;            // one updating progress line on stderr
 };
 
