@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "estimator/horizon.hpp"
 #include "estimator/scaler.hpp"
 
 #if defined(__AVX2__)
@@ -28,12 +29,15 @@ void matvec_portable(const std::int16_t* w, const std::int32_t* bias, int blocks
   const int pairs = in / 2;
   for (int b = 0; b < blocks; ++b) {
     const std::int16_t* wb = w + static_cast<std::ptrdiff_t>(b) * pairs * 16;
-    for (int j = 0; j < 8; ++j) {
-      std::int32_t s = bias[8 * b + j];
-      for (int p = 0; p < pairs; ++p)
-        s += wb[16 * p + 2 * j] * x[2 * p] + wb[16 * p + 2 * j + 1] * x[2 * p + 1];
-      out[8 * b + j] = s;
+    // The 8 outputs innermost: what the compiler turns into NEON / SSE multiply-adds.
+    std::int32_t acc[8];
+    std::memcpy(acc, bias + 8 * b, sizeof acc);
+    for (int p = 0; p < pairs; ++p) {
+      const std::int32_t x0 = x[2 * p], x1 = x[2 * p + 1];
+      const std::int16_t* wp = wb + 16 * p;
+      for (int j = 0; j < 8; ++j) acc[j] += wp[2 * j] * x0 + wp[2 * j + 1] * x1;
     }
+    std::memcpy(out + 8 * b, acc, sizeof acc);
   }
 }
 
@@ -322,7 +326,7 @@ void FixedIteratedPredictor::push(const Sample& x) {
 }
 
 void FixedIteratedPredictor::predict(int horizon, Prediction& out) {
-  horizon = std::clamp(horizon, 1, kMaxHorizon);
+  horizon = clamp_horizon(horizon);
   std::int16_t* predicted = &roll_[kInputs];
   if (mode_ == Mode::plain) {
     std::memcpy(roll_.data(), &ring_[static_cast<std::size_t>(head_) * kChannels],

@@ -341,7 +341,9 @@ TEST(FixedIteratedPredictor, ReadyOnlyAfterAFullWindow) {
 TEST(FixedIteratedPredictor, NoHeapAllocationPerTick) {
   for (auto mode : {FixedIteratedPredictor::Mode::carry, FixedIteratedPredictor::Mode::plain}) {
     const bool carry = mode == FixedIteratedPredictor::Mode::carry;
-    const int ticks = carry ? 10000 : 100;
+    // tests/estimator/test_alloc.cpp runs the 10,000 ticks (both modes, and counts
+    // malloc too); this one keeps the check next to the code at a cost CI under qemu affords.
+    const int ticks = carry ? 2000 : 50;
     auto p = std::make_unique<FixedIteratedPredictor>(net(Activation::tanh), mode);
     const std::vector<float> run =
         reference_windows(9, 1, model(Activation::tanh).weights.scaler, ticks + kWindow);
