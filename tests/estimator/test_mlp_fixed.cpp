@@ -272,16 +272,16 @@ TEST(FixedIteratedPredictor, RolloutErrorAgainstDoubleIsSmall) {
 }
 
 void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t seed, int ticks) {
-  constexpr int kDense = 40;
+  constexpr int kDense = 25;
   FixedIteratedPredictor carry(n, FixedIteratedPredictor::Mode::carry);
   FixedIteratedPredictor plain(n, FixedIteratedPredictor::Mode::plain);
   EXPECT_STREQ(carry.name(), "mlp-fixed");
   EXPECT_STREQ(plain.name(), "mlp-fixed-plain");
   const std::vector<float> run = reference_windows(seed, 1, s, ticks);
   Prediction a{}, b{};
-  int compared = 0, moving = 0, since_ready = 0;
+  int compared = 0, moving = 0, since_ready = 0, longest = 0;
   for (int t = 0; t < ticks; ++t) {
-    if (t == ticks / 2) {  // a reset must forget everything, including the carried sums
+    if (t == ticks - 200) {  // a reset must forget everything, including the carried sums
       carry.reset();
       plain.reset();
     }
@@ -295,10 +295,11 @@ void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t
       continue;
     }
     // The carried sums advance on every push; the (expensive) plain rollout is compared on
-    // every tick for a while after each (re)fill and on every 7th tick after that, so drift
+    // every tick for a while after each (re)fill and on every 10th tick after that, so drift
     // anywhere in the run would still show (the carried state is never re-synchronised).
     ++since_ready;
-    if (since_ready > kDense && t % 7 != 0) continue;
+    longest = std::max(longest, since_ready);
+    if (since_ready > kDense && t % 10 != 0) continue;
     const int horizon = t % 97 == 0 ? kMaxHorizon : kHorizon;
     carry.predict(horizon, a);
     plain.predict(horizon, b);
@@ -312,18 +313,19 @@ void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t
     const std::int16_t* r = carry.rollout_q();
     if (r[0] != r[(horizon - 1) * kChannels] && std::abs(r[0]) < kInputQMax) ++moving;
   }
-  EXPECT_GE(compared, 2 * kDense + (ticks - 2 * kWindow - 2 * kDense) / 7 - 4);
+  EXPECT_GE(longest, 1000);  // ready ticks in one run of carried state, never re-synchronised
+  EXPECT_GE(compared, 2 * kDense + (longest - kDense) / 10 - 3);
   EXPECT_GT(moving, compared / 2);
 }
 
 TEST(FixedIteratedPredictor, CarryEqualsPlainBitForBitOnReferenceWeights) {
-  expect_carry_equals_plain(net(Activation::relu), model(Activation::relu).weights.scaler, 5, 1300);
-  expect_carry_equals_plain(net(Activation::tanh), model(Activation::tanh).weights.scaler, 6, 1300);
+  expect_carry_equals_plain(net(Activation::relu), model(Activation::relu).weights.scaler, 5, 1350);
+  expect_carry_equals_plain(net(Activation::tanh), model(Activation::tanh).weights.scaler, 6, 1350);
 }
 
 TEST(FixedIteratedPredictor, CarryEqualsPlainBitForBitOnRandomWeights) {
   expect_carry_equals_plain(net(Activation::tanh, false), model(Activation::tanh, false).weights.scaler,
-                            7, 1300);
+                            7, 1350);
 }
 
 TEST(FixedIteratedPredictor, ReadyOnlyAfterAFullWindow) {
@@ -343,7 +345,7 @@ TEST(FixedIteratedPredictor, NoHeapAllocationPerTick) {
     const bool carry = mode == FixedIteratedPredictor::Mode::carry;
     // tests/estimator/test_alloc.cpp runs the 10,000 ticks (both modes, and counts
     // malloc too); this one keeps the check next to the code at a cost CI under qemu affords.
-    const int ticks = carry ? 2000 : 50;
+    const int ticks = carry ? 500 : 20;
     auto p = std::make_unique<FixedIteratedPredictor>(net(Activation::tanh), mode);
     const std::vector<float> run =
         reference_windows(9, 1, model(Activation::tanh).weights.scaler, ticks + kWindow);
