@@ -46,7 +46,18 @@ inline void gemv_acc(const float* __restrict w, const float* __restrict x, int c
   V8 a[kV];
 #pragma GCC unroll 16
   for (int v = 0; v < kV; ++v) a[v] = load8(acc + kLanes * v);
-  for (int i = 0; i < cols; ++i) {
+  int i = 0;
+  for (; i + 2 <= cols; i += 2) {
+    const V8 x0 = splat8(x[i]);
+    const V8 x1 = splat8(x[i + 1]);
+    const float* col = w + static_cast<std::ptrdiff_t>(i) * Rows;
+#pragma GCC unroll 16
+    for (int v = 0; v < kV; ++v) {
+      a[v] += load8(col + kLanes * v) * x0;
+      a[v] += load8(col + Rows + kLanes * v) * x1;
+    }
+  }
+  for (; i < cols; ++i) {
     const V8 xi = splat8(x[i]);
     const float* col = w + static_cast<std::ptrdiff_t>(i) * Rows;
 #pragma GCC unroll 16

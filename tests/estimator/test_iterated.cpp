@@ -228,6 +228,36 @@ TEST(FloatIterated, PredictLeavesHistoryAlone) {
     for (int c = 0; c < kChannels; ++c) EXPECT_EQ((*a)[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)], (*b)[static_cast<std::size_t>(h)][static_cast<std::size_t>(c)]);
 }
 
+// A non-finite sample (a glitch upstream) poisons predictions while it is in the window, as
+// it does for the plain rollout, but must not stick in the carried sums afterwards.
+TEST(FloatIterated, RecoversOnceANonFiniteSampleLeavesTheWindow) {
+  const MlpWeights w = testing::random_mlp(45, Activation::relu, std::sqrt(2.0));
+  auto reuse = std::make_unique<FloatIteratedPredictor>(w);
+  auto plain = std::make_unique<FloatPlainPredictor>(w);
+  auto a = std::make_unique<Prediction>();
+  auto b = std::make_unique<Prediction>();
+  long t = 0;
+  for (; t < kWindow + 10; ++t) {
+    reuse->push(testing::table_signal(t, 6));
+    plain->push(testing::table_signal(t, 6));
+  }
+  Sample bad = testing::table_signal(t++, 6);
+  bad[1] = std::nanf("");
+  reuse->push(bad);
+  plain->push(bad);
+  reuse->predict(kHorizon, *a);
+  EXPECT_TRUE(std::isnan((*a)[0][0]));
+  for (int i = 0; i < kWindow; ++i, ++t) {
+    reuse->push(testing::table_signal(t, 6));
+    plain->push(testing::table_signal(t, 6));
+  }
+  reuse->predict(kHorizon, *a);
+  plain->predict(kHorizon, *b);
+  Worst worst;
+  compare(*a, *b, kHorizon, t, worst);
+  EXPECT_TRUE(std::isfinite((*a)[kHorizon - 1][0]));
+}
+
 TEST(FloatIterated, RejectsBadScalerNamingTheField) {
   MlpWeights w = testing::random_mlp(44, Activation::relu, 1.0);
   w.scaler.std[2] = 0.0f;
