@@ -2,7 +2,8 @@
 // interface, one process for the listed nodes. Used by the hardware-in-loop harness on vcan and
 // for bench tests against the real controller.
 //
-//   tandem-drive-sim --can IFACE --nodes 1,2,3,4 [--duration S] [--fault SPEC]...
+//   tandem-drive-sim --can IFACE --nodes 1,2,3,4 [--duration S] [--step-ms 1] [--fault SPEC]...
+//   --step-ms: how often the drives advance between frames (heartbeat timing resolution)
 //   SPEC: emcy:NODE:CODE@SECONDS   fault with that EMCY code (hex 0x2310 or decimal)
 //         kill:NODE@SECONDS        the node stops answering (no frames in or out)
 //         noheartbeat:NODE@SECONDS the node stops its heartbeat producer
@@ -101,13 +102,14 @@ struct Args {
   std::string iface;
   std::vector<std::uint8_t> nodes;
   double duration_s = 0.0;  // 0 = until a signal
+  std::int64_t step_ns = 1'000'000;  // dynamics and timers between frames
   std::vector<Fault> faults;
 };
 
 int usage(const std::string& msg) {
   std::fprintf(stderr,
                "tandem-drive-sim: %s\nusage: tandem-drive-sim --can IFACE --nodes 1,2,3,4 "
-               "[--duration S] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]...\n",
+               "[--duration S] [--step-ms MS] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]...\n",
                msg.c_str());
   return 2;
 }
@@ -144,6 +146,10 @@ int main(int argc, char** argv) {
       char* end = nullptr;
       a.duration_s = std::strtod(v.c_str(), &end);
       if (*end != '\0' || !(a.duration_s >= 0.0)) return usage("--duration " + v + ": expected seconds >= 0");
+    } else if (k == "--step-ms") {
+      long ms = 0;
+      if (!parse_int(v, 1, 100, ms)) return usage("--step-ms " + v + ": expected 1..100");
+      a.step_ns = ms * 1'000'000;
     } else if (k == "--fault") {
       Fault f;
       std::string error;
@@ -175,7 +181,7 @@ int main(int argc, char** argv) {
 
   app::PosixClock clock;
   const std::int64_t t0 = clock.now_ns();
-  const std::int64_t step_ns = 1'000'000;  // dynamics and timers at 1 kHz between frames
+  const std::int64_t step_ns = a.step_ns;
   std::int64_t last_ns = t0;
   std::printf("drive-sim ready iface=%s nodes=%zu\n", a.iface.c_str(), drives.size());
   std::fflush(stdout);

@@ -1,0 +1,127 @@
+#include "app/socketcan_backend.hpp"
+
+#include <cinttypes>
+#include <cstdio>
+
+#include "app/posix_clock.hpp"
+#include "app/sim_backend.hpp"
+#include "hal/canopen/master.hpp"
+#include "hal/sim/sim_arms.hpp"
+#include "hal/sim/sim_world.hpp"
+#include "hal/socketcan/canopen_ids.hpp"
+#include "hal/socketcan/error_frame.hpp"
+#include "hal/socketcan/socketcan_bus.hpp"
+
+namespace tandem::app {
+namespace {
+
+// SocketCAN send() is thread-safe, so unlike the sim the watchdog thread sends the stop itself
+// at once: a stalled loop must not delay it.
+class DirectCanStop final : public EmergencyStop {
+ public:
+  DirectCanStop(hal::CanBus& bus, const canopen::MasterConfig& config) : bus_(bus), config_(config) {}
+  void engage() override {
+    canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_);
+    canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
+  }
+
+ private:
+  hal::CanBus& bus_;
+  canopen::MasterConfig config_;
+};
+
+class SocketCanBackend final : public RobotBackend {
+ public:
+  SocketCanBackend(const Config& c, std::unique_ptr<socketcan::SocketCanBus> bus)
+      : bus_(std::move(bus)),
+        substep_ns_(c.sim.substep_ns),
+        arms_(clock_, sim::SimArmsConfig{},
+              {sim::nominal_arm_configuration(ctrl::Arm::left),
+               sim::nominal_arm_configuration(ctrl::Arm::right)}),
+        master_(*bus_, clock_, master_config(c)),
+        estop_(*bus_, master_.config()) {}
+
+  const char* name() const override { return "socketcan"; }
+  hal::Clock& loop_clock() override { return clock_; }
+  hal::ArmJoints& arms() override { return arms_; }
+  hal::WheelBase& base() override { return master_; }
+  bool lockstep() const override { return false; }
+  bool start(std::string& error) override {
+    if (!master_.start(error)) return false;
+    last_arm_ns_ = clock_.now_ns();
+    return true;
+  }
+  EmergencyStop& emergency_stop() override { return estop_; }
+
+  void before_tick() override {
+    // Arms: physics up to now with no external torque (nothing holds the other end).
+    const std::int64_t now = clock_.now_ns();
+    static const std::array<ctrl::JointVector, hal::kArms> kNoTorque{ctrl::JointVector::Zero(),
+                                                                      ctrl::JointVector::Zero()};
+    while (now - last_arm_ns_ >= substep_ns_) {
+      arms_.step(static_cast<double>(substep_ns_) * 1e-9, kNoTorque);
+      last_arm_ns_ += substep_ns_;
+    }
+    // Link state each tick (one ioctl); state changes land in the bus's event ring and are
+    // printed after the loop (no I/O on the loop thread).
+    bus_->poll_link();
+  }
+
+  void shutdown() override {
+    hal::WheelCommand off;
+    off.request = hal::DriveRequest::disable;
+    for (int i = 0; i < 4; ++i) {
+      master_.write(off);
+      clock_.sleep_until_ns(clock_.now_ns() + master_.config().sync_period_ns);
+    }
+    master_.send_nmt_stop_all();
+    socketcan::BusEvent e;
+    char classes[96];
+    while (bus_->next_event(e)) {
+      std::fprintf(stderr, "socketcan %s: %s %s -> %s (%s) at %.3f s\n", bus_->interface().c_str(),
+                   socketcan::to_string(e.kind), hal::to_string(e.from), hal::to_string(e.to),
+                   socketcan::describe_error_classes(e.error_class, classes, sizeof(classes)),
+                   static_cast<double>(e.time_ns) * 1e-9);
+    }
+    const hal::BusCounters bc = bus_->counters();
+    std::fprintf(stderr,
+                 "socketcan %s: tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
+                 " tx_queue_full=%" PRIu64 " rx_dropped=%" PRIu64 " error_frames=%" PRIu64
+                 " events_lost=%" PRIu64 "\n",
+                 bus_->interface().c_str(), bc.tx_frames, bc.rx_frames, bc.tx_dropped,
+                 bc.tx_queue_full, bc.rx_dropped, bc.error_frames, bus_->events_lost());
+  }
+
+ private:
+  PosixClock clock_;
+  std::unique_ptr<socketcan::SocketCanBus> bus_;
+  std::int64_t substep_ns_;
+  std::int64_t last_arm_ns_ = 0;
+  sim::SimArms arms_;
+  canopen::CanopenWheelBase master_;
+  DirectCanStop estop_;
+};
+
+}  // namespace
+
+std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realtime,
+                                                     std::string& error) {
+  (void)realtime;  // always wall-clock paced
+  if (c.can.node_ids.size() != hal::kWheels) {
+    error = c.source + ": 'can.node_ids': expected 4 node ids";
+    return nullptr;
+  }
+  std::vector<std::uint8_t> nodes;
+  for (int n : c.can.node_ids) nodes.push_back(static_cast<std::uint8_t>(n));
+  socketcan::SocketCanOptions o;
+  o.interface = c.can.interface;
+  o.rx_ids = socketcan::master_rx_ids(nodes);
+  auto bus = socketcan::SocketCanBus::open(o, error);
+  if (!bus) {
+    error = c.source + ": 'can.interface': " + error;
+    return nullptr;
+  }
+  return std::make_unique<SocketCanBackend>(c, std::move(bus));
+}
+
+}  // namespace tandem::app

@@ -1,0 +1,21 @@
+#pragma once
+// The `socketcan` backend: the four wheel drives on a real CAN interface (CanopenWheelBase over
+// socketcan::SocketCanBus), arms simulated (sim::SimArms holding the nominal grasp pose, with no
+// table or human attached), wall clock. For bench tests against drives or tandem-drive-sim on
+// vcan; `config/vcan.yaml`.
+//
+// Not yet called by make_backend() (app/sim_backend.cpp): the lead wires
+//   if (c.backend == Backend::socketcan) return make_socketcan_backend(c, realtime, error);
+#include <memory>
+#include <string>
+
+#include "app/backend.hpp"
+
+namespace tandem::app {
+
+// nullptr with `error` (naming c.source, the key and the interface/errno) when the interface
+// cannot be opened or the config does not fit.
+std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realtime,
+                                                     std::string& error);
+
+}  // namespace tandem::app

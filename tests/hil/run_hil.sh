@@ -1,0 +1,103 @@
+#!/bin/bash
+# Hardware-in-loop on vcan: builds an initramfs (static busybox, the CAN modules of the Debian
+# kernel, can-utils, the project's binaries and the libraries ldd lists), boots it with
+# qemu-system-x86_64 (TCG; -enable-kvm hangs on these machines) and runs tests/hil/scenarios.sh
+# inside. Prints one `HIL name PASS|FAIL detail` line per scenario and exits 0 when all pass,
+# 1 when any fails, 77 (ctest skip) only when QEMU or a bootable kernel is missing.
+#
+#   tests/hil/run_hil.sh --bin BUILD/hil/bin   (targets tandem-drive-sim-guest, tandem-hil-master,
+#                                               tandem-candump-check)
+#                         [--work DIR] [--only SCENARIO] [--install-deps]
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+bin="" work="" only="" install=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --bin) bin=$2; shift 2 ;;
+    --work) work=$2; shift 2 ;;
+    --only) only=$2; shift 2 ;;
+    --install-deps) install=1; shift ;;
+    *) echo "run_hil.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+[ -n "$bin" ] || { echo "run_hil.sh: --bin BUILD/bin is required" >&2; exit 2; }
+work=${work:-$(mktemp -d)}
+pkgs="qemu-system-x86 linux-image-amd64 busybox-static can-utils"
+if [ $install = 1 ]; then
+  apt-get install -y --no-install-recommends $pkgs >/dev/null || { echo "run_hil.sh: apt-get install $pkgs failed" >&2; exit 1; }
+fi
+skip() { echo "HIL SKIP: $*"; exit 77; }
+command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 not installed (apt-get install $pkgs, or run with --install-deps)"
+# A kernel whose modules are installed (the running kernel may be a different one).
+kver=""
+for k in $(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -V -r); do
+  v=${k#/boot/vmlinuz-}
+  [ -f /lib/modules/$v/kernel/drivers/net/can/vcan.ko ] && { kver=$v; break; }
+done
+[ -n "$kver" ] || skip "no /boot/vmlinuz-* with CAN modules under /lib/modules (apt-get install linux-image-amd64)"
+[ -r /boot/vmlinuz-$kver ] || skip "/boot/vmlinuz-$kver not readable"
+for t in candump cansend cangen; do
+  command -v $t >/dev/null || { echo "run_hil.sh: $t missing (apt-get install can-utils)" >&2; exit 1; }
+done
+[ -x /bin/busybox ] && file -L /bin/busybox | grep -q static || { echo "run_hil.sh: /bin/busybox is not static (apt-get install busybox-static)" >&2; exit 1; }
+for b in tandem-drive-sim-guest tandem-hil-master tandem-candump-check; do
+  [ -x "$bin/$b" ] || { echo "run_hil.sh: $bin/$b not built (cmake --build ... --target $b)" >&2; exit 1; }
+done
+
+root=$work/initramfs
+rm -rf "$root"; mkdir -p "$root"/{bin,sbin,usr/bin,proc,sys,dev,tmp,lib/can}
+cp /bin/busybox "$root/bin/busybox"
+copy_with_libs() {  # FILE -> /usr/bin, and its libraries at their own paths
+  cp "$1" "$root/usr/bin/"
+  ldd "$1" | awk '/=>/ {print $3} /^\s*\/lib/ {print $1}' | while read -r lib; do
+    [ -f "$lib" ] || continue
+    mkdir -p "$root$(dirname "$lib")"
+    cp -L "$lib" "$root$lib"
+  done
+}
+for t in candump cansend cangen; do copy_with_libs "$(command -v $t)"; done
+for b in tandem-drive-sim-guest tandem-hil-master tandem-candump-check; do copy_with_libs "$bin/$b"; done
+mv "$root/usr/bin/tandem-drive-sim-guest" "$root/usr/bin/tandem-drive-sim"
+[ -e "$root/lib64/ld-linux-x86-64.so.2" ] || { mkdir -p "$root/lib64"; cp -L /lib64/ld-linux-x86-64.so.2 "$root/lib64/"; }
+m=/lib/modules/$kver/kernel
+for ko in drivers/net/can/dev/can-dev.ko net/can/can.ko net/can/can-raw.ko drivers/net/can/vcan.ko; do
+  cp "$m/$ko" "$root/lib/can/"
+done
+cp "$here/scenarios.sh" "$root/bin/scenarios.sh"
+cat > "$root/init" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
+for m in can-dev can can-raw vcan; do insmod /lib/can/\$m.ko || echo "HIL-ERROR insmod \$m"; done
+ip link add dev vcan0 type vcan && ip link set up vcan0 || echo "HIL-ERROR vcan0"
+ip link set vcan0 txqueuelen 1000
+echo "HIL-BOOTED \$(uname -r)"
+sh /bin/scenarios.sh "$only"
+poweroff -f
+INIT
+chmod +x "$root/init"
+(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$work/init.cpio.gz"
+
+console=$work/console.log
+start=$(date +%s)
+timeout 230 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp 2 -m 512 -nographic -no-reboot -net none \
+  -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
+  -append "console=ttyS0 quiet panic=-1" > "$console" 2>&1
+qrc=$?
+elapsed=$(( $(date +%s) - start ))
+tr -d '\r' < "$console" > "$console.txt"
+grep -E '^(check|---- |HIL-|master |drive)' "$console.txt" | grep -v '^drive t=' | head -n 400 >&2
+if ! grep -q '^HIL-BOOTED' "$console.txt"; then
+  echo "HIL FAIL: the guest did not boot (qemu rc=$qrc); console in $console.txt"
+  exit 1
+fi
+fail=0 n=0
+while read -r _ name verdict detail; do
+  n=$((n + 1))
+  echo "HIL $name $verdict $detail"
+  [ "$verdict" = PASS ] || fail=1
+done < <(grep '^HIL-RESULT ' "$console.txt")
+grep -q '^HIL-DONE' "$console.txt" || { echo "HIL FAIL: scenarios did not finish (qemu rc=$qrc, ${elapsed}s; timeout?)"; fail=1; }
+[ $n -gt 0 ] || fail=1
+echo "HIL scenarios=$n elapsed_s=$elapsed kernel=$kver result=$([ $fail = 0 ] && echo PASS || echo FAIL)"
+exit $fail
