@@ -48,9 +48,9 @@ class SignalScope {
 // through atomics (tick counter) and the logger's counters; never touches the loop's state.
 class StatusLine {
  public:
-  StatusLine(const Runner& runner, const TelemetryLogger& log, double period_s, double tick_s,
-             std::FILE* out)
-      : runner_(runner), log_(log), period_s_(period_s), tick_s_(tick_s), out_(out) {}
+  StatusLine(const Runner& runner, const ControlTick& tick, const TelemetryLogger& log,
+             double period_s, double tick_s, std::FILE* out)
+      : runner_(runner), tick_(tick), log_(log), period_s_(period_s), tick_s_(tick_s), out_(out) {}
   void start() {
     if (period_s_ <= 0) return;
     thread_ = std::thread([this] {
@@ -61,8 +61,11 @@ class StatusLine {
         next += step;
         while (!stop_.load() && clock.now_ns() < next) clock.sleep_until_ns(clock.now_ns() + 20'000'000);
         const std::uint64_t ticks = runner_.tick_counter().load(std::memory_order_relaxed);
-        std::fprintf(out_, "\r[tandem] t=%8.2f s  ticks=%llu  log rows=%llu dropped=%llu   ",
-                     static_cast<double>(ticks) * tick_s_, static_cast<unsigned long long>(ticks),
+        std::fprintf(out_,
+                     "\r[tandem] t=%8.2f s  %-9s  base %.2f m/s  force %5.1f N  log %llu (dropped %llu)   ",
+                     static_cast<double>(ticks) * tick_s_, ctrl::to_string(tick_.published_state()),
+                     static_cast<double>(tick_.published_speed_mps()),
+                     static_cast<double>(tick_.published_force_n()),
                      static_cast<unsigned long long>(log_.written()),
                      static_cast<unsigned long long>(log_.dropped()));
         std::fflush(out_);
@@ -80,6 +83,7 @@ class StatusLine {
 
  private:
   const Runner& runner_;
+  const ControlTick& tick_;
   const TelemetryLogger& log_;
   double period_s_;
   double tick_s_;
@@ -126,8 +130,8 @@ int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
 
   SignalScope signals(sys->tick());
   const double tick_s = static_cast<double>(r.config.loop.period_ns) * 1e-9;
-  StatusLine status(sys->runner(), sys->telemetry(), opt.quiet ? 0.0 : r.config.telemetry.status_period_s,
-                    tick_s, stderr);
+  const double status_s = opt.quiet ? 0.0 : r.config.telemetry.status_period_s;
+  StatusLine status(sys->runner(), sys->tick(), sys->telemetry(), status_s, tick_s, stderr);
   status.start();  // before the real-time settings so it does not inherit SCHED_FIFO
 
   // Applied on this thread, which runs the loop; said once, then continue or refuse.

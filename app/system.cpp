@@ -72,7 +72,8 @@ void System::step(const TickTiming& t) {
 bool System::finished() const { return tick_->finished(); }
 
 void System::run(const std::atomic<bool>& stop) {
-  if (watchdog_) watchdog_->start();
+  const int loop_priority = config_.loop.realtime == RealtimePolicy::off ? 0 : config_.loop.sched_fifo_priority;
+  if (watchdog_) watchdog_->start(loop_priority > 0 ? (loop_priority < 99 ? loop_priority + 1 : 99) : 0);
   runner_->run(*this, stop, max_ticks_);
   if (watchdog_) watchdog_->stop();
 }

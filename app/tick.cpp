@@ -92,6 +92,11 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
 
   update_metrics(e, c);
   fill_row(t, e, c, s);
+  pub_state_.store(row_.safety_state, std::memory_order_relaxed);
+  pub_speed_.store(static_cast<float>(std::hypot(e.base_twist.vx_mps, e.base_twist.vy_mps)),
+                   std::memory_order_relaxed);
+  pub_force_.store(row_.interaction_force_n[0] + row_.interaction_force_n[1],
+                   std::memory_order_relaxed);
   return s;
 }
 

@@ -68,6 +68,12 @@ class ControlTick final : public Periodic {
   const est::Prediction& last_prediction() const { return prediction_; }
   int last_prediction_steps() const { return prediction_steps_; }
   const TickMetrics& metrics() const { return metrics_; }
+  // For the status line on another thread: relaxed atomics, written once per tick.
+  ctrl::SafetyState published_state() const {
+    return static_cast<ctrl::SafetyState>(pub_state_.load(std::memory_order_relaxed));
+  }
+  float published_speed_mps() const { return pub_speed_.load(std::memory_order_relaxed); }
+  float published_force_n() const { return pub_force_.load(std::memory_order_relaxed); }
   std::uint64_t hal_write_failures() const { return write_failures_; }
 
  private:
@@ -87,6 +93,9 @@ class ControlTick final : public Periodic {
   const ReferenceVelocity* reference_ = nullptr;
   const std::atomic<bool>* watchdog_tripped_ = nullptr;
   std::atomic<bool> stop_requested_{false};
+  std::atomic<std::uint8_t> pub_state_{0};
+  std::atomic<float> pub_speed_{0.0f};
+  std::atomic<float> pub_force_{0.0f};
 
   ctrl::SensorFrame frame_{};
   est::Prediction prediction_{};

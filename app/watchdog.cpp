@@ -1,5 +1,8 @@
 #include "app/watchdog.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+
 namespace tandem::app {
 
 bool WatchdogLogic::observe(std::uint64_t tick_count, std::int64_t now_ns) {
@@ -23,7 +26,8 @@ Watchdog::Watchdog(const std::atomic<std::uint64_t>& ticks, hal::Clock& wall_clo
 
 Watchdog::~Watchdog() { stop(); }
 
-void Watchdog::start() {
+void Watchdog::start(int fifo_priority) {
+  fifo_priority_ = fifo_priority;
   stop_.store(false, std::memory_order_release);
   thread_ = std::thread([this] { run(); });
 }
@@ -35,6 +39,16 @@ void Watchdog::stop() {
 }
 
 void Watchdog::run() {
+  if (fifo_priority_ > 0) {
+    // Best effort: the loop already reported whether real-time scheduling is available.
+    sched_param sp{};
+    sp.sched_priority = fifo_priority_;
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+    cpu_set_t all;
+    CPU_ZERO(&all);
+    for (int c = 0; c < CPU_SETSIZE; ++c) CPU_SET(static_cast<unsigned>(c), &all);
+    pthread_setaffinity_np(pthread_self(), sizeof all, &all);
+  }
   std::int64_t next = clock_.now_ns();
   while (!stop_.load(std::memory_order_acquire)) {
     if (logic_.observe(ticks_.load(std::memory_order_acquire), clock_.now_ns())) {

@@ -42,7 +42,9 @@ class Watchdog {
   Watchdog(const Watchdog&) = delete;
   Watchdog& operator=(const Watchdog&) = delete;
 
-  void start();
+  // fifo_priority > 0: the watchdog thread runs SCHED_FIFO at that priority (above the loop's,
+  // so a spinning loop cannot starve it) and on any CPU (not the loop's pinned one).
+  void start(int fifo_priority = 0);
   void stop();
   bool tripped() const { return tripped_.load(std::memory_order_acquire); }
   std::uint64_t trips() const { return tripped() ? 1 : 0; }
@@ -60,6 +62,7 @@ class Watchdog {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> tripped_{false};
+  int fifo_priority_ = 0;
 };
 
 }  // namespace tandem::app
