@@ -1,0 +1,78 @@
+# tandem: closed-loop simulation (lockstep: runs as fast as the CPU allows, bit-identical per seed).
+# Every key is checked at start-up; unknown keys are errors. `tandem check-config config/sim.yaml`.
+backend: sim
+
+loop:
+  period_us: 5000            # 200 Hz; the estimator's window assumes exactly this
+  realtime: off              # off | best_effort | required (used with `tandem run --realtime`)
+  sched_fifo_priority: 0     # 1..99 = SCHED_FIFO at that priority (needs realtime != off)
+  lock_memory: false         # mlockall before the loop
+  cpu: -1                    # pin the loop thread to this CPU; -1 = no pinning
+  prefault_stack_kib: 256
+
+watchdog:
+  enabled: true
+  missed_periods: 3          # real-time runs: trip after 3 missed periods (15 ms)
+  poll_period_us: 1000
+  lockstep_timeout_ms: 2000  # lockstep runs: wall time without a tick before tripping
+
+telemetry:
+  log: ""                    # CSV path; "" = no log (tandem run --log FILE overrides)
+  ring_rows: 16384
+  on_full: wait              # lockstep only: keep logs complete (hashable); real time: drop
+  status_period_s: 1.0
+
+sim:
+  seed: 1
+  task: forward              # see hal/sim/dyad_motion.hpp (forward, lateral_left, hallway_left, ...)
+  duration_s: 0              # 0 = the whole task plan plus 1 s; tandem run --duration S overrides
+  substep_us: 1000
+
+model:
+  path: ""                   # "" = built-in reference model until config/models/default.tdm ships
+  predictor: float           # float | fixed | constant_velocity | poly8
+
+robot:
+  wheel_radius_m: 0.0762
+  half_length_m: 0.25
+  half_width_m: 0.28
+  gripper_offset_m: 0.025
+
+control:
+  mode: follow               # follow | intent
+  stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
+  damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
+  gain_xy_per_s: 6.0          # base velocity per metre of gripper displacement (1/s)
+  gain_yaw_per_s: 6.0
+  deadband_m: 0.002
+  deadband_rad: 0.005
+  max_speed_mps: 1.3          # a brisk leader walks at up to 1.2 m/s
+  max_yaw_rate_radps: 0.8
+  max_accel_mps2: 1.5
+  max_yaw_accel_radps2: 2.0
+  ff_gain: 1.0               # intent mode: predicted velocity feed-forward
+  ff_horizon_steps: 10
+  ff_window_steps: 5
+  ff_max_speed_mps: 1.5
+  ff_max_disagreement_mps: 0.5
+
+safety:
+  joint_position_margin_rad: 0.02
+  max_effort_nm: [25, 25, 25, 25, 8, 8, 8]
+  max_gripper_displacement_m: 0.25   # lift tasks move the table 0.1-0.2 m vertically
+  max_base_speed_mps: 1.5
+  max_base_yaw_rate_radps: 1.5
+  max_base_accel_mps2: 3.0
+  accel_window_ticks: 10
+  max_wheel_speed_radps: 15.0
+  max_joint_age_ms: 20
+  max_base_age_ms: 20
+  max_tpdo_age_ms: 20
+  drive_enable_grace_ticks: 100
+  max_table_speed_mps: 2.5
+  max_table_accel_mps2: 30.0
+  max_prediction_invalid_ticks: 20   # sustained NaN predictions: fault (short bursts: fallback)
+  max_consecutive_overruns: 3       # a single late tick is counted, three in a row are a fault
+  safe_stop_ramp_s: 0.5
+  hold_stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]
+  hold_damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]

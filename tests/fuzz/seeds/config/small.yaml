@@ -1,0 +1,3 @@
+backend: sim
+loop:
+  period_us: 5000
