@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "app/socketcan_backend.hpp"
+
 namespace tandem::app {
 
 PacedClock::PacedClock(sim::SimClock& sim) : sim_(sim), offset_ns_(wall_.now_ns() - sim.now_ns()) {}
@@ -82,10 +84,7 @@ ctrl::Vec3 SimBackend::velocity_mps() const {
 }
 
 std::unique_ptr<RobotBackend> make_backend(const Config& c, bool realtime, std::string& error) {
-  if (c.backend == Backend::socketcan) {
-    error = c.source + ": 'backend': socketcan is not wired into this build yet (expected sim)";
-    return nullptr;
-  }
+  if (c.backend == Backend::socketcan) return make_socketcan_backend(c, realtime, error);
   sim::Task task{};
   if (!sim::parse_task(c.sim.task, task)) {
     error = c.source + ": 'sim.task': unknown task \"" + c.sim.task + "\"";
