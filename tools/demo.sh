@@ -4,7 +4,7 @@
 # Usage: tools/demo.sh [--task NAME] [--mode follow|intent] [--duration S] [--seed N]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-task=hallway mode=intent duration=20 seed=1
+task=hallway_left mode=intent duration=20 seed=1
 while (( $# )); do
   case $1 in
     --task) task=$2; shift 2 ;;
