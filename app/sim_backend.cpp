@@ -70,10 +70,11 @@ void SimBackend::shutdown() {
 }
 
 bool SimBackend::goal_error_m(double& out) const {
-  const sim::TrialPlan& plan = robot_->world().plan();
-  const sim::TablePose goal = sim::leader_at(plan, plan.duration_s);
-  const auto& p = robot_->world().table().position_m;
-  // leader_at is in plan coordinates; the world shifts only z, so x and y compare directly.
+  const sim::SimWorld& world = robot_->world();
+  // The world anchors the plan where the table settled at start (x, y, z and yaw), so the goal
+  // is the intent at the plan's end in world coordinates, not the raw plan.
+  const sim::TablePose goal = world.human_intent_at(world.plan().duration_s);
+  const auto& p = world.table().position_m;
   out = std::hypot(p.x() - goal.x_m, p.y() - goal.y_m);
   return true;
 }

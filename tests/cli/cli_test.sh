@@ -91,7 +91,9 @@ case $case_name in
     [[ $rc == 0 || $rc == 1 ]] || fail "exit code $rc"
     json_check "$tmp/s.json" "s['wakeup_latency_us']['max'] > 0 and (s['ticks'] >= 400 or s['safety_state'] == 'fault')"
     json_check "$tmp/s.json" "$wall >= s['ticks'] * 0.005 * 0.95"
-    json_check "$tmp/s.json" "all(f.split('[')[0].split(' ')[0] in ('loop_overrun','joint_data_stale','base_data_stale','drive_tpdo_stale','drive_heartbeat_lost','base_read_failed','watchdog_trip') for f in s['faults'])"
+    # Faults are listed in the order they latched: the first must be a timing one; what follows
+    # (e.g. the human walking on while the base ramps down) is a consequence of that stop.
+    json_check "$tmp/s.json" "len(s['faults']) == 0 or s['faults'][0].split('[')[0].split(' ')[0] in ('loop_overrun','joint_data_stale','base_data_stale','drive_tpdo_stale','drive_heartbeat_lost','base_read_failed','watchdog_trip')"
     [[ $rc == 0 ]] || echo "note: real-time run ended in a timing fault on this machine" ;;
   *) fail "unknown case" ;;
 esac
