@@ -2,7 +2,7 @@
 # Runs inside the QEMU guest (busybox ash), vcan0 up. One `HIL-RESULT NAME PASS|FAIL detail`
 # line per scenario; logs of a failed scenario follow it on the console.
 # Scenarios: nominal, drive_killed, emcy, fault_statusword, flood, controller_killed,
-# error_frames (see docs in tests/hil/run_hil.sh and the issue).
+# error_frames, link_down (see docs in tests/hil/run_hil.sh and the issue).
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -185,5 +185,23 @@ if want error_frames; then
   [ "$w" -ge 1 ] && [ "$b" -ge 1 ] && [ "$r" -ge 1 ] && [ "$efr" = 3 ] && \
     echo "$line" | grep -q 'reason=bus_bus_off' && ok=1
   result error_frames $ok "warning=$w bus_off=$b restarted=$r error_frames=$efr [$line] drive1=$ds" $L/err.m.log
+fi
+# ------------------------------- interface down and up again: detected, safe stop, recovery logged
+if want link_down; then
+  start_drives link
+  tandem-hil-master $MOPT --can vcan0 --duration 4 > $L/link.m.log 2>&1 &
+  M=$!
+  sleep 2
+  ip link set vcan0 down
+  sleep 0.5
+  ip link set vcan0 up
+  wait $M
+  stop_drives
+  d=$(grep -c 'bus-event .*kind=link_down .*to=down' $L/link.m.log)
+  u=$(grep -c 'bus-event .*kind=link_up from=down to=error_active' $L/link.m.log)
+  line=$(grep 'safe-stop' $L/link.m.log | head -n 1)
+  ok=0
+  [ "$d" -ge 1 ] && [ "$u" -ge 1 ] && echo "$line" | grep -q 'reason=bus_down' && ok=1
+  result link_down $ok "link_down=$d link_up=$u [$line]" $L/link.m.log
 fi
 echo "HIL-DONE"
