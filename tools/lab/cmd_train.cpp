@@ -42,6 +42,7 @@ constexpr const char* kUsage =
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
     "  --checkpoint FILE        write a checkpoint every minute and after every stage\n"
     "  --resume FILE            continue a checkpointed run (same method and activation)\n"
+    "  --from-best              with --resume: start from the checkpoint's best weights, at --lr\n"
     "  --history FILE           loss history CSV (batch,stage,train_loss,val_loss)\n"
     "  --quiet                  no progress line\n";
 
@@ -83,6 +84,10 @@ int parse(int argc, char** argv, Args& a) {
     const char* f = argv[i];
     if (std::strcmp(f, "--quiet") == 0) {
       a.opt.progress = false;
+      continue;
+    }
+    if (std::strcmp(f, "--from-best") == 0) {
+      a.opt.resume_from_best = true;
       continue;
     }
     if (std::strcmp(f, "--help") == 0 || std::strcmp(f, "-h") == 0) {

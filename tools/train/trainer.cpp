@@ -160,6 +160,12 @@ class Run {
         return false;
       }
       s_ = st;
+      if (o_.resume_from_best) {
+        if (!import_weights(best_, net_, error)) return false;
+        for (auto& g : adam_->param_groups()) {
+          static_cast<torch::optim::AdamOptions&>(g.options()).lr(o_.learning_rate);
+        }
+      }
     } else {
       consider_best();  // the starting point (e.g. persistence) is a candidate too
     }

@@ -51,6 +51,9 @@ struct TrainOptions {
   std::string checkpoint_path;     // empty: no checkpoints
   double checkpoint_every_s = 60.0;
   std::string resume_path;         // empty: start fresh
+  // On resume: continue from the checkpoint's best weights (not its last ones), and with
+  // `learning_rate` rather than the rate stored with the Adam state (fine-tuning).
+  bool resume_from_best = false;
   // Loss weight of the acceleration channels relative to velocity (the metric scores velocity;
   // predicted accelerations matter only as the network's own next inputs).
   double accel_weight = 1.0;
