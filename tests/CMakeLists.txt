@@ -12,7 +12,12 @@ function(tandem_test_folder folder)
     target_include_directories(${_exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     set_target_properties(${_exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/bin)
     add_test(NAME ${_exe} COMMAND ${_exe} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set_tests_properties(${_exe} PROPERTIES LABELS "${folder}" TIMEOUT 600)
+    set_tests_properties(${_exe} PROPERTIES LABELS "${folder}" TIMEOUT 900)
+    if(CMAKE_CROSSCOMPILING_EMULATOR)
+      # Under qemu-user float code runs ~400x slower: long loops shorten themselves (they still
+      # cover >= 1000 consecutive ticks where a test is about drift).
+      set_tests_properties(${_exe} PROPERTIES ENVIRONMENT "TANDEM_EMULATED=1")
+    endif()
   endforeach()
 endfunction()
 
