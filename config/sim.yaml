@@ -29,7 +29,7 @@ sim:
   substep_us: 1000
 
 model:
-  path: ""                   # "" = built-in reference model until config/models/default.tdm ships
+  path: config/models/default.tdm  # relative to the working directory; "" = built-in reference model
   predictor: float           # float | fixed | constant_velocity | poly8
 
 robot:
