@@ -334,6 +334,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.number("deadband_rad", k.deadband_rad, 0.0, 0.5);
     r.number("max_speed_mps", k.max_speed_mps, 0.0, 3.0);
     r.number("max_yaw_rate_radps", k.max_yaw_rate_radps, 0.0, 5.0);
+    r.number("max_wheel_speed_radps", k.max_wheel_speed_radps, 0.0, 100.0);
     r.number("max_accel_mps2", k.max_accel_mps2, 0.0, 10.0);
     r.number("max_yaw_accel_radps2", k.max_yaw_accel_radps2, 0.0, 20.0);
     r.number("ff_gain", k.ff_gain, 0.0, 2.0);

@@ -48,6 +48,7 @@ control:
   deadband_rad: 0.005
   max_speed_mps: 1.3          # a brisk leader walks at up to 1.2 m/s
   max_yaw_rate_radps: 0.8
+  max_wheel_speed_radps: 30.0  # = (sqrt(2) * 1.3 + 0.53 * 0.8) / 0.0762: the envelope of the two above
   max_accel_mps2: 1.5
   max_yaw_accel_radps2: 2.0
   ff_gain: 1.0               # intent mode: predicted velocity feed-forward
@@ -64,7 +65,7 @@ safety:
   max_base_yaw_rate_radps: 1.5
   max_base_accel_mps2: 3.0
   accel_window_ticks: 10
-  max_wheel_speed_radps: 15.0
+  max_wheel_speed_radps: 30.0       # clamp >= control's: 15 rad/s (1.14 m/s) is below a brisk walk
   max_joint_age_ms: 20
   max_base_age_ms: 20
   max_tpdo_age_ms: 20

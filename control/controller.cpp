@@ -1,5 +1,6 @@
 #include "control/controller.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace tandem::ctrl {
@@ -27,26 +28,15 @@ double deadband1(double v, double band) {
   return v > 0.0 ? v - band : v + band;
 }
 
-// Scales (x, y) to norm <= limit; true when it had to.
-bool limit2(double& x, double& y, double limit) {
-  const double n = std::hypot(x, y);
-  if (n <= limit) return false;
-  const double k = limit / n;
-  x *= k;
-  y *= k;
-  return true;
+// Largest k in (0, 1] with k * |v| <= limit (1 when |v| is already within it).
+double fit(double magnitude, double limit) {
+  return magnitude > limit ? limit / magnitude : 1.0;
 }
 
-bool limit1(double& v, double limit) {
-  if (v > limit) {
-    v = limit;
-    return true;
-  }
-  if (v < -limit) {
-    v = -limit;
-    return true;
-  }
-  return false;
+double peak_abs(const WheelSpeeds& w) {
+  double peak = 0.0;
+  for (double v : w) peak = std::max(peak, std::fabs(v));
+  return peak;
 }
 
 }  // namespace
@@ -84,6 +74,8 @@ const char* validate(const ControllerConfig& c) {
   if (!finite_nonneg(c.deadband_rad)) return "deadband_rad: expected a finite number >= 0";
   if (!finite_pos(c.max_speed_mps)) return "max_speed_mps: expected a finite number > 0";
   if (!finite_pos(c.max_yaw_rate_radps)) return "max_yaw_rate_radps: expected a finite number > 0";
+  if (!finite_pos(c.max_wheel_speed_radps))
+    return "max_wheel_speed_radps: expected a finite number > 0";
   if (!finite_pos(c.max_accel_mps2)) return "max_accel_mps2: expected a finite number > 0";
   if (!finite_pos(c.max_yaw_accel_radps2))
     return "max_yaw_accel_radps2: expected a finite number > 0";
@@ -98,6 +90,12 @@ const char* validate(const ControllerConfig& c) {
   if (!finite_pos(c.ff_max_disagreement_mps))
     return "ff_max_disagreement_mps: expected a finite number > 0";
   return nullptr;
+}
+
+double envelope_wheel_speed_radps(const ControllerConfig& c) {
+  const MecanumGeometry& g = c.geometry;
+  return (std::sqrt(2.0) * c.max_speed_mps + (g.half_length_m + g.half_width_m) * c.max_yaw_rate_radps) /
+         g.wheel_radius_m;
 }
 
 bool prediction_finite(const est::Prediction& prediction, int steps) {
@@ -231,16 +229,24 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
       !std::isfinite(want.wz_radps)) {
     want = BaseTwist{};  // the inputs were checked; this only keeps a NaN out of the limiter
   }
-  out_.saturated = limit2(want.vx_mps, want.vy_mps, config_.max_speed_mps);
-  out_.saturated = limit1(want.wz_radps, config_.max_yaw_rate_radps) || out_.saturated;
+  // One scale for the whole twist (see ControllerConfig): it keeps the twist's instantaneous
+  // centre of rotation, so a turn limited by max_yaw_rate is a slower turn about the same point.
+  // mecanum_inverse is linear, so the wheel limit is one more factor of the same kind.
+  double k = std::min(fit(std::hypot(want.vx_mps, want.vy_mps), config_.max_speed_mps),
+                      fit(std::fabs(want.wz_radps), config_.max_yaw_rate_radps));
+  k *= fit(k * peak_abs(mecanum_inverse(config_.geometry, want)), config_.max_wheel_speed_radps);
+  out_.saturated = k < 1.0;
+  want = BaseTwist{k * want.vx_mps, k * want.vy_mps, k * want.wz_radps};
 
-  double ddx = want.vx_mps - last_cmd_.vx_mps;
-  double ddy = want.vy_mps - last_cmd_.vy_mps;
-  double ddw = want.wz_radps - last_cmd_.wz_radps;
-  out_.rate_limited = limit2(ddx, ddy, config_.max_accel_mps2 * config_.period_s);
-  out_.rate_limited = limit1(ddw, config_.max_yaw_accel_radps2 * config_.period_s) ||
-                      out_.rate_limited;
-  last_cmd_ = BaseTwist{last_cmd_.vx_mps + ddx, last_cmd_.vy_mps + ddy, last_cmd_.wz_radps + ddw};
+  // The acceleration limits likewise scale the whole change of the twist.
+  const double ddx = want.vx_mps - last_cmd_.vx_mps;
+  const double ddy = want.vy_mps - last_cmd_.vy_mps;
+  const double ddw = want.wz_radps - last_cmd_.wz_radps;
+  const double r = std::min(fit(std::hypot(ddx, ddy), config_.max_accel_mps2 * config_.period_s),
+                            fit(std::fabs(ddw), config_.max_yaw_accel_radps2 * config_.period_s));
+  out_.rate_limited = r < 1.0;
+  last_cmd_ = BaseTwist{last_cmd_.vx_mps + r * ddx, last_cmd_.vy_mps + r * ddy,
+                        last_cmd_.wz_radps + r * ddw};
   out_.twist_cmd = last_cmd_;
   out_.wheels.velocity_radps = mecanum_inverse(config_.geometry, last_cmd_);
   out_.wheels.request = hal::DriveRequest::enable;

@@ -43,8 +43,17 @@ struct ControllerConfig {
   // Displacements smaller than this produce no motion (sensor noise must not creep the base).
   double deadband_m = 0.002;
   double deadband_rad = 0.005;
+  // Limits of the base command. They are applied as ONE common scale factor on the whole twist
+  // (vx, vy, wz), never per component: the follow twist is a rigid motion about the handle, and
+  // cutting only wz (or only (vx, vy)) moves the instantaneous centre of rotation, so the base
+  // slides sideways while it turns too slowly and swings the grippers off their start pose.
   double max_speed_mps = 0.8;  // |(vx, vy)| of the base command
   double max_yaw_rate_radps = 0.8;
+  // Peak |wheel velocity| of mecanum_inverse(twist). The safety monitor clamps the wheels to
+  // its own max_wheel_speed_radps by a uniform scale; commanding within this limit (set it <=
+  // that clamp) keeps the command the base executes equal to the one the rate limiter tracks.
+  // Default: the safety monitor's default clamp (SafetyConfig::max_wheel_speed_radps).
+  double max_wheel_speed_radps = 15.0;
   double max_accel_mps2 = 1.0;  // |change of (vx, vy)| per second
   double max_yaw_accel_radps2 = 2.0;
   double period_s = est::kSamplePeriodS;
@@ -82,6 +91,11 @@ struct ControlOutput {
   std::uint64_t fallback_ticks = 0;   // ticks in fallback since reset()
   std::uint64_t fallback_events = 0;  // transitions from feed-forward to fallback since reset()
 };
+
+// Peak |wheel velocity| that the speed and yaw-rate limits alone allow: (|vx| + |vy| <=
+// sqrt(2) * max_speed) + (half_length + half_width) * max_yaw_rate, over the wheel radius. A
+// safety wheel clamp below this cuts commands the controller believes it sends.
+double envelope_wheel_speed_radps(const ControllerConfig& config);
 
 // True when rows [0, steps) of the prediction are all finite (what the safety monitor is told).
 bool prediction_finite(const est::Prediction& prediction, int steps);

@@ -1,7 +1,7 @@
 // Closed loop on the simulated robot, one run per task type: the robot follows the simulated
-// human, the table ends at the leader's goal, the interaction force stays bounded, no faults.
-// Not listed: rotate_ccw/rotate_cw and lift_lateral, which currently end in
-// gripper_displacement_limit (the base does not restore a yaw of the table; see the report).
+// human, the table ends at the leader's goal (position and heading), the interaction force
+// stays bounded, no faults. Every task type is listed (rotate_*, lift_lateral used to end in
+// gripper_displacement_limit while the controller cut the yaw rate on its own).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -18,9 +18,16 @@ using namespace tandem::app::testing;
 
 namespace {
 
+// rms |base centre velocity - table centre intent velocity| (app/tick.cpp). The base centre is
+// about 1.3 m behind the table centre, so in a turn in place a perfect follower moves at
+// 1.3 m * yaw rate while the table centre stands nearly still: turns get their own bound.
+constexpr double kMaxRmsVelocityErrorMps = 0.3;
+constexpr double kMaxRmsVelocityErrorTurnMps = 0.8;
+
 struct Case {
   const char* task;
   ctrl::ControlMode mode;
+  double max_rms_velocity_error_mps = kMaxRmsVelocityErrorMps;
 };
 
 class ClosedLoop : public ::testing::TestWithParam<Case> {};
@@ -29,7 +36,8 @@ class ClosedLoop : public ::testing::TestWithParam<Case> {};
 // would accept, and 40 N rms is a light, two-handed carry of a 10 kg table.
 constexpr double kGoalToleranceM = 0.05;
 constexpr double kMaxRmsForceN = 40.0;
-constexpr double kMaxRmsVelocityErrorMps = 0.3;
+constexpr double kGoalYawToleranceRad = 0.05;
+constexpr double kPi = 3.14159265358979323846;
 
 }  // namespace
 
@@ -47,12 +55,16 @@ TEST_P(ClosedLoop, FollowsTheLeaderToTheGoal) {
   EXPECT_LT(s.goal_error_m, kGoalToleranceM);
   EXPECT_LT(s.rms_interaction_force_n, kMaxRmsForceN);
   EXPECT_GT(s.rms_interaction_force_n, 0.0);  // the arms did carry something
-  EXPECT_LT(s.rms_base_velocity_error_mps, kMaxRmsVelocityErrorMps);
+  EXPECT_LT(s.rms_base_velocity_error_mps, c.max_rms_velocity_error_mps);
+  const auto& world = robot_of(*sys).world();
+  const double goal_yaw = world.human_intent_at(world.plan().duration_s).yaw_rad;
+  EXPECT_LT(std::fabs(std::remainder(world.table().yaw_rad - goal_yaw, 2.0 * kPi)),
+            kGoalYawToleranceRad);
   EXPECT_GT(s.running_ticks, sys->duration_ticks() * 9 / 10);
   if (c.mode == ctrl::ControlMode::intent) {
     EXPECT_GT(s.intent_ticks, 0u);
   }
-  const auto& tw = robot_of(*sys).world().base_twist();
+  const auto& tw = world.base_twist();
   EXPECT_LT(std::hypot(tw.vx_mps, tw.vy_mps), 0.01);
 }
 
@@ -66,7 +78,14 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"hallway_left", ctrl::ControlMode::follow},
                       Case{"hallway_right", ctrl::ControlMode::intent},
                       Case{"lift_forward", ctrl::ControlMode::follow},
-                      Case{"open_short", ctrl::ControlMode::intent}),
+                      Case{"open_short", ctrl::ControlMode::intent},
+                      Case{"rotate_ccw", ctrl::ControlMode::follow, kMaxRmsVelocityErrorTurnMps},
+                      Case{"rotate_ccw", ctrl::ControlMode::intent, kMaxRmsVelocityErrorTurnMps},
+                      Case{"rotate_cw", ctrl::ControlMode::follow, kMaxRmsVelocityErrorTurnMps},
+                      Case{"rotate_cw", ctrl::ControlMode::intent, kMaxRmsVelocityErrorTurnMps},
+                      Case{"lift_lateral", ctrl::ControlMode::follow},
+                      Case{"lift_lateral", ctrl::ControlMode::intent},
+                      Case{"open_long", ctrl::ControlMode::follow}),
     [](const ::testing::TestParamInfo<Case>& i) {
       return std::string(i.param.task) + "_" + ctrl::to_string(i.param.mode);
     });

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -121,21 +122,85 @@ TEST(Controller, FollowMovesTheBaseTowardTheDisplacementRateLimited) {
 
 TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
   ControllerConfig c = config();
+  c.max_wheel_speed_radps = 100.0;  // only the speed and yaw-rate limits here
   Controller ctl(c);
   const StateEstimate e = estimate_with(1.0, 1.0, 1.0);
   ControlOutput out;
   for (int k = 0; k < 1000; ++k) out = ctl.step(e, kNoPrediction, 0);
   EXPECT_TRUE(out.saturated);
-  EXPECT_NEAR(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps), c.max_speed_mps, 1e-12);
+  // One limit binds, the other is met: the whole twist is scaled by one factor.
+  const double speed = std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps);
+  EXPECT_LE(speed, c.max_speed_mps + 1e-12);
+  EXPECT_LE(std::fabs(out.twist_cmd.wz_radps), c.max_yaw_rate_radps + 1e-12);
+  EXPECT_TRUE(std::fabs(speed - c.max_speed_mps) < 1e-9 ||
+              std::fabs(out.twist_cmd.wz_radps - c.max_yaw_rate_radps) < 1e-9);
   // direction kept: parallel to the displacement the feedback acted on
   EXPECT_NEAR(out.twist_cmd.vx_mps * out.displacement_m[1] -
                   out.twist_cmd.vy_mps * out.displacement_m[0],
               0.0, 1e-12);
-  EXPECT_NEAR(out.twist_cmd.wz_radps, c.max_yaw_rate_radps, 1e-12);
+  EXPECT_GT(out.twist_cmd.wz_radps, 0.0);
   // Dropping the displacement decelerates at the acceleration limit, not in one step.
+  const ControlOutput before = out;
   out = ctl.step(estimate_with(0.0, 0.0), kNoPrediction, 0);
-  EXPECT_NEAR(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps),
-              c.max_speed_mps - c.max_accel_mps2 * c.period_s, 1e-12);
+  EXPECT_TRUE(out.rate_limited);
+  EXPECT_LT(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps), speed);
+  EXPECT_GE(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps),
+            speed - c.max_accel_mps2 * c.period_s - 1e-12);
+  EXPECT_GE(out.twist_cmd.wz_radps,
+            before.twist_cmd.wz_radps - c.max_yaw_accel_radps2 * c.period_s - 1e-12);
+}
+
+// The regression behind rotate_ccw/rotate_cw ending in gripper_displacement_limit: with the yaw
+// rate cut on its own, the sideways part of a turn about the handle kept its full size, so the
+// base slid sideways faster than it turned and swung the grippers further off their start
+// pose. A saturated turn must stay a turn about the handle, only slower.
+TEST(Controller, SaturatedTurnKeepsTheCentreOfRotationAtTheHandle) {
+  ControllerConfig c = config();
+  c.gain_xy_per_s = c.gain_yaw_per_s = 6.0;
+  c.max_speed_mps = 1.3;
+  c.max_yaw_rate_radps = 0.8;
+  Controller ctl(c);
+  const double dyaw = 0.3;  // 6 * 0.3 = 1.8 rad/s wanted: the yaw-rate limit binds
+  const StateEstimate e = estimate_with(0.0, 0.0, dyaw);
+  ControlOutput out;
+  for (int k = 0; k < 2000; ++k) out = ctl.step(e, kNoPrediction, 0);
+  ASSERT_TRUE(out.saturated);
+  EXPECT_NEAR(out.twist_cmd.wz_radps, c.max_yaw_rate_radps, 1e-9);
+  // Unsaturated, the feedback (gain * rigid displacement) turns about a point; the command
+  // must turn about the same point: centre = (-vy, vx) / wz in the base frame.
+  const BaseTwist& fb = out.feedback;
+  const BaseTwist& cmd = out.twist_cmd;
+  EXPECT_NEAR(-cmd.vy_mps / cmd.wz_radps, -fb.vy_mps / fb.wz_radps, 1e-9);
+  EXPECT_NEAR(cmd.vx_mps / cmd.wz_radps, fb.vx_mps / fb.wz_radps, 1e-9);
+  // ... which for a pure turn of the gripper line is near the handle (0.7 m ahead), not the base
+  // centre (a per-component cut would give |vy| = 1.3 m/s at 0.8 rad/s: centre 1.6 m ahead).
+  EXPECT_NEAR(-cmd.vy_mps / cmd.wz_radps, kP0x, 0.05);
+  EXPECT_LT(std::fabs(cmd.vy_mps), kP0x * c.max_yaw_rate_radps * 1.1);
+}
+
+TEST(Controller, WheelSpeedLimitScalesTheWholeTwist) {
+  ControllerConfig c = config();
+  c.max_speed_mps = 1.3;
+  c.max_yaw_rate_radps = 0.8;
+  c.max_accel_mps2 = 100.0;
+  c.max_yaw_accel_radps2 = 100.0;
+  c.max_wheel_speed_radps = 6.0;
+  EXPECT_GT(envelope_wheel_speed_radps(c), c.max_wheel_speed_radps);
+  Controller ctl(c);
+  const StateEstimate e = estimate_with(0.2, 0.1, 0.2);
+  ControlOutput out;
+  for (int k = 0; k < 100; ++k) out = ctl.step(e, kNoPrediction, 0);
+  EXPECT_TRUE(out.saturated);
+  double peak = 0.0;
+  for (double w : out.wheels.velocity_radps) peak = std::max(peak, std::fabs(w));
+  EXPECT_NEAR(peak, c.max_wheel_speed_radps, 1e-9);
+  // same ratios as the unlimited feedback
+  EXPECT_NEAR(out.twist_cmd.vx_mps * out.feedback.wz_radps,
+              out.twist_cmd.wz_radps * out.feedback.vx_mps, 1e-9);
+  EXPECT_NEAR(out.twist_cmd.vy_mps * out.feedback.wz_radps,
+              out.twist_cmd.wz_radps * out.feedback.vy_mps, 1e-9);
+  c.max_wheel_speed_radps = 0.0;
+  EXPECT_NE(std::string(validate(c)).find("max_wheel_speed_radps"), std::string::npos);
 }
 
 TEST(Controller, DeadbandAndYawSign) {
