@@ -331,7 +331,9 @@ TrialPlan plan_trial(Task task, const DyadStyle& style, Follower follower, std::
     plan.tremor_freq_hz[k] = r.uniform(8.0, 12.0);
     for (std::size_t a = 0; a < 3; ++a) plan.tremor_phase_rad[a][k] = r.uniform(0.0, 2.0 * kPi);
   }
-  const double target_s = r.uniform(11.0, 17.0);
+  // open_long must outlast open_short: with one shared time budget both stopped on time before
+  // their move count and came out identical.
+  const double target_s = task == Task::open_long ? r.uniform(26.0, 34.0) : r.uniform(11.0, 17.0);
   p.rest(r.uniform(1.0, 2.0));
   const double pivot_m = r.uniform(-0.3, 0.3);
   const double turn_sign = task == Task::hallway_right ? -1.0 : 1.0;
