@@ -27,13 +27,14 @@ stop_drives() {
 field() {  # FILE LINE-PREFIX KEY -> value of KEY=... on the last line starting with prefix
   grep "^$2" "$1" | tail -n 1 | tr ' ' '\n' | grep "^$3=" | head -n 1 | cut -d= -f2
 }
-# TCG stalls the guest for tens of ms: widened timeouts (the firmware's are 35 ms / 100 ms / 3).
-HB_MS=150
+# TCG stalls the guest for tens of ms (150 ms seen with ctest -j2 on a loaded host): widened
+# timeouts (the firmware's are 35 ms / 100 ms / 3 ticks).
+HB_MS=300
 # The guest cannot hold 5 ms under TCG on a shared 2-core host (ticks are skipped, counted by
 # the master): the SYNC period check allows a median up to 2 periods; the count must match
 # what the master sent within 2 %.
 SYNC_TOL=1.0
-MOPT="--heartbeat-timeout-ms $HB_MS --consumer-ms 250 --stale-ticks 20"
+MOPT="--heartbeat-timeout-ms $HB_MS --consumer-ms 600 --stale-ticks 30"
 want() { [ -z "$ONLY" ] || [ "$ONLY" = "$1" ]; }
 
 # ---------------------------------------------------------------------------- nominal (10 s)
@@ -147,7 +148,7 @@ if want controller_killed; then
   sleep 3
   kill -KILL $M
   wait $M 2>/dev/null
-  sleep 1
+  sleep 1.5
   stop_drives
   ok=1; detail=""
   for n in 1 2 3 4; do
