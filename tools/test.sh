@@ -17,5 +17,11 @@ for p in "${presets[@]}"; do
   cmake --preset "$p" >/dev/null
   cmake --build --preset "$p"
   ctest --preset "$p"
+  if [[ $p == release ]]; then
+    # Timing is measured and reported, never asserted: the machines are shared and noisy.
+    echo "== test.sh: timing jitter (loop vs cyclictest, idle and under load)"
+    tests/timing/jitter.sh --seconds 10 --load --tandem build/release/bin/tandem \
+      || echo "== test.sh: WARNING: jitter.sh failed (rc=$?); timing was not measured"
+  fi
 done
 echo "== test.sh: all presets passed: ${presets[*]}"
