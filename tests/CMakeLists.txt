@@ -16,7 +16,9 @@ function(tandem_test_folder folder)
     if(CMAKE_CROSSCOMPILING_EMULATOR)
       # Under qemu-user float code runs ~400x slower: long loops shorten themselves (they still
       # cover >= 1000 consecutive ticks where a test is about drift).
-      set_tests_properties(${_exe} PROPERTIES ENVIRONMENT "TANDEM_EMULATED=1")
+      list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _emu)
+      set_tests_properties(${_exe} PROPERTIES ENVIRONMENT
+                           "TANDEM_EMULATED=1;TANDEM_TEST_EMULATOR=${_emu}")
     endif()
   endforeach()
 endfunction()

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 
@@ -165,7 +166,10 @@ struct RunResult {
 
 RunResult run(const std::string& args) {
   RunResult r;
-  FILE* f = popen((lab_binary() + " " + args + " 2>/dev/null").c_str(), "r");
+  // A cross build runs its tests under qemu-user; the child binary needs the emulator too.
+  const char* emulator = std::getenv("TANDEM_TEST_EMULATOR");
+  const std::string prefix = emulator != nullptr && *emulator != 0 ? std::string(emulator) + " " : "";
+  FILE* f = popen((prefix + lab_binary() + " " + args + " 2>/dev/null").c_str(), "r");
   if (f == nullptr) return r;
   char buf[512];
   while (std::fgets(buf, sizeof(buf), f) != nullptr) r.out += buf;

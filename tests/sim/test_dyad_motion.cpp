@@ -88,9 +88,16 @@ TEST(DyadMotion, DerivativesMatchFiniteDifferences) {
                             std::abs((c.y_m - a.y_m) / (2 * h) - b.vy_mps),
                             std::abs((c.z_m - a.z_m) / (2 * h) - b.vz_mps),
                             std::abs((c.yaw_rad - a.yaw_rad) / (2 * h) - b.yaw_rate_rps)});
-        worst_a = std::max({worst_a, std::abs((c.vx_mps - a.vx_mps) / (2 * h) - b.ax_mps2),
-                            std::abs((c.vy_mps - a.vy_mps) / (2 * h) - b.ay_mps2),
-                            std::abs((c.vz_mps - a.vz_mps) / (2 * h) - b.az_mps2)});
+        // Acceleration may jump where a cruise ramp starts or ends; a central difference that
+        // straddles such a jump is wrong by half of it, so take the best of the central and the
+        // two one-sided differences (at most one of them can straddle the jump).
+        const auto fd = [&](double va, double vb, double vc, double acc) {
+          return std::min({std::abs((vc - va) / (2 * h) - acc), std::abs((vc - vb) / h - acc),
+                           std::abs((vb - va) / h - acc)});
+        };
+        worst_a = std::max({worst_a, fd(a.vx_mps, b.vx_mps, c.vx_mps, b.ax_mps2),
+                            fd(a.vy_mps, b.vy_mps, c.vy_mps, b.ay_mps2),
+                            fd(a.vz_mps, b.vz_mps, c.vz_mps, b.az_mps2)});
       }
       EXPECT_LT(worst_v, 1e-5) << task_name(p.task);
       EXPECT_LT(worst_a, 1e-3) << task_name(p.task);
