@@ -33,6 +33,12 @@ tandem_test_folder(hal tandem_hal)
 tandem_test_folder(canopen tandem_canopen)
 tandem_test_folder(sim tandem_sim)
 tandem_test_folder(app tandem_app)
+if(CMAKE_CROSSCOMPILING_EMULATOR AND TEST app_test_closed_loop)
+  # One closed-loop tick is ~400x slower under qemu-user: the emulated run keeps one follow and
+  # one intent task plus determinism; the native and ASan runs cover every task.
+  set_property(TEST app_test_closed_loop APPEND PROPERTY ENVIRONMENT
+               "GTEST_FILTER=Determinism.*:*forward_follow:*rotate_ccw_intent")
+endif()
 tandem_test_folder(data tandem_data)
 tandem_test_folder(socketcan tandem_app)
 if(TANDEM_HAVE_TORCH)
