@@ -38,6 +38,10 @@ if(CMAKE_CROSSCOMPILING_EMULATOR AND TEST app_test_closed_loop)
   # one intent task plus determinism; the native and ASan runs cover every task.
   set_property(TEST app_test_closed_loop APPEND PROPERTY ENVIRONMENT
                "GTEST_FILTER=Determinism.*:*forward_follow:*rotate_ccw_intent")
+  set_property(TEST app_test_fault_injection APPEND PROPERTY ENVIRONMENT
+               "GTEST_FILTER=*DriveFaultEmcy:*NanJointReading:*EstimatorOutputNan")
+  set_property(TEST app_test_loop_alloc APPEND PROPERTY ENVIRONMENT
+               "GTEST_FILTER=*CounterSeesAnAllocation*:*Intent")
 endif()
 tandem_test_folder(data tandem_data)
 tandem_test_folder(socketcan tandem_app)
