@@ -40,8 +40,6 @@ if(CMAKE_CROSSCOMPILING_EMULATOR AND TEST app_test_closed_loop)
                "GTEST_FILTER=Determinism.*:*forward_follow:*rotate_ccw_intent")
   set_property(TEST app_test_fault_injection APPEND PROPERTY ENVIRONMENT
                "GTEST_FILTER=*DriveFaultEmcy:*NanJointReading:*EstimatorOutputNan")
-  set_property(TEST app_test_loop_alloc APPEND PROPERTY ENVIRONMENT
-               "GTEST_FILTER=*CounterSeesAnAllocation*:*Intent")
 endif()
 tandem_test_folder(data tandem_data)
 tandem_test_folder(socketcan tandem_app)

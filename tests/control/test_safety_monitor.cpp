@@ -1,8 +1,6 @@
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <new>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -11,33 +9,7 @@
 #include "control/mecanum.hpp"
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
-
-// Counting allocator for the whole test binary; only the window between arm/disarm is judged.
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-void* counted_alloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  void* p = std::malloc(n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  return std::malloc(n == 0 ? 1 : n);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "support/alloc_counter.hpp"
 
 namespace tandem::ctrl {
 namespace {
@@ -449,10 +421,8 @@ TEST(SafetyMonitor, NoHeapAllocationInATick) {
   Rig r;  // for the frame contents
   est::Prediction pred{};
   for (auto& row : pred) row = est::Sample{0.1f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
-  long before = 0;
   int running_ticks = 0;
-  g_allocations = 0;
-  g_counting = true;
+  tandem::testing::CountAllocations counter;
   for (int k = 0; k < 10'000; ++k) {
     r.refresh();
     r.frame.arm[0].position_rad[0] = kLeftQ0[0] + 0.02 * std::sin(0.01 * k);
@@ -467,9 +437,8 @@ TEST(SafetyMonitor, NoHeapAllocationInATick) {
     if (o.state == SafetyState::ready) mon.start();
     if (o.state == SafetyState::running) ++running_ticks;
   }
-  g_counting = false;
-  before = g_allocations.load();
-  EXPECT_EQ(before, 0);
+  tandem::testing::count_allocations_on_this_thread(false);
+  EXPECT_EQ(counter.count(), 0);
   EXPECT_GT(running_ticks, 4000);  // the loop really ran the controller path
   EXPECT_EQ(mon.state(), SafetyState::fault);
 }

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "estimator/mlp_float.hpp"
-#include "estimator/emulation.hpp"
+#include "support/emulation.hpp"
 #include "estimator/random_mlp.hpp"
 #include "estimator/reference_model.hpp"
 #include "estimator/scaler.hpp"
@@ -44,7 +44,7 @@ void compare(const Prediction& a, const Prediction& b, int horizon, long tick, W
 // and compares the rollouts every tick (every 10th under emulation, where a plain rollout
 // costs ~70 ms; predict() does not change state, so drift in the carried sums still shows).
 void expect_reuse_equals_plain(const MlpWeights& w, int ticks, int horizon, std::uint64_t seed) {
-  const int every = testing::emulated() ? 10 : 1;
+  const int every = tandem::testing::emulated() ? 10 : 1;
   auto reuse = std::make_unique<FloatIteratedPredictor>(w);
   auto plain = std::make_unique<FloatPlainPredictor>(w);
   auto a = std::make_unique<Prediction>();

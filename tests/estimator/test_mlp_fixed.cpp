@@ -1,7 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,34 +8,14 @@
 #include <cstring>
 #include <limits>
 #include <memory>
-#include <new>
 #include <random>
 #include <vector>
 
 #include "estimator/mlp_fixed.hpp"
 #include "estimator/reference_model.hpp"
 #include "estimator/scaler.hpp"
+#include "support/alloc_counter.hpp"
 
-// Counting global allocator: the real-time test requires zero calls between start and stop.
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-// GCC sees malloc'd memory reach free() through an inlined operator delete and cannot tell
-// that this operator new is malloc underneath.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
 
 namespace tandem::est {
 namespace {
@@ -355,8 +334,7 @@ TEST(FixedIteratedPredictor, NoHeapAllocationPerTick) {
       std::memcpy(x.data(), &run[static_cast<std::size_t>(t) * kChannels], sizeof x);
       p->push(x);
     }
-    g_allocations = 0;
-    g_counting = true;
+    tandem::testing::CountAllocations counter;
     const auto t0 = std::chrono::steady_clock::now();
     for (int t = kWindow; t < kWindow + ticks; ++t) {
       std::memcpy(x.data(), &run[static_cast<std::size_t>(t) * kChannels], sizeof x);
@@ -364,8 +342,8 @@ TEST(FixedIteratedPredictor, NoHeapAllocationPerTick) {
       p->predict(kHorizon, out);
     }
     const auto t1 = std::chrono::steady_clock::now();
-    g_counting = false;
-    EXPECT_EQ(g_allocations.load(), 0) << p->name();
+    tandem::testing::count_allocations_on_this_thread(false);
+    EXPECT_EQ(counter.count(), 0) << p->name();
     std::printf("%s: %.1f us per tick (push + 50-step predict), %d ticks, 0 allocations\n",
                 p->name(), std::chrono::duration<double, std::micro>(t1 - t0).count() / ticks, ticks);
   }

@@ -1,37 +1,19 @@
 // The cyclic path (master read/write, drive emulators, sim bus) allocates nothing, and what a
-// tick of the master costs. Global operator new is replaced in this executable only.
+// tick of the master costs. The counting allocator is tests/support/alloc_counter.hpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "canopen_world.hpp"
-
-// The replaced operators pair malloc with free; GCC's inliner cannot see that and warns.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#include "support/alloc_counter.hpp"
 
 namespace {
-std::atomic<bool> g_armed{false};
-std::atomic<long> g_allocations{0};
 std::vector<int>* volatile g_escape = nullptr;  // keeps the probe allocation from being elided
 }  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_armed.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace tandem::sim {
 namespace {
@@ -39,15 +21,17 @@ namespace {
 using namespace canopen_world;  // NOLINT: the shared test world
 
 TEST(CanopenNoAlloc, CounterSeesAnAllocation) {
-  g_armed = true;
-  g_escape = new std::vector<int>(100);
-  g_armed = false;
+  long seen = 0;
+  {
+    tandem::testing::CountAllocations counter;
+    g_escape = new std::vector<int>(100);
+    seen = counter.count();
+  }
   delete g_escape;
-  EXPECT_GE(g_allocations.exchange(0), 1);
+  EXPECT_GE(seen, 1);
 }
 
 TEST(CanopenNoAlloc, CyclicPathDoesNotAllocateEvenUnderFaults) {
-  g_allocations = 0;
   World w;
   w.start();
   w.run(command(hal::DriveRequest::enable, {1, 2, 3, 4}), 20);
@@ -59,15 +43,15 @@ TEST(CanopenNoAlloc, CyclicPathDoesNotAllocateEvenUnderFaults) {
   fl.len = 3;
   fl.period_ns = 700'000;
   w.bus.set_flood(fl);
-  g_armed = true;
+  tandem::testing::CountAllocations counter;
   for (int k = 0; k < 2000; ++k) {
     const auto req = (k / 400) % 2 == 0 ? hal::DriveRequest::enable : hal::DriveRequest::quick_stop;
     w.tick(command(req, {1, -1, 2, -2}));
     if (k == 1000) w.drive(1).inject_fault(canopen::kEmcyOverVoltage);
     if (k == 1100) w.drive(1).clear_fault_cause();
   }
-  g_armed = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  tandem::testing::count_allocations_on_this_thread(false);
+  EXPECT_EQ(counter.count(), 0);
   EXPECT_GT(w.base->counters().malformed, 0U);  // the flood's short 0x181 frames
 }
 

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <string>
 
-namespace tandem::est::testing {
+namespace tandem::testing {
 
 // TANDEM_EMULATED=1 forces it, =0 disables it. Without the variable an aarch64 (or any
 // non-x86) binary that reads an x86 /proc/cpuinfo (qemu-user passes the host's through) is
@@ -34,4 +34,4 @@ inline int scaled(int full, int reduced, const char* what) {
   return reduced;
 }
 
-}  // namespace tandem::est::testing
+}  // namespace tandem::testing
