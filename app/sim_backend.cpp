@@ -1,6 +1,8 @@
 #include "app/sim_backend.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include "app/socketcan_backend.hpp"
 
@@ -15,12 +17,21 @@ void PacedClock::sleep_until_ns(std::int64_t deadline_ns) {
   wall_.sleep_until_ns(deadline_ns + offset_ns_);
 }
 
-void DeferredCanStop::service() {
-  if (!pending_.exchange(false, std::memory_order_acq_rel)) return;
-  canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_);
-  canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
-  ++sent_;
+void PostedCanStop::engage() {
+  canopen::CanopenWheelBase::send_quick_stop_all(port_, config_);
+  canopen::CanopenWheelBase::send_nmt_stop_all(port_);
 }
+
+namespace {
+// Which endpoint of the sim network is the controller's (the one the master sends on).
+int controller_endpoint(sim::SimRobot& robot) {
+  sim::SimCanBus& net = robot.can_network();
+  for (int i = 0; i < net.endpoint_count(); ++i) {
+    if (&net.endpoint(i) == &robot.controller_bus()) return i;
+  }
+  return -1;
+}
+}  // namespace
 
 canopen::MasterConfig master_config(const Config& c) {
   canopen::MasterConfig m;
@@ -48,7 +59,15 @@ SimBackend::SimBackend(const Config& c, sim::Task task, bool realtime)
   if (realtime) paced_ = std::make_unique<PacedClock>(robot_->sim_clock());
   const canopen::MasterConfig mc = master_config(c);
   master_ = std::make_unique<canopen::CanopenWheelBase>(robot_->controller_bus(), loop_clock(), mc);
-  estop_ = std::make_unique<DeferredCanStop>(robot_->controller_bus(), mc);
+  sim::SimCanBus::InjectionPort* port =
+      robot_->can_network().make_injection_port(controller_endpoint(*robot_));
+  if (port == nullptr) {
+    // A wiring bug, not a config error: the robot always has a controller endpoint and this is
+    // the only port. Without it the watchdog would have no stop path, so refuse to run.
+    std::fprintf(stderr, "sim backend: no CAN injection port for the watchdog stop\n");
+    std::abort();
+  }
+  estop_ = std::make_unique<PostedCanStop>(*port, mc);
 }
 
 hal::Clock& SimBackend::loop_clock() {

@@ -1,5 +1,4 @@
 #pragma once
-#include <atomic>
 #include <memory>
 
 #include "app/backend.hpp"
@@ -25,24 +24,20 @@ class PacedClock final : public hal::Clock {
   std::int64_t offset_ns_;  // wall - sim at start-up
 };
 
-// The sim's CAN bus is single-threaded, so the watchdog cannot send on it from its thread.
-// In lockstep that costs nothing: while the loop is stalled, simulated time (and every drive)
-// is frozen too. The trip is therefore recorded from the watchdog thread and the quick-stop /
-// NMT stop frames go out on the loop thread before the next tick, ahead of anything else.
-class DeferredCanStop final : public EmergencyStop {
+// The watchdog's stop in simulation. engage() runs on the watchdog thread and posts quick-stop
+// and NMT stop into the sim bus's injection port (hal/sim/sim_can_bus.hpp) as sent by the
+// controller's endpoint; the bus takes them onto the wire on its own delivery path, so the loop's
+// tick code never forwards them. In lockstep, simulated time is frozen while the loop stalls:
+// the frames are on the bus at once and act as soon as simulated time moves again.
+class PostedCanStop final : public EmergencyStop {
  public:
-  DeferredCanStop(hal::CanBus& bus, const canopen::MasterConfig& config)
-      : bus_(bus), config_(config) {}
-  void engage() override { pending_.store(true, std::memory_order_release); }
-  // Loop thread.
-  void service();
-  std::uint64_t sent() const { return sent_; }
+  PostedCanStop(hal::CanBus& port, const canopen::MasterConfig& config)
+      : port_(port), config_(config) {}
+  void engage() override;
 
  private:
-  hal::CanBus& bus_;
+  hal::CanBus& port_;  // the injection port: the watchdog thread is its only producer
   canopen::MasterConfig config_;
-  std::atomic<bool> pending_{false};
-  std::uint64_t sent_ = 0;
 };
 
 class SimBackend final : public RobotBackend, private ReferenceVelocity {
@@ -55,7 +50,6 @@ class SimBackend final : public RobotBackend, private ReferenceVelocity {
   bool lockstep() const override { return !paced_; }
   bool start(std::string& error) override { return master_->start(error); }
   EmergencyStop& emergency_stop() override { return *estop_; }
-  void before_tick() override { estop_->service(); }
   const ReferenceVelocity* reference() const override { return this; }
   void shutdown() override;
   double plan_duration_s() const override { return robot_->world().plan().duration_s; }
@@ -70,7 +64,7 @@ class SimBackend final : public RobotBackend, private ReferenceVelocity {
   std::unique_ptr<sim::SimRobot> robot_;
   std::unique_ptr<PacedClock> paced_;
   std::unique_ptr<canopen::CanopenWheelBase> master_;
-  std::unique_ptr<DeferredCanStop> estop_;
+  std::unique_ptr<PostedCanStop> estop_;
 };
 
 canopen::MasterConfig master_config(const Config& c);

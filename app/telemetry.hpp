@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "app/config.hpp"
-#include "app/spsc_ring.hpp"
+#include "hal/spsc_ring.hpp"
 
 namespace tandem::app {
 
@@ -59,7 +59,7 @@ class TelemetryLogger {
   void run();
   void drain();
 
-  SpscRing<TelemetryRow> ring_;
+  hal::SpscRing<TelemetryRow> ring_;
   OnRingFull on_full_;
   std::FILE* file_ = nullptr;
   std::thread thread_;

@@ -1,6 +1,13 @@
 #include "hal/sim/sim_can_bus.hpp"
 
 namespace tandem::sim {
+namespace {
+std::size_t round_up_pow2(std::size_t n) {
+  std::size_t p = 1;
+  while (p < n) p <<= 1U;
+  return p;
+}
+}  // namespace
 
 hal::SendResult SimCanBus::Endpoint::send(const hal::CanFrame& frame) {
   return net_->transmit(index_, frame, net_->clock_.now_ns());
@@ -20,8 +27,34 @@ hal::BusState SimCanBus::Endpoint::state() const {
   return bus_off_ ? hal::BusState::bus_off : hal::BusState::error_active;
 }
 
+hal::SendResult SimCanBus::InjectionPort::send(const hal::CanFrame& frame) {
+  if (frame.len > 8) return hal::SendResult::failed;
+  if (!net_->injected_.try_push(Posted{sender_, frame})) {
+    net_->post_rejected_.fetch_add(1, std::memory_order_acq_rel);
+    return hal::SendResult::queue_full;
+  }
+  net_->posted_.fetch_add(1, std::memory_order_acq_rel);
+  return hal::SendResult::sent;
+}
+
+bool SimCanBus::InjectionPort::receive(hal::CanFrame& out) {
+  (void)out;
+  return false;
+}
+
+hal::BusCounters SimCanBus::InjectionPort::counters() const {
+  hal::BusCounters c;
+  c.tx_frames = net_->posted();
+  c.tx_queue_full = net_->post_rejected();
+  return c;
+}
+
 SimCanBus::SimCanBus(const hal::Clock& clock, const SimCanBusConfig& config)
-    : clock_(clock), config_(config), rng_(config.seed) {
+    : clock_(clock),
+      config_(config),
+      rng_(config.seed),
+      injected_(round_up_pow2(config.inject_capacity < 1 ? 1 : config.inject_capacity)) {
+  config_.inject_capacity = injected_.capacity();
   if (config_.max_endpoints < 1) config_.max_endpoints = 1;
   if (config_.tx_capacity < 1) config_.tx_capacity = 1;
   if (config_.rx_capacity < 1) config_.rx_capacity = 1;
@@ -33,7 +66,15 @@ SimCanBus::SimCanBus(const hal::Clock& clock, const SimCanBusConfig& config)
     endpoints_[i].rx_.resize(config_.rx_capacity);
   }
   // Every sender (and the flood generator) has at most tx_capacity frames on the wire.
-  wire_.resize((endpoints_.size() + 1) * config_.tx_capacity);
+  // Injected frames have their own budget, so a full sender queue cannot block the stop path.
+  wire_.resize((endpoints_.size() + 1) * config_.tx_capacity + config_.inject_capacity);
+  port_.net_ = this;
+}
+
+SimCanBus::InjectionPort* SimCanBus::make_injection_port(int endpoint_index) {
+  if (port_.sender_ >= 0 || endpoint_index < 0 || endpoint_index >= endpoint_count_) return nullptr;
+  port_.sender_ = endpoint_index;
+  return &port_;
 }
 
 SimCanBus::Endpoint* SimCanBus::add_endpoint() {
@@ -76,13 +117,28 @@ bool SimCanBus::hit(const LossFault& f, std::uint64_t& seen, std::uint32_t id) {
 
 void SimCanBus::pump() {
   const std::int64_t now = clock_.now_ns();
+  // Flood first: its frames keep their scheduled (earlier) send times. Deliver before taking
+  // posted frames, so the injection budget that delivery frees is usable at once.
   generate_flood(now);
   deliver_due(now);
+  take_injected(now);
+}
+
+void SimCanBus::take_injected(std::int64_t now_ns) {
+  Posted p;
+  while (injected_in_flight_ < config_.inject_capacity && injected_.try_pop(p)) {
+    ++stats_.injected;
+    Endpoint& e = endpoints_[static_cast<std::size_t>(p.sender)];
+    if (e.bus_off_) continue;  // as if E had sent it while bus-off: nothing goes out
+    ++e.counters_.tx_frames;
+    put_on_wire(p.sender, true, p.frame, now_ns);
+  }
 }
 
 hal::SendResult SimCanBus::transmit(int sender, const hal::CanFrame& frame, std::int64_t now_ns) {
   generate_flood(now_ns);
   deliver_due(now_ns);
+  take_injected(now_ns);
   Endpoint& e = endpoints_[static_cast<std::size_t>(sender)];
   if (e.bus_off_) return hal::SendResult::bus_off;
   if (frame.len > 8) return hal::SendResult::failed;
@@ -91,11 +147,17 @@ hal::SendResult SimCanBus::transmit(int sender, const hal::CanFrame& frame, std:
     return hal::SendResult::queue_full;
   }
   ++e.counters_.tx_frames;
+  put_on_wire(sender, false, frame, now_ns);
+  return hal::SendResult::sent;
+}
+
+void SimCanBus::put_on_wire(int sender, bool injected, const hal::CanFrame& frame,
+                            std::int64_t now_ns) {
   if (hit(drop_, drop_seen_, frame.id)) {
     ++stats_.dropped_by_fault;
-    return hal::SendResult::sent;
+    return;
   }
-  WireFrame w{now_ns + config_.latency_ns, sender, frame};
+  WireFrame w{now_ns + config_.latency_ns, sender, injected, frame};
   w.frame.stamp_ns = 0;
   if (frame.len > 0 && hit(corrupt_, corrupt_seen_, frame.id)) {
     const std::uint64_t r = rng_.next_u64();
@@ -106,15 +168,18 @@ hal::SendResult SimCanBus::transmit(int sender, const hal::CanFrame& frame, std:
   }
   wire_[(wire_head_ + wire_count_) % wire_.size()] = w;
   ++wire_count_;
-  ++e.in_flight_;
-  return hal::SendResult::sent;
+  if (injected) {
+    ++injected_in_flight_;
+  } else {
+    ++endpoints_[static_cast<std::size_t>(sender)].in_flight_;
+  }
 }
 
 void SimCanBus::generate_flood(std::int64_t now_ns) {
   if (flood_.period_ns <= 0 || flood_.id_count <= 0) return;
   while (next_flood_ns_ <= now_ns && next_flood_ns_ < flood_.stop_ns) {
     if (flood_in_flight_ < config_.tx_capacity) {
-      WireFrame w{next_flood_ns_ + config_.latency_ns, -1, {}};
+      WireFrame w{next_flood_ns_ + config_.latency_ns, -1, false, {}};
       w.frame.id = flood_.ids[static_cast<std::size_t>(flood_turn_)];
       w.frame.len = flood_.len;
       for (std::uint8_t i = 0; i < w.frame.len; ++i) w.frame.data[i] = flood_counter_;
@@ -145,7 +210,9 @@ void SimCanBus::deliver_due(std::int64_t now_ns) {
       ++r.rx_count_;
       ++stats_.delivered;
     }
-    if (w.sender >= 0) {
+    if (w.injected) {
+      --injected_in_flight_;
+    } else if (w.sender >= 0) {
       --endpoints_[static_cast<std::size_t>(w.sender)].in_flight_;
     } else {
       --flood_in_flight_;

@@ -17,14 +17,31 @@
 // byte with a non-zero seeded value), flood (frames on given ids at a fixed period), and
 // bus-off per endpoint (send() returns bus_off, nothing is delivered to it). Dropped frames
 // count as sent for the sender (a lost frame on a real bus is invisible to it).
-// Single-threaded: every endpoint is used from the simulation thread.
+//
+// Threads: every endpoint, pump() and the fault set-up belong to the simulation thread. The one
+// exception is the injection port (make_injection_port()): ONE other thread (the watchdog) may
+// post frames "as sent by endpoint E" into a lock-free single-producer ring. The bus takes them
+// onto the wire on its own delivery path -- at the start of every pump(), receive() and send(),
+// i.e. whenever anything observes simulated time -- with send time = the simulated time at which
+// they are taken, then treats them exactly like frames E sent itself (faults, latency, order,
+// E's tx counter). A poster therefore needs nothing from whoever drives the clock.
+//
+// What this means in lockstep: simulated time only moves inside SimClock::sleep_until_ns() on
+// the loop thread. While the loop stalls, simulated time is frozen, so the drives cannot move
+// and cannot act on anything either; a posted frame is on the bus (in the ring, counted by
+// posted()) at once, and is taken, delivered latency_ns later and acted on as soon as simulated
+// time moves again -- before any frame the loop sends afterwards. Nothing in the loop's own
+// code has to forward it. With a paced clock (--realtime) the same holds, except that the
+// drives only advance when the loop's sleep advances the simulation, as for every other frame.
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
 #include "hal/can_bus.hpp"
 #include "hal/clock.hpp"
 #include "hal/sim/rng.hpp"
+#include "hal/spsc_ring.hpp"
 
 namespace tandem::sim {
 
@@ -33,6 +50,7 @@ struct SimCanBusConfig {
   int max_endpoints = 8;
   std::size_t tx_capacity = 64;   // frames on the wire per endpoint
   std::size_t rx_capacity = 256;  // receive queue per endpoint
+  std::size_t inject_capacity = 16;  // injection ring; rounded up to a power of two
   std::uint64_t seed = 1;
 };
 
@@ -64,6 +82,7 @@ struct SimCanBusStats {
   std::uint64_t dropped_by_fault = 0;
   std::uint64_t corrupted = 0;
   std::uint64_t flooded = 0;
+  std::uint64_t injected = 0;  // posted frames taken onto the wire (or lost to bus-off/drop)
 };
 
 class SimCanBus {
@@ -88,6 +107,25 @@ class SimCanBus {
     hal::BusCounters counters_;
   };
 
+  // The other thread's side of the injection ring, as a hal::CanBus so existing frame
+  // builders (e.g. canopen's quick-stop/NMT helpers) can send through it. send() never blocks:
+  // it returns queue_full when the ring is full. receive() never has anything; state() is
+  // error_active because the sender's real state belongs to the simulation thread; counters()
+  // are this port's own (tx_frames posted, tx_queue_full rejected).
+  class InjectionPort final : public hal::CanBus {
+   public:
+    hal::SendResult send(const hal::CanFrame& frame) override;
+    bool receive(hal::CanFrame& out) override;
+    hal::BusState state() const override { return hal::BusState::error_active; }
+    hal::BusCounters counters() const override;
+    int sender() const { return sender_; }
+
+   private:
+    friend class SimCanBus;
+    SimCanBus* net_ = nullptr;
+    int sender_ = -1;
+  };
+
   SimCanBus(const hal::Clock& clock, const SimCanBusConfig& config = {});
   SimCanBus(const SimCanBus&) = delete;
   SimCanBus& operator=(const SimCanBus&) = delete;
@@ -105,6 +143,13 @@ class SimCanBus {
     corrupt_ = f;
     corrupt_seen_ = 0;
   }
+  // Set-up only: the port through which one other thread posts frames as sent by
+  // endpoint_index. There is one port (one producer); nullptr on a second call or a bad index.
+  InjectionPort* make_injection_port(int endpoint_index);
+  // Any thread: frames accepted by the port so far, and posts refused because the ring was full.
+  std::uint64_t posted() const { return posted_.load(std::memory_order_acquire); }
+  std::uint64_t post_rejected() const { return post_rejected_.load(std::memory_order_acquire); }
+
   void set_flood(const FloodFault& f);
   void set_bus_off(int endpoint_index, bool off);
   void clear_faults();
@@ -118,10 +163,18 @@ class SimCanBus {
   struct WireFrame {
     std::int64_t due_ns = 0;
     int sender = 0;  // endpoint index, -1 for the flood generator
+    bool injected = false;  // came through the injection port (its own in-flight budget)
+    hal::CanFrame frame;
+  };
+  struct Posted {
+    int sender = 0;
     hal::CanFrame frame;
   };
 
   hal::SendResult transmit(int sender, const hal::CanFrame& frame, std::int64_t now_ns);
+  // Drop and corrupt faults, then onto the wire behind everything already there.
+  void put_on_wire(int sender, bool injected, const hal::CanFrame& frame, std::int64_t now_ns);
+  void take_injected(std::int64_t now_ns);
   void generate_flood(std::int64_t now_ns);
   void deliver_due(std::int64_t now_ns);
   bool hit(const LossFault& f, std::uint64_t& seen, std::uint32_t id);
@@ -144,6 +197,12 @@ class SimCanBus {
   std::uint8_t flood_counter_ = 0;
   Rng rng_;
   SimCanBusStats stats_;
+  // Injection: the ring is the only state shared between threads.
+  hal::SpscRing<Posted> injected_;
+  InjectionPort port_;
+  std::size_t injected_in_flight_ = 0;
+  std::atomic<std::uint64_t> posted_{0};
+  std::atomic<std::uint64_t> post_rejected_{0};
 };
 
 }  // namespace tandem::sim

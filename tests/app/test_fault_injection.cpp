@@ -199,29 +199,81 @@ TEST(FaultInjection, EstimatorOutputNan) {
   EXPECT_GT(sys->controller().output().fallback_events, 0u);
 }
 
-// The loop stalls (a tick blocks for 600 ms of wall time): the watchdog thread trips after its
-// lockstep timeout (150 ms here), the stop frames go out before the next tick, and that tick
-// latches the watchdog fault.
+namespace {
+// What the stalled tick saw from inside the stall, before it returned to the loop.
+struct DuringStall {
+  bool tripped = false;
+  std::uint64_t posted = 0;            // frames in the sim bus's injection port
+  std::uint64_t controller_tx = 0;     // frames the controller endpoint had sent by then
+  std::uint64_t controller_tx_before = 0;
+  int drives_enabled = 0;              // still operation_enabled (simulated time is frozen)
+  std::int64_t sim_time_before_ns = 0;
+  std::int64_t sim_time_after_ns = 0;
+  int drives_enabled_two_ticks_later = -1;  // the loop's own safe stop would still be ramping
+};
+DuringStall g_stall;
+
+int drives_enabled(sim::SimRobot& r) {
+  int n = 0;
+  for (int w = 0; w < 4; ++w) n += r.drive(w).drive().state() == hal::DriveState::operation_enabled ? 1 : 0;
+  return n;
+}
+}  // namespace
+
+// The loop stalls (a tick blocks in wall time): the watchdog thread trips after its lockstep
+// timeout (150 ms here) and posts the quick-stop/NMT stop frames into the sim bus's injection
+// port itself. Checked from inside the stall, before the loop runs another line of its own:
+// the six frames (4 quick-stop RPDOs, SYNC, NMT stop) are already on the bus, the controller
+// endpoint sent nothing meanwhile, and the drives are still enabled because simulated time is
+// frozen. When time moves again the drives stop, and the stalled tick latches the fault.
 TEST(FaultInjection, StalledLoopTripsWatchdog) {
   Config c = sim_config("forward", 9.0);
   c.watchdog.lockstep_timeout_ns = 150'000'000;
   auto sys = make_system(c);
   ASSERT_TRUE(sys);
-  AtTick hook(*sys, kInject, 1, [](System&, const TickTiming&) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  g_stall = DuringStall{};
+  AtTick hook(*sys, kInject, 3, [](System& s, const TickTiming& t) {
+    sim::SimRobot& r = robot_of(s);
+    if (t.index == kInject + 2) {
+      g_stall.drives_enabled_two_ticks_later = drives_enabled(r);
+      return;
+    }
+    if (t.index != kInject) return;
+    g_stall.sim_time_before_ns = r.sim_clock().now_ns();
+    g_stall.controller_tx_before = r.controller_bus().counters().tx_frames;
+    // Stall until the watchdog has tripped and had time to post (bounded: 3 s of wall time).
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    while (std::chrono::steady_clock::now() < give_up &&
+           !(s.watchdog()->tripped() && r.can_network().posted() >= 6)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // nothing more should come
+    g_stall.tripped = s.watchdog()->tripped();
+    g_stall.posted = r.can_network().posted();
+    g_stall.controller_tx = r.controller_bus().counters().tx_frames;
+    g_stall.drives_enabled = drives_enabled(r);
+    g_stall.sim_time_after_ns = r.sim_clock().now_ns();
   });
   sys->set_hook(&hook);
   std::atomic<bool> stop{false};
   sys->run(stop);
   ASSERT_NE(sys->watchdog(), nullptr);
   EXPECT_TRUE(sys->watchdog()->tripped());
+  // Inside the stall: the stop is on the bus, and it came from the watchdog's port.
+  EXPECT_TRUE(g_stall.tripped);
+  EXPECT_EQ(g_stall.posted, 6u);
+  EXPECT_EQ(g_stall.controller_tx, g_stall.controller_tx_before);
+  EXPECT_EQ(g_stall.sim_time_after_ns, g_stall.sim_time_before_ns);
+  EXPECT_EQ(g_stall.drives_enabled, 4);
+  EXPECT_EQ(g_stall.drives_enabled_two_ticks_later, 0);
+  // After: the bus took all six onto the wire (as the controller's frames) and the drives obeyed.
+  EXPECT_EQ(robot_of(*sys).can_network().stats().injected, 6u);
+  EXPECT_EQ(robot_of(*sys).can_network().post_rejected(), 0u);
   std::uint64_t tick = 0;
   ASSERT_TRUE(has_fault(*sys, kWatchdogFault, &tick)) << fault_list(*sys);
   EXPECT_EQ(tick, kInject);  // the stalled tick itself sees the flag once it resumes
   EXPECT_EQ(sys->safety().state(), ctrl::SafetyState::fault);
   const auto& tw = robot_of(*sys).world().base_twist();
   EXPECT_LT(std::hypot(tw.vx_mps, tw.vy_mps), 0.01);
-  for (int w = 0; w < 4; ++w) {
-    EXPECT_NE(robot_of(*sys).drive(w).drive().state(), hal::DriveState::operation_enabled) << w;
-  }
+  EXPECT_EQ(drives_enabled(robot_of(*sys)), 0);
 }

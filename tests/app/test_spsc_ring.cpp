@@ -3,9 +3,9 @@
 #include <cstdint>
 #include <thread>
 
-#include "app/spsc_ring.hpp"
+#include "hal/spsc_ring.hpp"
 
-using tandem::app::SpscRing;
+using tandem::hal::SpscRing;
 
 TEST(SpscRing, FifoAndFull) {
   SpscRing<int> r(4);

@@ -1,10 +1,13 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdint>
+#include <thread>
 #include <vector>
 
 #include "hal/sim/sim_can_bus.hpp"
 #include "hal/sim/sim_clock.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace tandem::sim {
 namespace {
@@ -211,6 +214,131 @@ TEST(SimCanBus, CorruptFlipsExactlyOneByte) {
     EXPECT_EQ(diff, 1);
   }
   EXPECT_EQ(bus.stats().corrupted, 50U);
+}
+
+// The injection port: another thread posts frames as sent by endpoint a; the simulation
+// thread only advances time and reads its queues, and every frame reaches b and c, in order,
+// never a, with no allocation on either thread.
+TEST(SimCanBus, InjectedFramesFromAnotherThreadArriveInOrderWithoutAllocating) {
+  SimClock clock(100'000);
+  SimCanBusConfig cfg;
+  cfg.inject_capacity = 8;
+  SimCanBus bus(clock, cfg);
+  auto* a = bus.add_endpoint();
+  auto* b = bus.add_endpoint();
+  auto* c = bus.add_endpoint();
+  SimCanBus::InjectionPort* port = bus.make_injection_port(0);
+  ASSERT_NE(port, nullptr);
+  EXPECT_EQ(bus.make_injection_port(1), nullptr);  // one producer only
+  constexpr std::uint32_t kN = 5'000;
+  long producer_allocations = -1;
+  std::uint64_t producer_full = 0;
+  std::thread producer([&] {
+    tandem::testing::count_allocations_on_this_thread(true);
+    const long before = tandem::testing::allocations();
+    for (std::uint32_t i = 0; i < kN; ++i) {
+      hal::CanFrame f = frame(0x200 + (i % 16), 0, 4);
+      f.data[0] = static_cast<std::uint8_t>(i);
+      f.data[1] = static_cast<std::uint8_t>(i >> 8U);
+      while (port->send(f) != hal::SendResult::sent) {
+        ++producer_full;
+        std::this_thread::yield();
+      }
+    }
+    producer_allocations = tandem::testing::allocations() - before;
+    tandem::testing::count_allocations_on_this_thread(false);
+  });
+  std::uint32_t next_b = 0;
+  std::uint32_t next_c = 0;
+  bool in_order = true;
+  bool a_got_one = false;
+  std::int64_t last_stamp = 0;
+  long consumer_allocations = 0;
+  {
+    tandem::testing::CountAllocations counting;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    hal::CanFrame f;
+    while ((next_b < kN || next_c < kN) && std::chrono::steady_clock::now() < give_up) {
+      clock.sleep_until_ns(clock.now_ns() + 100'000);
+      while (b->receive(f)) {
+        const std::uint32_t seq = f.data[0] | (static_cast<std::uint32_t>(f.data[1]) << 8U);
+        in_order = in_order && seq == next_b && f.id == 0x200 + (seq % 16) &&
+                   f.stamp_ns >= last_stamp;
+        last_stamp = f.stamp_ns;
+        ++next_b;
+      }
+      while (c->receive(f)) {
+        const std::uint32_t seq = f.data[0] | (static_cast<std::uint32_t>(f.data[1]) << 8U);
+        in_order = in_order && seq == next_c;
+        ++next_c;
+      }
+      a_got_one = a_got_one || a->receive(f);
+    }
+    consumer_allocations = counting.count();
+  }
+  producer.join();
+  EXPECT_EQ(next_b, kN);
+  EXPECT_EQ(next_c, kN);
+  EXPECT_TRUE(in_order);
+  EXPECT_FALSE(a_got_one);
+  EXPECT_EQ(bus.posted(), kN);
+  EXPECT_EQ(bus.post_rejected(), producer_full);
+  EXPECT_EQ(bus.stats().injected, kN);
+  EXPECT_EQ(a->counters().tx_frames, kN);  // counted as a's frames on the wire
+  EXPECT_EQ(port->counters().tx_frames, kN);
+  EXPECT_EQ(producer_allocations, 0);
+  EXPECT_EQ(consumer_allocations, 0);
+}
+
+// Bounded: the ring (rounded up to a power of two) refuses posts when full, and taken frames
+// have their own in-flight budget of the same size. Posted frames wait in the ring until
+// something observes simulated time; their send time is the moment they are taken.
+TEST(SimCanBus, InjectionRingIsBoundedAndTakenWhenTimeIsObserved) {
+  SimClock clock(1'000);
+  SimCanBusConfig cfg;
+  cfg.inject_capacity = 3;  // -> 4
+  cfg.latency_ns = 50'000;
+  SimCanBus bus(clock, cfg);
+  auto* a = bus.add_endpoint();
+  auto* b = bus.add_endpoint();
+  EXPECT_EQ(bus.config().inject_capacity, 4U);
+  SimCanBus::InjectionPort* port = bus.make_injection_port(0);
+  ASSERT_NE(port, nullptr);
+  for (std::uint8_t i = 0; i < 4; ++i) EXPECT_EQ(port->send(frame(0x080, i)), hal::SendResult::sent);
+  EXPECT_EQ(port->send(frame(0x080, 9)), hal::SendResult::queue_full);
+  EXPECT_EQ(bus.post_rejected(), 1U);
+  EXPECT_EQ(port->counters().tx_queue_full, 1U);
+  EXPECT_EQ(bus.stats().injected, 0U);  // nobody observed time yet
+  clock.sleep_until_ns(10'000);
+  bus.pump();  // taken at 10 us: the four go on the wire, the ring is free
+  EXPECT_EQ(bus.stats().injected, 4U);
+  for (std::uint8_t i = 4; i < 8; ++i) EXPECT_EQ(port->send(frame(0x080, i)), hal::SendResult::sent);
+  bus.pump();  // the in-flight budget is spent: these four stay in the ring
+  EXPECT_EQ(bus.stats().injected, 4U);
+  EXPECT_EQ(port->send(frame(0x080, 9)), hal::SendResult::queue_full);
+  clock.sleep_until_ns(60'000);
+  hal::CanFrame f;
+  for (std::uint8_t i = 0; i < 4; ++i) {
+    ASSERT_TRUE(b->receive(f));
+    EXPECT_EQ(f.data[0], i);
+    EXPECT_EQ(f.stamp_ns, 60'000);  // taken at 10 us + 50 us latency
+  }
+  // That receive() delivered the first four and took the next four at 60 us.
+  EXPECT_EQ(bus.stats().injected, 8U);
+  EXPECT_FALSE(b->receive(f));
+  clock.sleep_until_ns(110'000);
+  for (std::uint8_t i = 4; i < 8; ++i) {
+    ASSERT_TRUE(b->receive(f));
+    EXPECT_EQ(f.data[0], i);
+    EXPECT_EQ(f.stamp_ns, 110'000);
+  }
+  // A bus-off sender gets nothing out, injected or not.
+  bus.set_bus_off(0, true);
+  EXPECT_EQ(port->send(frame(0x080, 20)), hal::SendResult::sent);
+  clock.sleep_until_ns(200'000);
+  EXPECT_FALSE(b->receive(f));
+  EXPECT_EQ(bus.stats().injected, 9U);
+  EXPECT_EQ(a->counters().tx_frames, 8U);
 }
 
 }  // namespace

@@ -4,7 +4,7 @@
 #include <memory>
 #include <new>
 
-namespace tandem::app {
+namespace tandem::hal {
 
 // Lock-free single-producer/single-consumer ring. Capacity is a power of two fixed at
 // construction (the only allocation); try_push/try_pop never block and never allocate.
@@ -58,4 +58,4 @@ class SpscRing {
   std::size_t cached_head_ = 0;  // consumer's view of head
 };
 
-}  // namespace tandem::app
+}  // namespace tandem::hal
