@@ -6,7 +6,11 @@ project(tandem VERSION 0.1.0 LANGUAGES C CXX)
 # the hardware-in-loop harness are host-only extras.
 option(TANDEM_WITH_TORCH "Build the libtorch trainer (tandem-lab train)" ON)
 option(TANDEM_WITH_BENCH "Build the Google Benchmark binary" ON)
-option(TANDEM_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" OFF)
+# The release preset targets x86-64-v3 (AVX2 + FMA, the CI machines' and QEMU TCG's level) so
+# its binaries run on any such host and in the HIL guest; TANDEM_NATIVE_ARCH adds the build
+# machine's own extensions (AVX-512 on some hosts, which TCG does not run): benchmarks only.
+set(TANDEM_ARCH "" CACHE STRING "x86 -march level, e.g. x86-64-v3; empty = the compiler's default")
+option(TANDEM_NATIVE_ARCH "Compile for the build machine's CPU (-march=native, not portable; no HIL)" OFF)
 option(TANDEM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(TANDEM_WITH_HIL "Register the QEMU + vcan hardware-in-loop tests" ON)
 option(TANDEM_WITH_FUZZ "Build libFuzzer targets (needs clang)" OFF)
@@ -29,6 +33,8 @@ add_compile_options(-Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
                     -Wimplicit-fallthrough)
 if(TANDEM_NATIVE_ARCH AND NOT CMAKE_CROSSCOMPILING)
   add_compile_options(-march=native)
+elseif(TANDEM_ARCH AND NOT CMAKE_CROSSCOMPILING)
+  add_compile_options(-march=${TANDEM_ARCH})
 endif()
 if(TANDEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)

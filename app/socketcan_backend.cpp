@@ -30,6 +30,18 @@ class DirectCanStop final : public EmergencyStop {
   canopen::MasterConfig config_;
 };
 
+// On a real bus the master judges the drives with the limits the config states, not with the
+// in-memory defaults: the drives' heartbeats are consumed with the same time the drives use for
+// the master's (can.heartbeat_consumer_ms, CiA 301 practice), and a TPDO1 is stale at the safety
+// monitor's safety.max_tpdo_age_ms (one limit for one thing). A drive that goes silent is caught
+// by the TPDO age first (20 ms in config/vcan.yaml); the heartbeat is the NMT-state check.
+canopen::MasterConfig socketcan_master_config(const Config& c) {
+  canopen::MasterConfig m = master_config(c);
+  m.drive_heartbeat_timeout_ns = static_cast<std::int64_t>(c.can.heartbeat_consumer_ms) * 1'000'000;
+  m.tpdo_stale_ns = c.safety.max_tpdo_age_ns;
+  return m;
+}
+
 class SocketCanBackend final : public RobotBackend {
  public:
   SocketCanBackend(const Config& c, std::unique_ptr<socketcan::SocketCanBus> bus)
@@ -38,7 +50,7 @@ class SocketCanBackend final : public RobotBackend {
         arms_(clock_, sim::SimArmsConfig{},
               {sim::nominal_arm_configuration(ctrl::Arm::left),
                sim::nominal_arm_configuration(ctrl::Arm::right)}),
-        master_(*bus_, clock_, master_config(c)),
+        master_(*bus_, clock_, socketcan_master_config(c)),
         estop_(*bus_, master_.config()) {}
 
   const char* name() const override { return "socketcan"; }
@@ -83,13 +95,17 @@ class SocketCanBackend final : public RobotBackend {
                    socketcan::describe_error_classes(e.error_class, classes, sizeof(classes)),
                    static_cast<double>(e.time_ns) * 1e-9);
     }
+    // One line for scripts (the HIL harness counts SYNCs against it): syncs and tx_failed are
+    // the master's, the rest the bus's; the 4 shutdown periods above are included.
     const hal::BusCounters bc = bus_->counters();
+    const canopen::MasterCounters& mc = master_.counters();
     std::fprintf(stderr,
-                 "socketcan %s: tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
-                 " tx_queue_full=%" PRIu64 " rx_dropped=%" PRIu64 " error_frames=%" PRIu64
-                 " events_lost=%" PRIu64 "\n",
-                 bus_->interface().c_str(), bc.tx_frames, bc.rx_frames, bc.tx_dropped,
-                 bc.tx_queue_full, bc.rx_dropped, bc.error_frames, bus_->events_lost());
+                 "socketcan %s: syncs=%" PRIu64 " tx_failed=%" PRIu64 " tx=%" PRIu64
+                 " rx=%" PRIu64 " tx_dropped=%" PRIu64 " tx_queue_full=%" PRIu64
+                 " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 " events_lost=%" PRIu64 "\n",
+                 bus_->interface().c_str(), mc.syncs, mc.tx_failed, bc.tx_frames, bc.rx_frames,
+                 bc.tx_dropped, bc.tx_queue_full, bc.rx_dropped, bc.error_frames,
+                 bus_->events_lost());
   }
 
  private:

@@ -3,12 +3,15 @@
 # wall clock. Used by the hardware-in-loop harness (tests/hil) and bench tests.
 #   tandem-drive-sim --can vcan0 --nodes 1,2,3,4 &   tandem run --config config/vcan.yaml --realtime
 # Every key is checked at start-up; unknown keys are errors. `tandem check-config config/vcan.yaml`.
+# tests/hil runs this file in QEMU with its timing tolerances widened and the constant-velocity
+# predictor (TCG is too slow and stalls too long for the 5 ms loop): see tests/hil/run_hil.sh.
 backend: socketcan
 
 can:
   interface: vcan0
   node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right
-  heartbeat_consumer_ms: 100   # written to each drive's 0x1016:01: drives stop 100 ms after the controller
+  heartbeat_consumer_ms: 100   # both ways: each drive's 0x1016:01 (drives stop 100 ms after the
+                               # controller) and the controller's timeout for the drives' heartbeats
 
 loop:
   period_us: 5000            # 200 Hz; the estimator's window assumes exactly this
@@ -37,7 +40,7 @@ sim:
   substep_us: 1000
 
 model:
-  path: ""                   # "" = built-in reference model until config/models/default.tdm ships
+  path: config/models/default.tdm  # relative to the working directory; "" = built-in reference model
   predictor: float           # float | fixed | constant_velocity | poly8
 
 robot:

@@ -17,26 +17,18 @@ foreach(_t ${_sc_tests})
   endif()
 endforeach()
 
-# The programs that run inside the guest. Built here from the sources with a portable -march
-# (the tree may be built with -march=native, whose AVX2/FMA code QEMU's TCG does not run), and
-# without tandem_app so that they do not pull in the estimator and the simulator.
-file(GLOB _hil_lib_src CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/hal/canopen/*.cpp
-     ${PROJECT_SOURCE_DIR}/hal/socketcan/*.cpp)
-add_library(tandem_hil_guest STATIC ${_hil_lib_src} ${PROJECT_SOURCE_DIR}/app/posix_clock.cpp)
-target_include_directories(tandem_hil_guest PUBLIC ${PROJECT_SOURCE_DIR})
-target_compile_options(tandem_hil_guest PRIVATE -march=x86-64 -mtune=generic)
-function(tandem_hil_guest_exe name src)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE tandem_hil_guest)
-  target_compile_options(${name} PRIVATE -march=x86-64 -mtune=generic)
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/hil/bin)
-endfunction()
-tandem_hil_guest_exe(tandem-drive-sim-guest ${PROJECT_SOURCE_DIR}/app/main_tandem_drive_sim.cpp)
-tandem_hil_guest_exe(tandem-hil-master ${CMAKE_CURRENT_SOURCE_DIR}/hil_master.cpp)
-tandem_hil_guest_exe(tandem-candump-check ${CMAKE_CURRENT_SOURCE_DIR}/candump_check.cpp)
-set(TANDEM_HIL_TARGETS tandem-drive-sim-guest tandem-hil-master tandem-candump-check)
-
+# The guest runs the firmware's own binaries, tandem and tandem-drive-sim from ${CMAKE_BINARY_DIR}/bin
+# (tandem run --config config/vcan.yaml), next to an independent candump decoder. They must be
+# built without TANDEM_NATIVE_ARCH (the release preset is portable): host-specific instructions
+# such as AVX-512 are not guaranteed to run under QEMU's TCG, and the test skips (77) if they are.
+add_executable(tandem-candump-check ${CMAKE_CURRENT_SOURCE_DIR}/candump_check.cpp)
+set_target_properties(tandem-candump-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(_hil_native "")
+if(TANDEM_NATIVE_ARCH)
+  set(_hil_native --native-arch)
+endif()
 add_test(NAME hil_vcan
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_hil.sh --bin ${CMAKE_BINARY_DIR}/hil/bin
-                 --work ${CMAKE_BINARY_DIR}/hil/work)
-set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 300 SKIP_RETURN_CODE 77)
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_hil.sh --bin ${CMAKE_BINARY_DIR}/bin
+                 --config ${PROJECT_SOURCE_DIR}/config/vcan.yaml --work ${CMAKE_BINARY_DIR}/hil/work
+                 ${_hil_native})
+set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 330 SKIP_RETURN_CODE 77)

@@ -9,6 +9,10 @@
 // per SYNC (+-5 %), heartbeats 0x700+n DLC 1, in state operational (0x05) while running, with a period
 // of 10 ms +-50 % (median), the master heartbeat 0x77F; and in the second half of the capture
 // the TPDO1 velocity follows the RPDO1 target (|error| < 0.5 rad/s in mrad/s units, 95 %).
+// With --fault-tick N --silent-node K [--silent-kind any|heartbeat]: the time from node K's last
+// frame (TPDO1/2 or heartbeat; only heartbeats with `heartbeat`) to
+// the controller's SYNC number N+1 (the one its 0-based tick N sent, one SYNC per tick) must be
+// at most --max-latency-ms (check stop_latency): how long the controller took to react.
 // Prints one `check NAME PASS|FAIL detail` line each and `candump-check PASS|FAIL` last.
 #include <algorithm>
 #include <cmath>
@@ -79,7 +83,9 @@ int main(int argc, char** argv) {
   }
   std::vector<int> nodes{1, 2, 3, 4};
   double period_ms = 5.0, tol = 0.1, count_tol = 0.1;
-  long expect_syncs = -1;
+  long expect_syncs = -1, fault_tick = -1, silent_node = -1;
+  double max_latency_ms = 0;
+  bool heartbeat_only = false;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--nodes") {
@@ -91,6 +97,10 @@ int main(int argc, char** argv) {
     else if (k == "--expect-syncs") expect_syncs = std::atol(v.c_str());
     else if (k == "--sync-tolerance") tol = std::atof(v.c_str());
     else if (k == "--expect-count-tolerance") count_tol = std::atof(v.c_str());
+    else if (k == "--fault-tick") fault_tick = std::atol(v.c_str());
+    else if (k == "--silent-node") silent_node = std::atol(v.c_str());
+    else if (k == "--max-latency-ms") max_latency_ms = std::atof(v.c_str());
+    else if (k == "--silent-kind" && (v == "any" || v == "heartbeat")) heartbeat_only = v == "heartbeat";
     else {
       std::fprintf(stderr, "tandem-candump-check: unknown option %s\n", k.c_str());
       return 2;
@@ -132,6 +142,20 @@ int main(int argc, char** argv) {
     std::snprintf(b, sizeof(b), "count=%zu expected=%ld", sync_t.size(), expect_syncs);
     check("sync_count", std::fabs(static_cast<double>(sync_t.size()) - e) <= count_tol * e + 1.0, b);
   }
+  if (fault_tick >= 0 || silent_node >= 0) {
+    double last = -1;
+    const auto k = static_cast<std::uint32_t>(silent_node);
+    for (const Frame& f : frames) {
+      if (f.eff) continue;
+      if (f.id == 0x700 + k || (!heartbeat_only && (f.id == 0x180 + k || f.id == 0x280 + k))) last = f.t;
+    }
+    const bool have = fault_tick >= 0 && static_cast<std::size_t>(fault_tick) < sync_t.size() &&
+                      last >= 0;
+    const double ms = have ? (sync_t[static_cast<std::size_t>(fault_tick)] - last) * 1e3 : -1.0;
+    std::snprintf(b, sizeof(b), "node=%ld fault_tick=%ld latency_ms=%.1f limit_ms=%.1f", silent_node,
+                  fault_tick, ms, max_latency_ms);
+    check("stop_latency", have && ms >= 0 && ms <= max_latency_ms, b);
+  }
   const double t_mid = frames.empty() ? 0 : (frames.front().t + frames.back().t) / 2;
   const double t_end = frames.empty() ? 0 : frames.back().t;
 
@@ -145,7 +169,7 @@ int main(int argc, char** argv) {
   check("master_heartbeat", mhb.size() > 5 && std::fabs(median(mhb_dt) - 10.0) <= 5.0, b);
 
   for (int n : nodes) {
-    long rpdo = 0, tpdo1 = 0, tpdo2 = 0, bad_len = 0, follow = 0, follow_bad = 0;
+    long rpdo = 0, tpdo1 = 0, tpdo2 = 0, bad_len = 0, follow = 0, follow_bad = 0, max_target = 0;
     bool enabled = false;
     std::vector<double> hb;
     int hb_state = -1;
@@ -160,6 +184,7 @@ int main(int argc, char** argv) {
         if (f.data.size() != 6) { ++bad_len; continue; }
         target = i32(f.data, 2);
         have_target = true;
+        max_target = std::max(max_target, static_cast<long>(std::abs(target)));
       } else if (f.id == 0x180 + un) {
         ++tpdo1;
         if (f.data.size() != 6) { ++bad_len; continue; }
@@ -190,7 +215,8 @@ int main(int argc, char** argv) {
     std::snprintf(b, sizeof(b), "node=%d count=%zu operational=%ld median_ms=%.2f last_state=0x%02X", n,
                   hb.size(), hb_operational, median(hdt), hb_state < 0 ? 0 : hb_state);
     check("drive_heartbeat", hb_operational > 5 && std::fabs(median(hdt) - 10.0) <= 5.0, b);
-    std::snprintf(b, sizeof(b), "node=%d samples=%ld over_0.5radps=%ld", n, follow, follow_bad);
+    std::snprintf(b, sizeof(b), "node=%d samples=%ld over_0.5radps=%ld max_target_mradps=%ld", n,
+                  follow, follow_bad, max_target);
     check("follow", follow > 50 && static_cast<double>(follow_bad) <= 0.05 * static_cast<double>(follow), b);
   }
   std::printf("candump-check %s\n", all ? "PASS" : "FAIL");

@@ -2,20 +2,26 @@
 # Hardware-in-loop on vcan: builds an initramfs (static busybox, the CAN modules of the Debian
 # kernel, can-utils, the project's binaries and the libraries ldd lists), boots it with
 # qemu-system-x86_64 (TCG; -enable-kvm hangs on these machines) and runs tests/hil/scenarios.sh
-# inside. Prints one `HIL name PASS|FAIL detail` line per scenario and exits 0 when all pass,
-# 1 when any fails, 77 (ctest skip) only when QEMU or a bootable kernel is missing.
+# inside. The controller is the firmware itself: BUILD/bin/tandem run --config config/vcan.yaml
+# (copied to /config/vcan.yaml in the guest, run from /). Prints one `HIL name PASS|FAIL detail`
+# line per scenario and exits 0 when all pass, 1 when any fails, 77 (ctest skip) only when QEMU
+# or a bootable kernel is missing, or when the binaries were built for the host CPU.
 #
-#   tests/hil/run_hil.sh --bin BUILD/hil/bin   (targets tandem-drive-sim-guest, tandem-hil-master,
-#                                               tandem-candump-check)
-#                         [--work DIR] [--only SCENARIO] [--install-deps]
+#   tests/hil/run_hil.sh --bin BUILD/bin   (targets tandem, tandem-drive-sim, tandem-candump-check)
+#                        [--config config/vcan.yaml] [--work DIR] [--only SCENARIO]
+#                        [--scenarios FILE] [--native-arch] [--install-deps]
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
-bin="" work="" only="" install=0
+bin="" work="" only="" install=0 native=0
+config=$here/../../config/vcan.yaml scenarios=$here/scenarios.sh
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
     --only) only=$2; shift 2 ;;
+    --config) config=$2; shift 2 ;;
+    --scenarios) scenarios=$2; shift 2 ;;
+    --native-arch) native=1; shift ;;
     --install-deps) install=1; shift ;;
     *) echo "run_hil.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -27,6 +33,9 @@ if [ $install = 1 ]; then
   apt-get install -y --no-install-recommends $pkgs >/dev/null || { echo "run_hil.sh: apt-get install $pkgs failed" >&2; exit 1; }
 fi
 skip() { echo "HIL SKIP: $*"; exit 77; }
+# -march=native code (AVX-512 on some CI hosts) is not guaranteed to run under QEMU's TCG.
+[ $native = 0 ] || skip "built with TANDEM_NATIVE_ARCH=ON (host-specific instructions); the HIL needs the portable build (cmake --preset release)"
+[ -f "$config" ] || { echo "run_hil.sh: --config $config: no such file" >&2; exit 2; }
 command -v qemu-system-x86_64 >/dev/null || skip "qemu-system-x86_64 not installed (apt-get install $pkgs, or run with --install-deps)"
 # A kernel whose modules are installed (the running kernel may be a different one).
 kver=""
@@ -40,12 +49,12 @@ for t in candump cansend cangen; do
   command -v $t >/dev/null || { echo "run_hil.sh: $t missing (apt-get install can-utils)" >&2; exit 1; }
 done
 [ -x /bin/busybox ] && file -L /bin/busybox | grep -q static || { echo "run_hil.sh: /bin/busybox is not static (apt-get install busybox-static)" >&2; exit 1; }
-for b in tandem-drive-sim-guest tandem-hil-master tandem-candump-check; do
+for b in tandem tandem-drive-sim tandem-candump-check; do
   [ -x "$bin/$b" ] || { echo "run_hil.sh: $bin/$b not built (cmake --build ... --target $b)" >&2; exit 1; }
 done
 
 root=$work/initramfs
-rm -rf "$root"; mkdir -p "$root"/{bin,sbin,usr/bin,proc,sys,dev,tmp,lib/can}
+rm -rf "$root"; mkdir -p "$root"/{bin,sbin,usr/bin,proc,sys,dev,tmp,lib/can,config}
 cp /bin/busybox "$root/bin/busybox"
 copy_with_libs() {  # FILE -> /usr/bin, and its libraries at their own paths
   cp "$1" "$root/usr/bin/"
@@ -56,23 +65,42 @@ copy_with_libs() {  # FILE -> /usr/bin, and its libraries at their own paths
   done
 }
 for t in candump cansend cangen; do copy_with_libs "$(command -v $t)"; done
-for b in tandem-drive-sim-guest tandem-hil-master tandem-candump-check; do copy_with_libs "$bin/$b"; done
-mv "$root/usr/bin/tandem-drive-sim-guest" "$root/usr/bin/tandem-drive-sim"
+for b in tandem tandem-drive-sim tandem-candump-check; do copy_with_libs "$bin/$b"; done
+cp "$config" "$root/config/vcan.yaml"
+# The guest runs config/vcan.yaml with its timing tolerances widened and the MLP swapped for the
+# constant-velocity predictor: TCG on a shared 2-core host stalls the guest for up to ~400 ms (seen under load),
+# which the firmware's limits (tens of ms) rightly call a fault, and runs the 50-step MLP rollout
+# in ~5.5 ms (median, in-guest), longer than the 5 ms period. Every other key is the file's own;
+# the MLP's timing is measured on the host (tests/timing/jitter.sh, docs/timing.md).
+widen() {  # KEY FROM TO: exactly one line `KEY: FROM` must exist
+  n=$(grep -cE "^ +$1: +$2( |\$)" "$root/config/vcan-tcg.yaml")
+  [ "$n" = 1 ] || { echo "run_hil.sh: $config: expected one line '$1: $2' to widen for TCG, found $n" >&2; exit 2; }
+  sed -i -E "s/^( +$1: +)$2( |\$)/\1$3\2/" "$root/config/vcan-tcg.yaml"
+}
+cp "$config" "$root/config/vcan-tcg.yaml"
+widen heartbeat_consumer_ms 100 1000
+widen missed_periods 3 100
+widen poll_period_us 1000 5000
+widen max_joint_age_ms 20 500
+widen max_base_age_ms 20 500
+widen max_tpdo_age_ms 20 500
+widen max_consecutive_overruns 3 200
+widen predictor float constant_velocity
 [ -e "$root/lib64/ld-linux-x86-64.so.2" ] || { mkdir -p "$root/lib64"; cp -L /lib64/ld-linux-x86-64.so.2 "$root/lib64/"; }
 m=/lib/modules/$kver/kernel
 for ko in drivers/net/can/dev/can-dev.ko net/can/can.ko net/can/can-raw.ko drivers/net/can/vcan.ko; do
   cp "$m/$ko" "$root/lib/can/"
 done
-cp "$here/scenarios.sh" "$root/bin/scenarios.sh"
+cp "$scenarios" "$root/bin/scenarios.sh"
 cat > "$root/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
 mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
 for m in can-dev can can-raw vcan; do insmod /lib/can/\$m.ko || echo "HIL-ERROR insmod \$m"; done
 ip link add dev vcan0 type vcan && ip link set up vcan0 || echo "HIL-ERROR vcan0"
-ip link set vcan0 txqueuelen 1000
-echo "HIL-BOOTED \$(uname -r)"
-sh /bin/scenarios.sh "$only"
+ifconfig vcan0 txqueuelen 1000
+echo; echo "HIL-BOOTED \$(uname -r)"
+cd / && sh /bin/scenarios.sh "$only"
 poweroff -f
 INIT
 chmod +x "$root/init"
@@ -80,14 +108,14 @@ chmod +x "$root/init"
 
 console=$work/console.log
 start=$(date +%s)
-timeout 230 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp 2 -m 512 -nographic -no-reboot -net none \
+timeout 280 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp 2 -m 512 -nographic -no-reboot -net none \
   -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
   -append "console=ttyS0 quiet panic=-1" > "$console" 2>&1
 qrc=$?
 elapsed=$(( $(date +%s) - start ))
 tr -d '\r' < "$console" > "$console.txt"
-grep -E '^(check|---- |HIL-|master |drive)' "$console.txt" | grep -v '^drive t=' | head -n 400 >&2
-if ! grep -q '^HIL-BOOTED' "$console.txt"; then
+sed -n '/HIL-BOOTED /,$p' "$console.txt" | grep -v '^drive t=' | head -n 600 >&2
+if ! grep -q 'HIL-BOOTED ' "$console.txt"; then
   echo "HIL FAIL: the guest did not boot (qemu rc=$qrc); console in $console.txt"
   exit 1
 fi

@@ -1,12 +1,28 @@
 #!/bin/sh
-# Runs inside the QEMU guest (busybox ash), vcan0 up. One `HIL-RESULT NAME PASS|FAIL detail`
-# line per scenario; logs of a failed scenario follow it on the console.
-# Scenarios: nominal, drive_killed, emcy, fault_statusword, flood, controller_killed,
-# error_frames, link_down (see docs in tests/hil/run_hil.sh and the issue).
+# Runs inside the QEMU guest (busybox ash), vcan0 up, cwd /. The controller is the firmware:
+#   tandem run --config config/vcan-tcg.yaml --duration S --summary-json FILE --quiet
+# (config/vcan.yaml with its timing tolerances widened for TCG, see run_hil.sh). Each scenario
+# judges the run by its summary JSON (safety state, faults by name and tick, watchdog trips,
+# ticks), the firmware's stderr (bus events, SYNC and drop counters) and, where timing or frames
+# matter, a candump capture decoded independently (tandem-candump-check).
+# One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
+# Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
+# controller_killed, error_frames, link_down.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
 ONLY="$1"
+CFG=config/vcan-tcg.yaml
+key() { sed -n "s/^ *$1: *\([0-9]*\).*/\1/p" $CFG | head -n 1; }
+# The limits the reactions are judged against, as the firmware reads them.
+TPDO_AGE_MS=$(key max_tpdo_age_ms)
+CONSUMER_MS=$(key heartbeat_consumer_ms)
+# Slack for a reaction measured on the capture: one period plus a TCG stall of the loop.
+SLACK_MS=150
+# The guest does not hold 5 ms under TCG on a shared 2-core host (late ticks skip periods, the
+# firmware counts them): the SYNC period check allows a median up to 2 periods; the SYNC count
+# must match the firmware's own counter within 2 %.
+SYNC_TOL=1.0
 
 result() {  # NAME OK DETAIL LOGS...
   name=$1; ok=$2; detail=$3; shift 3
@@ -15,109 +31,157 @@ result() {  # NAME OK DETAIL LOGS...
     for f in "$@"; do echo "---- $f"; tail -n 25 "$f"; done
   fi
 }
+want() { [ -z "$ONLY" ] || [ "$ONLY" = "$1" ]; }
 
-start_drives() {  # PREFIX: one process for the four drives (TCG has little CPU to spare)
-  tandem-drive-sim --step-ms 2 --can vcan0 --nodes 1,2,3,4 > $L/$1.d.log 2>&1 &
+start_drives() {  # LOG [NODES [ARGS...]]: one process for the drives (TCG has little CPU to spare)
+  log=$1; nodes=${2:-1,2,3,4}; shift; [ $# -gt 0 ] && shift
+  tandem-drive-sim --step-ms 2 --can vcan0 --nodes $nodes "$@" > $log 2>&1 &
   DRIVES=$!
 }
 stop_drives() {
   kill -TERM $DRIVES 2>/dev/null
   wait $DRIVES 2>/dev/null
 }
+tandem_bg() {  # PREFIX DURATION_S: the firmware in the background; $T is its pid
+  tandem run --config $CFG --duration $2 --quiet --summary-json $L/$1.json > $L/$1.out 2> $L/$1.err &
+  T=$!
+}
+tandem_wait() {  # PREFIX
+  wait $T
+  echo "tandem rc=$?" >> $L/$1.err
+}
+running() {  # DRIVE-LOGS...: wait (up to 20 s) until the firmware enabled all four drives
+  i=0
+  while [ $i -lt 200 ]; do
+    [ "$(cat "$@" | grep 'state=operation enabled' | cut -d' ' -f3 | sort -u | wc -l)" -ge 4 ] && return 0
+    sleep 0.1; i=$((i + 1))
+  done
+  return 1
+}
+jget() {  # FILE KEY -> the value of "KEY": value (strings unquoted)
+  grep "^  \"$2\": " "$1" | head -n 1 | sed -e "s/^  \"$2\": //" -e 's/,$//' -e 's/^"//' -e 's/"$//'
+}
+faults() {  # FILE -> one fault per line ("name[index]=value @tick")
+  jget "$1" faults | sed -e 's/^\[//' -e 's/\]$//' | tr ',' '\n' | sed -e 's/^ *"//' -e 's/"$//' | grep .
+}
+first_fault() { faults "$1" | head -n 1; }
+fault_tick() { echo "$1" | sed 's/.*@//'; }
 field() {  # FILE LINE-PREFIX KEY -> value of KEY=... on the last line starting with prefix
   grep "^$2" "$1" | tail -n 1 | tr ' ' '\n' | grep "^$3=" | head -n 1 | cut -d= -f2
 }
-# TCG stalls the guest for tens of ms (150 ms seen with ctest -j2 on a loaded host): widened
-# timeouts (the firmware's are 35 ms / 100 ms / 3 ticks).
-HB_MS=300
-# The guest cannot hold 5 ms under TCG on a shared 2-core host (ticks are skipped, counted by
-# the master): the SYNC period check allows a median up to 2 periods; the count must match
-# what the master sent within 2 %.
-SYNC_TOL=1.0
-MOPT="--heartbeat-timeout-ms $HB_MS --consumer-ms 600 --stale-ticks 30"
-want() { [ -z "$ONLY" ] || [ "$ONLY" = "$1" ]; }
+counters() { field $L/$1.err 'socketcan vcan0: syncs=' $2; }  # PREFIX KEY (firmware stderr)
+summary() {  # PREFIX -> one-line digest of the run for the result detail
+  echo "state=$(jget $L/$1.json safety_state) ticks=$(jget $L/$1.json ticks) wd=$(jget $L/$1.json watchdog_trips) first=[$(first_fault $L/$1.json)]"
+}
 
 # ---------------------------------------------------------------------------- nominal (10 s)
 if want nominal; then
   candump -L vcan0 > $L/nominal.can 2>&1 &
   DUMP=$!
-  start_drives nominal
-  tandem-hil-master $MOPT --can vcan0 --duration 10 > $L/nominal.m.log 2>&1
-  echo "master rc=$?" >> $L/nominal.m.log
+  start_drives $L/nominal.d.log
+  tandem_bg nominal 10
+  tandem_wait nominal
   sleep 0.2
   kill $DUMP; wait $DUMP 2>/dev/null
   stop_drives
-  # The capture includes the shutdown; the master's own SYNC count is the reference.
-  syncs=$(field $L/nominal.m.log 'master-summary ' syncs)
-  res=$(field $L/nominal.m.log 'master-summary ' result)
-  fbad=$(field $L/nominal.m.log 'master-summary ' follow_bad)
-  fsam=$(field $L/nominal.m.log 'master-summary ' follow_samples)
-  tandem-candump-check $L/nominal.can --expect-syncs "${syncs:-0}" --sync-tolerance $SYNC_TOL --expect-count-tolerance 0.02 > $L/nominal.check 2>&1
+  syncs=$(counters nominal syncs)
+  ticks=$(jget $L/nominal.json ticks)
+  tandem-candump-check $L/nominal.can --expect-syncs "${syncs:-0}" --sync-tolerance $SYNC_TOL \
+    --expect-count-tolerance 0.02 > $L/nominal.check 2>&1
   chk=$?
   grep '^check' $L/nominal.check
-  # Following as the master sees it: at most 5 % of samples off by > 0.5 rad/s (a TCG stall
-  # skips ticks, and the command of the skipped ticks is never applied).
-  ok=0; [ "$res" = ok ] && [ $chk = 0 ] && [ "${fsam:-0}" -gt 1000 ] && \
-    [ $(( ${fbad:-99999} * 20 )) -le "${fsam:-0}" ] && ok=1
-  result nominal $ok "master=$res syncs=$syncs follow_bad=$fbad/$fsam candump_check_rc=$chk" \
-    $L/nominal.m.log $L/nominal.check $L/nominal.d.log
+  # A 10 s run is 2000 ticks plus the stop ramp; every tick sends one SYNC, shutdown four more.
+  ok=0
+  [ "$(jget $L/nominal.json safety_state)" = safe_stop ] && [ -z "$(faults $L/nominal.json)" ] && \
+    [ "$(jget $L/nominal.json watchdog_trips)" = 0 ] && [ "${ticks:-0}" -ge 2000 ] && \
+    [ "$syncs" = $((ticks + 4)) ] && grep -q 'tandem rc=0' $L/nominal.err && [ $chk = 0 ] && ok=1
+  result nominal $ok "$(summary nominal) syncs=$syncs candump_check_rc=$chk" \
+    $L/nominal.err $L/nominal.json $L/nominal.check $L/nominal.d.log
 fi
 
-# ------------------------------------------------- a drive process killed (SIGKILL at 2 s)
+# Judges a run whose first faulting tick must hold a fault of node NODE (wheel index NODE-1) with
+# one of the names (a wheel-level fault such as base_data_stale may come with it), no fault of
+# another drive, and a reaction within LIMIT_MS of the node's last frame of KIND (any|heartbeat)
+# on the capture.
+silence_check() {  # NAME PREFIX NODE NAMES-REGEX LIMIT_MS KIND
+  name=$1; shift
+  f=$(first_fault $L/$1.json); tick=$(fault_tick "$f")
+  idx=$((100 + $2 - 1))
+  tandem-candump-check $L/$1.can --nodes "" --fault-tick "${tick:-0}" --silent-node $2 \
+    --silent-kind $5 --max-latency-ms $4 > $L/$1.check 2>&1
+  lat=$(grep 'check stop_latency' $L/$1.check)
+  others=$(faults $L/$1.json | grep '\[10[0-3]\]' | grep -v "\[$idx\]" | head -n 1)
+  ok=0
+  faults $L/$1.json | grep "@$tick\$" | grep -qE "^($3)\[$idx\]" && [ -z "$others" ] && \
+    [ "$(jget $L/$1.json safety_state)" = fault ] && echo "$lat" | grep -q PASS && ok=1
+  result $name $ok "$(summary $1) other_drive_faults=[$others] [$lat]" $L/$1.err $L/$1.json $L/$1.check
+}
+
+# ------------------------------------------------- a drive process killed (SIGKILL, running)
 if want drive_killed; then
+  candump -L vcan0 > $L/killed.can 2>&1 &
+  DUMP=$!
   # Node 2 in its own process so that it can be killed alone.
-  tandem-drive-sim --step-ms 2 --can vcan0 --nodes 1,3,4 > $L/killed.d.log 2>&1 &
-  DRIVES=$!
+  start_drives $L/killed.d.log 1,3,4
   tandem-drive-sim --step-ms 2 --can vcan0 --nodes 2 > $L/killed.d2.log 2>&1 &
   D2=$!
-  tandem-hil-master $MOPT --can vcan0 --duration 4 > $L/killed.m.log 2>&1 &
-  M=$!
-  sleep 2.5
+  tandem_bg killed 8
+  running $L/killed.d.log $L/killed.d2.log && sleep 1
   kill -KILL $D2
-  wait $M
+  tandem_wait killed
+  kill $DUMP; wait $DUMP 2>/dev/null
   stop_drives
-  line=$(grep 'safe-stop' $L/killed.m.log | head -n 1)
-  age=$(echo "$line" | tr ' ' '\n' | grep '^since_last_tpdo_ms=' | cut -d= -f2)
-  ok=0
-  echo "$line" | grep -q 'node=2' && [ -n "$age" ] && [ "$age" -le $((HB_MS + 50)) ] && ok=1
-  result drive_killed $ok "[$line] limit_ms=$((HB_MS + 50))" $L/killed.m.log
+  # A silent drive is caught by its TPDO age first, its heartbeat by the consumer time later.
+  silence_check drive_killed killed 2 'drive_tpdo_stale|drive_heartbeat_lost' $((TPDO_AGE_MS + SLACK_MS)) any
 fi
 
-# Injection at 2.5 s into a 4 s run; the master must latch a safe stop with the expected reason.
-inject_scenario() {  # NAME EXPECTED-REASON FRAME REPEAT
-  start_drives $1
-  tandem-hil-master $MOPT --can vcan0 --duration 4 > $L/$1.m.log 2>&1 &
-  M=$!
-  sleep 2.5
+# ------------------------------ a drive's heartbeat stops (its PDOs go on): the heartbeat check
+if want heartbeat_lost; then
+  candump -L vcan0 > $L/hb.can 2>&1 &
+  DUMP=$!
+  # The emulator's fault schedule counts from its own start: late enough for the firmware to be
+  # running under TCG (checked: the first fault must come from node 3's heartbeat).
+  start_drives $L/hb.d.log 1,2,3,4 --fault noheartbeat:3@6
+  tandem_bg hb 10
+  tandem_wait hb
+  kill $DUMP; wait $DUMP 2>/dev/null
+  stop_drives
+  silence_check heartbeat_lost hb 3 'drive_heartbeat_lost' $((CONSUMER_MS + SLACK_MS)) heartbeat
+fi
+
+# Injection 1 s after the drives are enabled; the first fault must be the injected one, by name.
+inject_scenario() {  # NAME EXPECTED-FIRST-FAULT FRAME REPEAT
+  start_drives $L/$1.d.log
+  tandem_bg $1 8
+  running $L/$1.d.log && sleep 1
   i=0
   while [ $i -lt $4 ]; do cansend vcan0 $3; i=$((i + 1)); done
-  wait $M
+  tandem_wait $1
   stop_drives
-  line=$(grep 'safe-stop' $L/$1.m.log | head -n 1)
-  res=$(field $L/$1.m.log 'master-summary ' result)
+  f=$(first_fault $L/$1.json)
   ok=0
-  echo "$line" | grep -q "reason=$2" && [ "$res" = safe_stop ] && ok=1
-  result $1 $ok "[$line] latched=$res" $L/$1.m.log
+  echo "$f" | grep -q "^$2 @" && [ "$(jget $L/$1.json safety_state)" = fault ] && \
+    grep -q 'tandem rc=1' $L/$1.err && ok=1
+  result $1 $ok "$(summary $1) expected=[$2]" $L/$1.err $L/$1.json
 }
-# EMCY over-current (0x2310, error register 0x01) from node 2.
-want emcy && inject_scenario emcy 'drive_emcy node=2 code=0x2310 class=current' 082#1023010000000000 1
+# EMCY over-current (0x2310 = 8976, error register 0x01) from node 2.
+want emcy && inject_scenario emcy 'drive_emcy\[101\]=8976' 082#1023010000000000 1
 # Statusword 0x0008 (fault), velocity 0, forged as node 3's TPDO1 several times so that it lands
-# between the drive's own TPDO and the master's next read at least once.
-want fault_statusword && inject_scenario fault_statusword 'drive_fault node=3 statusword=0x0008' 183#080000000000 5
+# between the drive's own TPDO and the firmware's next read at least once.
+want fault_statusword && inject_scenario fault_statusword 'drive_fault\[102\]=8' 183#080000000000 5
 
-# ------------------------------------------------- bus flood on other ids with cangen (6 s)
+# ------------------------------------------------- bus flood on other ids with cangen (8 s)
 if want flood; then
   candump -L vcan0,080:7FF > $L/flood.sync.can 2>&1 &
   DUMP=$!
   candump -L vcan0,6A0:7FF > $L/flood.ids.can 2>&1 &
   DUMPF=$!
-  start_drives flood
-  tandem-hil-master $MOPT --can vcan0 --duration 6 > $L/flood.m.log 2>&1 &
-  M=$!
-  sleep 1.5
+  start_drives $L/flood.d.log
+  tandem_bg flood 8
+  running $L/flood.d.log
   cangen vcan0 -g 0 -i -I 6A0 -L 8 -D i -n 20000 > $L/flood.gen.log 2>&1 &
   G=$!
-  wait $M
+  tandem_wait flood
   kill $G 2>/dev/null; wait $G 2>/dev/null
   sleep 0.2
   kill $DUMP $DUMPF; wait $DUMP $DUMPF 2>/dev/null
@@ -126,29 +190,27 @@ if want flood; then
   t1=$(head -n 1 $L/flood.ids.can | cut -d'(' -f2 | cut -d')' -f1)
   t2=$(tail -n 1 $L/flood.ids.can | cut -d'(' -f2 | cut -d')' -f1)
   rate=$(awk -v n="$nflood" -v a="$t1" -v b="$t2" 'BEGIN { if (b > a) printf "%.0f", n / (b - a); else print 0 }')
-  syncs=$(field $L/flood.m.log 'master-summary ' syncs)
-  dropped=$(field $L/flood.m.log 'master-summary ' tx_dropped)
-  res=$(field $L/flood.m.log 'master-summary ' result)
+  syncs=$(counters flood syncs); dropped=$(counters flood tx_dropped); txf=$(counters flood tx_failed)
   captured=$(grep -c ' 080#$' $L/flood.sync.can)
-  tandem-candump-check $L/flood.sync.can --nodes "" --sync-tolerance $SYNC_TOL --expect-count-tolerance 0.02 > $L/flood.check 2>&1
+  tandem-candump-check $L/flood.sync.can --nodes "" --sync-tolerance $SYNC_TOL > $L/flood.check 2>&1
   period=$(grep 'check sync_period' $L/flood.check)
-  # The capture also holds the 4 shutdown SYNCs of the master.
+  # Every SYNC the firmware counted is on the bus, or counted as dropped by the bus.
   ok=0
-  [ "$res" = ok ] && [ $((captured - 4 + dropped)) -eq "$syncs" ] && echo "$period" | grep -q PASS && \
-    [ "$nflood" -ge 5000 ] && ok=1
-  result flood $ok "flood_frames=$nflood flood_rate_fps=$rate master=$res syncs_sent=$syncs syncs_captured=$((captured - 4)) tx_dropped=$dropped [$period]" \
-    $L/flood.m.log $L/flood.check
+  [ "$(jget $L/flood.json safety_state)" = safe_stop ] && [ -z "$(faults $L/flood.json)" ] && \
+    [ "${captured:-0}" -le "${syncs:-0}" ] && [ $((captured + dropped)) -ge "${syncs:-1}" ] && \
+    echo "$period" | grep -q PASS && [ "$nflood" -ge 5000 ] && ok=1
+  result flood $ok "flood_frames=$nflood flood_rate_fps=$rate $(summary flood) syncs_sent=$syncs syncs_captured=$captured tx_dropped=$dropped tx_failed=$txf [$period]" \
+    $L/flood.err $L/flood.json $L/flood.check
 fi
 
 # ------------------------------------------- controller SIGKILL: drives stop on their own
 if want controller_killed; then
-  start_drives ckill
-  tandem-hil-master $MOPT --can vcan0 --duration 10 > $L/ckill.m.log 2>&1 &
-  M=$!
-  sleep 3
-  kill -KILL $M
-  wait $M 2>/dev/null
-  sleep 1.5
+  start_drives $L/ckill.d.log
+  tandem_bg ckill 20
+  running $L/ckill.d.log && sleep 1
+  kill -KILL $T
+  wait $T 2>/dev/null
+  sleep $(( (CONSUMER_MS + 1500) / 1000 ))
   stop_drives
   ok=1; detail=""
   for n in 1 2 3 4; do
@@ -159,50 +221,50 @@ if want controller_killed; then
     [ "$st" = fault ] && [ "$e" = 0x8130 ] && [ "${hb:-0}" -ge 1 ] || ok=0
     case "$v" in 0.0000|-0.0000) ;; *) ok=0 ;; esac
   done
-  result controller_killed $ok "$detail" $L/ckill.m.log $L/ckill.d.log
+  grep -q 'state=operation enabled' $L/ckill.d.log || ok=0
+  result controller_killed $ok "$detail" $L/ckill.err $L/ckill.d.log
 fi
 
 # ----------------------------------- error frames injected with cansend (error flag set)
 if want error_frames; then
-  start_drives err
-  tandem-hil-master $MOPT --can vcan0 --duration 5 > $L/err.m.log 2>&1 &
-  M=$!
-  sleep 2
+  start_drives $L/err.d.log
+  tandem_bg err 8
+  running $L/err.d.log && sleep 1
   cansend vcan0 20000004#0008000000000000   # controller: tx error warning
-  sleep 0.5
-  cansend vcan0 20000040#0000000000000000   # bus-off
-  sleep 0.5
-  cansend vcan0 20000100#0000000000000000   # restarted
-  wait $M
   sleep 0.3
+  cansend vcan0 20000040#0000000000000000   # bus-off
+  sleep 0.2
+  cansend vcan0 20000100#0000000000000000   # restarted
+  tandem_wait err
   stop_drives
-  w=$(grep -c 'bus-event .*to=error_warning' $L/err.m.log)
-  b=$(grep -c 'bus-event .*to=bus_off' $L/err.m.log)
-  r=$(grep -c 'bus-event .*from=bus_off to=error_active classes=restarted' $L/err.m.log)
-  line=$(grep 'safe-stop' $L/err.m.log | head -n 1)
-  efr=$(field $L/err.m.log 'master-summary ' error_frames)
-  ds=$(field $L/err.d.log 'drive-summary node=1 ' state)
+  w=$(grep -c '^socketcan vcan0: state_changed .*-> error_warning' $L/err.err)
+  b=$(grep -c '^socketcan vcan0: state_changed .*-> bus_off' $L/err.err)
+  r=$(grep -c '^socketcan vcan0: state_changed bus_off -> error_active (restarted' $L/err.err)
+  efr=$(counters err error_frames)
+  f=$(first_fault $L/err.json)
   ok=0
+  # Bus-off: the wheel read fails, which the safety monitor latches once running.
   [ "$w" -ge 1 ] && [ "$b" -ge 1 ] && [ "$r" -ge 1 ] && [ "$efr" = 3 ] && \
-    echo "$line" | grep -q 'reason=bus_bus_off' && ok=1
-  result error_frames $ok "warning=$w bus_off=$b restarted=$r error_frames=$efr [$line] drive1=$ds" $L/err.m.log
+    echo "$f" | grep -q '^base_read_failed @' && [ "$(jget $L/err.json safety_state)" = fault ] && ok=1
+  result error_frames $ok "warning=$w bus_off=$b restarted=$r error_frames=$efr $(summary err)" $L/err.err $L/err.json
 fi
+
 # ------------------------------- interface down and up again: detected, safe stop, recovery logged
 if want link_down; then
-  start_drives link
-  tandem-hil-master $MOPT --can vcan0 --duration 4 > $L/link.m.log 2>&1 &
-  M=$!
-  sleep 2
+  start_drives $L/link.d.log
+  tandem_bg link 8
+  running $L/link.d.log && sleep 1
   ip link set vcan0 down
   sleep 0.5
   ip link set vcan0 up
-  wait $M
+  tandem_wait link
   stop_drives
-  d=$(grep -c 'bus-event .*kind=link_down .*to=down' $L/link.m.log)
-  u=$(grep -c 'bus-event .*kind=link_up from=down to=error_active' $L/link.m.log)
-  line=$(grep 'safe-stop' $L/link.m.log | head -n 1)
+  d=$(grep -c '^socketcan vcan0: link_down .*-> down' $L/link.err)
+  u=$(grep -c '^socketcan vcan0: link_up down -> error_active' $L/link.err)
+  f=$(first_fault $L/link.json)
   ok=0
-  [ "$d" -ge 1 ] && [ "$u" -ge 1 ] && echo "$line" | grep -q 'reason=bus_down' && ok=1
-  result link_down $ok "link_down=$d link_up=$u [$line]" $L/link.m.log
+  [ "$d" -ge 1 ] && [ "$u" -ge 1 ] && echo "$f" | grep -q '^base_read_failed @' && \
+    [ "$(jget $L/link.json safety_state)" = fault ] && ok=1
+  result link_down $ok "link_down=$d link_up=$u tx_failed=$(counters link tx_failed) $(summary link)" $L/link.err $L/link.json
 fi
 echo "HIL-DONE"
