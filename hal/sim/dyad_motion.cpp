@@ -81,6 +81,9 @@ void progress(const SubMovement& m, double t, Jet& frac, Jet& envelope) {
   frac.a /= total;
 }
 
+// Waiting time of a Poisson process with the given rate.
+double exponential(Rng& r, double rate_hz) { return -std::log(1.0 - r.uniform()) / rate_hz; }
+
 Jet sine(double amp, double freq_hz, double phase, double t) {
   const double w = 2.0 * kPi * freq_hz;
   const double s = std::sin(w * t + phase), c = std::cos(w * t + phase);
@@ -158,14 +161,20 @@ class Planner {
       m.side_y = d[0] / horiz;
       m.phase_rad = rng_.uniform(0.0, 2.0 * kPi);
     }
-    const double a_peak = rng_.uniform(0.8, 1.5);
+    const double a_peak = rng_.uniform(1.0, 2.0);
     const double ramp_s = kMinJerkPeak * v_peak / a_peak;
     double end_s = 0;
+    double path_scale = 1.0;  // main move's share of d once stop-and-go dips took theirs
     if (dist > 1.2 && dist > 1.3 * v_peak * ramp_s) {
       // Long walk: ramp up to walking speed, cruise, ramp down. Length = V (Ta + Tc).
       m.kind = SubMovement::Kind::cruise;
       m.duration_s = ramp_s;
       m.cruise_s = dist / v_peak - ramp_s;
+      const double planned = ramp_s + m.cruise_s;
+      const double lost = vary_speed(m, d, planned);
+      // The dips lost `lost` seconds-at-speed of path; the walk cruises that much longer.
+      m.cruise_s += lost;
+      path_scale = (planned + lost) / planned;
       end_s = t_ + 2.0 * ramp_s + m.cruise_s;
     } else {
       m.kind = SubMovement::Kind::min_jerk;
@@ -182,7 +191,10 @@ class Planner {
     std::array<double, 4> err = {rng_.normal() * sd * reach, rng_.normal() * sd * reach,
                                  rng_.normal() * 0.5 * sd * std::abs(d[2]),
                                  rng_.normal() * sd * (std::abs(d[3]) + 0.1 * reach)};
-    for (int i = 0; i < 4; ++i) m.delta[static_cast<std::size_t>(i)] = d[static_cast<std::size_t>(i)] + err[static_cast<std::size_t>(i)];
+    for (int i = 0; i < 4; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      m.delta[u] = path_scale * d[u] + err[u];
+    }
     plan_.moves.push_back(m);
     double last_end = end_s;
     double start = t_ + main_s * rng_.uniform(0.55, 0.85);
@@ -207,6 +219,55 @@ class Planner {
     for (int i = 0; i < 4; ++i) cur_[static_cast<std::size_t>(i)] += d[static_cast<std::size_t>(i)];
     overlap_from_ = t_ + 0.8 * main_s;
     t_ = last_end;
+  }
+
+  // Speed changes and stop-and-go on a long walk `m` (displacement d over `planned` s at full
+  // speed): extra cruise profiles inside its plateau, added to the plan. A speed change is a
+  // pair (faster then back, or slower then back) that sums to zero displacement; a dip slows
+  // to 5-40 % of walking speed for a moment. Returns the path the dips lost, in seconds at
+  // walking speed (negative scale x their length), so the caller can walk that much longer.
+  double vary_speed(const SubMovement& m, const std::array<double, 4>& d, double planned) {
+    const double plateau_lo = m.t0_s + m.duration_s, plateau_hi = plateau_lo + m.cruise_s;
+    const auto push = [&](double t0, double ramp, double hold, double q) {
+      SubMovement k;
+      k.kind = SubMovement::Kind::cruise;
+      k.t0_s = t0;
+      k.duration_s = ramp;
+      k.cruise_s = hold;
+      const double f = q * (ramp + hold) / planned;
+      for (std::size_t i = 0; i < 4; ++i) k.delta[i] = f * d[i];
+      plan_.moves.push_back(k);
+      return q * (ramp + hold);
+    };
+    // One timeline, so a dip never stacks on a slow-down (the table would walk backwards).
+    double lost = 0.0;
+    const double dip_rate_hz = 0.2 + 1.5 * hesitation_, change_rate_hz = 0.5;
+    const double rate_hz = dip_rate_hz + change_rate_hz;
+    double t = plateau_lo + exponential(rng_, rate_hz);
+    while (true) {
+      if (rng_.chance(dip_rate_hz / rate_hz)) {
+        const double ramp = rng_.uniform(0.4, 0.8), hold = rng_.uniform(0.2, 0.8);
+        const double q = -rng_.uniform(0.6, 0.95);
+        const double end = t + 2.0 * ramp + hold;
+        if (end > plateau_hi) break;
+        lost -= push(t, ramp, hold, q);
+        t = end + exponential(rng_, rate_hz);
+        continue;
+      }
+      const double q = s_.speed_change * rng_.uniform(0.5, 1.5) * (rng_.chance(0.5) ? 1.0 : -1.0);
+      const double ramp = rng_.uniform(0.5, 1.0), hold = rng_.uniform(0.3, 1.5);
+      const double back = t + 2.0 * ramp + hold + rng_.uniform(0.0, 1.5);
+      // Undo exactly: the same displacement at the opposite sign over another profile of the
+      // same length (ramp2 + hold2 = ramp + hold), all inside the plateau.
+      const double ramp2 = std::min(rng_.uniform(0.5, 1.0), ramp + hold);
+      const double hold2 = ramp + hold - ramp2;
+      const double end = back + 2.0 * ramp2 + hold2;
+      if (end > plateau_hi) break;
+      push(t, ramp, hold, q);
+      push(back, ramp2, hold2, -q);
+      t = end + exponential(rng_, rate_hz);
+    }
+    return lost;
   }
 
   const DyadStyle& s_;
@@ -263,6 +324,44 @@ void random_primitive(Planner& p) {
   }
 }
 
+// Corrective sub-movements at random times over the whole trial (a Poisson stream), as when
+// two people keep re-adjusting a shared load: each is a short minimum-jerk move that removes
+// part of the error accumulated so far plus a new random part, so the table does not drift.
+// Their size grows with walking speed (mostly horizontal; small at rest). None runs in the
+// first 0.5 s or near the end, so trials still start and end at rest.
+void add_corrections(TrialPlan& plan, double scale, bool follower_only, Rng& r) {
+  const DyadStyle& s = plan.style;
+  const TrialPlan primary = plan;  // speed of the planned moves alone, not of the corrections
+  std::array<double, 4> offset{};
+  const double last_end_s = plan.duration_s - plan.lag_s - 0.6;
+  double t = 0.5 + exponential(r, s.correction_rate_hz);
+  while (true) {
+    SubMovement k;
+    k.follower_only = follower_only;
+    k.t0_s = t;
+    k.duration_s = r.uniform(0.5, 1.1);
+    if (t + k.duration_s > last_end_s) break;
+    const TablePose q = leader_at(primary, t + 0.5 * k.duration_s);
+    const double speed = std::hypot(q.vx_mps, q.vy_mps, q.vz_mps);
+    const double sd = scale * s.correction_m * (0.2 + 0.8 * std::min(1.0, speed / 0.3));
+    const std::array<double, 4> noise = {sd * r.normal(), sd * r.normal(), 0.5 * sd * r.normal(),
+                                         0.5 * sd * r.normal()};
+    for (std::size_t i = 0; i < 4; ++i) {
+      k.delta[i] = -0.5 * offset[i] + noise[i];
+      offset[i] += k.delta[i];
+    }
+    plan.moves.push_back(k);
+    t += exponential(r, s.correction_rate_hz);
+  }
+  // Whatever is left over is put right during the final rest.
+  SubMovement k;
+  k.follower_only = follower_only;
+  k.t0_s = std::max(0.5, last_end_s - 0.4);
+  k.duration_s = 0.6;
+  for (std::size_t i = 0; i < 4; ++i) k.delta[i] = -offset[i];
+  plan.moves.push_back(k);
+}
+
 }  // namespace
 
 double MinJerk::pos(double tau) {
@@ -308,13 +407,17 @@ DyadStyle sample_style(std::uint64_t seed, int dyad) {
   s.peak_yaw_rate_rps = r.uniform(0.5, 1.2);
   s.smoothness = r.uniform(0.3, 0.95);
   s.lag_s = r.uniform(0.15, 0.30);
-  s.gait_freq_hz = r.uniform(1.6, 2.1);
-  s.sway_m = r.uniform(0.002, 0.008);
-  s.bounce_m = r.uniform(0.001, 0.004);
-  s.surge_m = r.uniform(0.002, 0.006);
+  // Step frequency 1.75-2.05 Hz; amplitudes give a few cm/s of sway, bounce and surge.
+  s.gait_freq_hz = r.uniform(1.75, 2.05);
+  s.sway_m = r.uniform(0.003, 0.008);
+  s.bounce_m = r.uniform(0.002, 0.004);
+  s.surge_m = r.uniform(0.002, 0.005);
   s.tremor_m = r.uniform(0.00002, 0.00006);
-  s.pause_s = r.uniform(0.5, 1.5);
-  s.hesitation = r.uniform(0.03, 0.15);
+  s.pause_s = r.uniform(0.3, 1.0);
+  s.hesitation = r.uniform(0.05, 0.25);
+  s.correction_m = r.uniform(0.10, 0.22);
+  s.correction_rate_hz = r.uniform(1.0, 2.0);
+  s.speed_change = r.uniform(0.15, 0.35);
   return s;
 }
 
@@ -365,10 +468,18 @@ TrialPlan plan_trial(Task task, const DyadStyle& style, Follower follower, std::
   }
   p.rest(r.uniform(1.0, 2.0));
   plan.duration_s = p.t();
+  plan.follower_phase_rad = r.uniform(0.0, 2.0 * kPi);
+  // Both people correct; a blindfolded follower feels its way, with larger corrections.
+  add_corrections(plan, 1.0, false, r);
+  add_corrections(plan, follower == Follower::blindfolded ? 1.4 : 0.8, true, r);
   return plan;
 }
 
-TablePose leader_at(const TrialPlan& plan, double t_s) {
+namespace {
+
+// One end of the table: the planned path at t_s plus that person's gait and tremor, whose
+// phases are shifted by phase_rad (0 for the leader).
+TablePose end_at(const TrialPlan& plan, double t_s, double phase_rad, bool follower) {
   TablePose out;
   out.x_m = plan.start[0];
   out.y_m = plan.start[1];
@@ -376,17 +487,18 @@ TablePose leader_at(const TrialPlan& plan, double t_s) {
   out.yaw_rad = plan.start[3];
   const DyadStyle& s = plan.style;
   for (const SubMovement& m : plan.moves) {
-    if (t_s <= m.t0_s) continue;
+    if (t_s <= m.t0_s || (m.follower_only && !follower)) continue;
     Jet frac, env;
     progress(m, t_s, frac, env);
     for (int d = 0; d < 4; ++d) add(out, d, frac, m.delta[static_cast<std::size_t>(d)]);
     if (m.walking && env.p > 0.0) {
-      const Jet sway = env * sine(s.sway_m, 0.5 * s.gait_freq_hz, m.phase_rad, t_s);
+      const double ph = m.phase_rad + phase_rad;
+      const Jet sway = env * sine(s.sway_m, 0.5 * s.gait_freq_hz, ph, t_s);
       add(out, 0, sway, m.side_x);
       add(out, 1, sway, m.side_y);
-      add(out, 2, env * sine(s.bounce_m, s.gait_freq_hz, 2.0 * m.phase_rad, t_s), 1.0);
+      add(out, 2, env * sine(s.bounce_m, s.gait_freq_hz, 2.0 * ph, t_s), 1.0);
       // Speed rises and falls with every step, along the walking direction (side rotated -90).
-      const Jet surge = env * sine(s.surge_m, s.gait_freq_hz, m.phase_rad + 1.0, t_s);
+      const Jet surge = env * sine(s.surge_m, s.gait_freq_hz, ph + 1.0, t_s);
       add(out, 0, surge, m.side_y);
       add(out, 1, surge, -m.side_x);
     }
@@ -394,15 +506,24 @@ TablePose leader_at(const TrialPlan& plan, double t_s) {
   const double amp = s.tremor_m / std::sqrt(3.0);
   for (int a = 0; a < 3; ++a) {
     for (std::size_t k = 0; k < 3; ++k) {
-      add(out, a, sine(amp, plan.tremor_freq_hz[k], plan.tremor_phase_rad[static_cast<std::size_t>(a)][k], t_s), 1.0);
+      const double ph = plan.tremor_phase_rad[static_cast<std::size_t>(a)][k] + static_cast<double>(k + 1) * phase_rad;
+      add(out, a, sine(amp, plan.tremor_freq_hz[k], ph, t_s), 1.0);
     }
   }
   return out;
 }
 
+}  // namespace
+
+TablePose leader_at(const TrialPlan& plan, double t_s) { return end_at(plan, t_s, 0.0, false); }
+
+TablePose follower_at(const TrialPlan& plan, double t_s) {
+  return end_at(plan, t_s - plan.lag_s, plan.follower_phase_rad, true);
+}
+
 TablePose pose_at(const TrialPlan& plan, double t_s) {
   const TablePose a = leader_at(plan, t_s);
-  const TablePose b = leader_at(plan, t_s - plan.lag_s);
+  const TablePose b = follower_at(plan, t_s);
   static constexpr double TablePose::*kFields[] = {
       &TablePose::x_m,     &TablePose::y_m,     &TablePose::z_m,     &TablePose::yaw_rad,
       &TablePose::vx_mps,  &TablePose::vy_mps,  &TablePose::vz_mps,  &TablePose::yaw_rate_rps,

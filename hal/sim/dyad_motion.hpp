@@ -8,10 +8,16 @@
 // corrections), each either a minimum-jerk point-to-point move
 //   x(tau) = x0 + D (10 tau^3 - 15 tau^4 + 6 tau^5),  tau = (t - t0) / T
 // or a cruise: a minimum-jerk speed ramp up, constant speed, ramp down (long walking moves).
+// Real carrying is far from one clean bell per move (and a 0.25 s look-ahead is only hard
+// because of that), so the plan also holds: overlapping corrective sub-movements at random
+// times throughout the trial (a Poisson stream, each partly undoing the accumulated error),
+// speed changes and stop-and-go dips on long walks (zero-sum extra cruise profiles inside the
+// main plateau), and stalls part-way through moves; blindfolded followers hesitate more.
 // On top: gait sway/bounce/surge during walking sub-movements (at step frequency, scaled by the
 // sub-movement's speed profile) and physiological tremor (8-12 Hz).
-// The table centre is the mean of the leader's end and the follower's end, the follower
-// reproducing the leader's motion `lag_s` later: centre(t) = (L(t) + L(t - lag)) / 2.
+// The table centre is the mean of the leader's end and the follower's end. The follower
+// reproduces the leader's path `lag_s` later but walks with its own gait phase and tremor:
+// centre(t) = (L(t) + F(t)) / 2, F(t) = L(t - lag) with phases shifted by follower_phase_rad.
 #include <array>
 #include <cstdint>
 #include <string_view>
@@ -56,6 +62,9 @@ struct DyadStyle {
   double tremor_m = 0.00004;        // physiological tremor amplitude per axis
   double pause_s = 0.8;             // typical pause between moves
   double hesitation = 0.1;          // probability that a move stalls half-way (sighted)
+  double correction_m = 0.03;       // std of a corrective sub-movement's size while walking
+  double correction_rate_hz = 1.5;  // mean rate of corrective sub-movements
+  double speed_change = 0.25;       // relative size of speed changes on long walks
 };
 
 // Component-wise state of the table centre (or of the leader's intent), world frame, z up.
@@ -77,6 +86,8 @@ struct SubMovement {
   bool walking = false;
   double side_x = 0, side_y = 0;
   double phase_rad = 0;
+  // The follower's own corrections: they move the follower's end only (lagged like its path).
+  bool follower_only = false;
 };
 
 struct TrialPlan {
@@ -89,6 +100,7 @@ struct TrialPlan {
   std::vector<SubMovement> moves;
   std::array<double, 3> tremor_freq_hz{};
   std::array<std::array<double, 3>, 3> tremor_phase_rad{};  // [axis][component]
+  double follower_phase_rad = 0;  // follower's gait/tremor phase relative to the leader's
 };
 
 // Per-dyad style; deterministic in (seed, dyad).
@@ -99,6 +111,8 @@ TrialPlan plan_trial(Task task, const DyadStyle& style, Follower follower, std::
 TablePose pose_at(const TrialPlan& plan, double t_s);
 // The leader's end alone: what a simulated human leader does when the robot is the follower.
 TablePose leader_at(const TrialPlan& plan, double t_s);
+// The follower's end: the leader's path lag_s later, with its own gait phase and tremor.
+TablePose follower_at(const TrialPlan& plan, double t_s);
 
 // Minimum-jerk profile s(tau) and its derivatives wrt tau, tau clamped to [0, 1].
 struct MinJerk {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace tandem::sim {
 namespace {
@@ -158,10 +160,13 @@ TEST(DyadMotion, TasksMoveTheTableAsNamedAndRestAtTheEnds) {
 
 TEST(DyadMotion, BlindfoldedFollowerLagsLongerAndMovesSlower) {
   double lag_s = 0, lag_b = 0, vmax_s = 0, vmax_b = 0;
+  // Mean forward speed of the leader's end: peaks are set by random corrections on top of the
+  // walk, and the follower's own (larger, when blindfolded) corrections would mask the pace.
   auto peak = [](const TrialPlan& p) {
     double v = 0;
-    for (double t = 0; t < p.duration_s; t += 0.01) v = std::max(v, std::abs(pose_at(p, t).vx_mps));
-    return v;
+    int n = 0;
+    for (double t = 0; t < p.duration_s; t += 0.01, ++n) v += std::abs(leader_at(p, t).vx_mps);
+    return v / n;
   };
   for (int d = 0; d < 10; ++d) {
     const DyadStyle s = sample_style(11, d);
@@ -177,8 +182,19 @@ TEST(DyadMotion, BlindfoldedFollowerLagsLongerAndMovesSlower) {
   EXPECT_LT(vmax_b, 0.95 * vmax_s);
 }
 
+// The follower walks the leader's path lag_s later with its own gait phase and its own
+// corrections: without those it is exactly the lagged leader.
 TEST(DyadMotion, TableCentreIsTheMeanOfLeaderAndLaggedFollower) {
-  const TrialPlan p = plan_trial(Task::lateral_left, sample_style(2, 2), Follower::sighted, 3);
+  TrialPlan p = plan_trial(Task::lateral_left, sample_style(2, 2), Follower::sighted, 3);
+  double worst_own_m = 0;
+  for (double t = 1.0; t < p.duration_s; t += 0.05) {
+    EXPECT_NEAR(pose_at(p, t).y_m, 0.5 * (leader_at(p, t).y_m + follower_at(p, t).y_m), 1e-12);
+    worst_own_m = std::max(worst_own_m, std::abs(follower_at(p, t).y_m - leader_at(p, t - p.lag_s).y_m));
+  }
+  EXPECT_GT(worst_own_m, 1e-3);  // the follower really moves on its own
+  EXPECT_LT(worst_own_m, 0.3);   // but only by corrections, not a different path
+  std::erase_if(p.moves, [](const SubMovement& m) { return m.follower_only; });
+  p.style.sway_m = p.style.bounce_m = p.style.surge_m = p.style.tremor_m = 0.0;
   for (double t = 1.0; t < p.duration_s; t += 0.5) {
     const double want = 0.5 * (leader_at(p, t).y_m + leader_at(p, t - p.lag_s).y_m);
     EXPECT_NEAR(pose_at(p, t).y_m, want, 1e-12);
