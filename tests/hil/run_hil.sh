@@ -68,7 +68,7 @@ for t in candump cansend cangen; do copy_with_libs "$(command -v $t)"; done
 for b in tandem tandem-drive-sim tandem-candump-check; do copy_with_libs "$bin/$b"; done
 cp "$config" "$root/config/vcan.yaml"
 # The guest runs config/vcan.yaml with its timing tolerances widened and the MLP swapped for the
-# constant-velocity predictor: TCG on a shared 2-core host stalls the guest for up to ~400 ms (seen under load),
+# constant-velocity predictor: TCG on a shared 2-core host stalls the guest for up to ~1 s (seen with load average 6-7),
 # which the firmware's limits (tens of ms) rightly call a fault, and runs the 50-step MLP rollout
 # in ~5.5 ms (median, in-guest), longer than the 5 ms period. Every other key is the file's own;
 # the MLP's timing is measured on the host (tests/timing/jitter.sh, docs/timing.md).
@@ -78,13 +78,13 @@ widen() {  # KEY FROM TO: exactly one line `KEY: FROM` must exist
   sed -i -E "s/^( +$1: +)$2( |\$)/\1$3\2/" "$root/config/vcan-tcg.yaml"
 }
 cp "$config" "$root/config/vcan-tcg.yaml"
-widen heartbeat_consumer_ms 100 1000
-widen missed_periods 3 100
+widen heartbeat_consumer_ms 100 2000
+widen missed_periods 3 400
 widen poll_period_us 1000 5000
-widen max_joint_age_ms 20 500
-widen max_base_age_ms 20 500
-widen max_tpdo_age_ms 20 500
-widen max_consecutive_overruns 3 200
+widen max_joint_age_ms 20 1000
+widen max_base_age_ms 20 1000
+widen max_tpdo_age_ms 20 1000
+widen max_consecutive_overruns 3 400
 widen predictor float constant_velocity
 [ -e "$root/lib64/ld-linux-x86-64.so.2" ] || { mkdir -p "$root/lib64"; cp -L /lib64/ld-linux-x86-64.so.2 "$root/lib64/"; }
 m=/lib/modules/$kver/kernel

@@ -18,7 +18,7 @@ key() { sed -n "s/^ *$1: *\([0-9]*\).*/\1/p" $CFG | head -n 1; }
 TPDO_AGE_MS=$(key max_tpdo_age_ms)
 CONSUMER_MS=$(key heartbeat_consumer_ms)
 # Slack for a reaction measured on the capture: one period plus a TCG stall of the loop.
-SLACK_MS=150
+SLACK_MS=300
 # The guest does not hold 5 ms under TCG on a shared 2-core host (late ticks skip periods, the
 # firmware counts them): the SYNC period check allows a median up to 2 periods; the SYNC count
 # must match the firmware's own counter within 2 %.
@@ -50,10 +50,11 @@ tandem_wait() {  # PREFIX
   wait $T
   echo "tandem rc=$?" >> $L/$1.err
 }
-running() {  # DRIVE-LOGS...: wait (up to 20 s) until the firmware enabled all four drives
+running() {  # DRIVE-LOGS...: wait (up to 20 s) until the firmware ($T) enabled all four drives
   i=0
   while [ $i -lt 200 ]; do
     [ "$(cat "$@" | grep 'state=operation enabled' | cut -d' ' -f3 | sort -u | wc -l)" -ge 4 ] && return 0
+    kill -0 $T 2>/dev/null || return 1
     sleep 0.1; i=$((i + 1))
   done
   return 1
@@ -125,7 +126,7 @@ if want drive_killed; then
   start_drives $L/killed.d.log 1,3,4
   tandem-drive-sim --step-ms 2 --can vcan0 --nodes 2 > $L/killed.d2.log 2>&1 &
   D2=$!
-  tandem_bg killed 8
+  tandem_bg killed 10
   running $L/killed.d.log $L/killed.d2.log && sleep 1
   kill -KILL $D2
   tandem_wait killed
@@ -142,7 +143,7 @@ if want heartbeat_lost; then
   # The emulator's fault schedule counts from its own start: late enough for the firmware to be
   # running under TCG (checked: the first fault must come from node 3's heartbeat).
   start_drives $L/hb.d.log 1,2,3,4 --fault noheartbeat:3@6
-  tandem_bg hb 10
+  tandem_bg hb 12
   tandem_wait hb
   kill $DUMP; wait $DUMP 2>/dev/null
   stop_drives
@@ -210,7 +211,7 @@ if want controller_killed; then
   running $L/ckill.d.log && sleep 1
   kill -KILL $T
   wait $T 2>/dev/null
-  sleep $(( (CONSUMER_MS + 1500) / 1000 ))
+  sleep $(( (CONSUMER_MS + 1999) / 1000 + 1 ))
   stop_drives
   ok=1; detail=""
   for n in 1 2 3 4; do
