@@ -49,9 +49,18 @@ control:
   max_speed_mps: 1.3          # a brisk leader walks at up to 1.2 m/s
   max_yaw_rate_radps: 0.8
   max_wheel_speed_radps: 30.0  # = (sqrt(2) * 1.3 + 0.53 * 0.8) / 0.0762: the envelope of the two above
-  max_accel_mps2: 1.5
+  max_accel_mps2: 2.5          # > the leader's 0.8-1.5 m/s^2 walking ramps (dyad motion before c838d37),
+                               # so the base can close the gap it builds up (1.5 left a lateral walk
+                               # with the table lifted 0.17 m rate-limited at 0.73 of 1.06 m/s wanted);
+                               # the safety monitor's limit is 3.0, and with the rougher c838d37
+                               # motion some runs now reach it (base_accel_limit): retune with it
   max_yaw_accel_radps2: 2.0
-  ff_gain: 1.0               # intent mode: predicted velocity feed-forward
+  ff_gain: 0.5               # intent mode: predicted velocity feed-forward. The prediction tracks
+                             # the measured table velocity (within ~0.03 m/s), which is mostly the
+                             # robot's own motion: at 1.0 the command is ~v + gain * displacement,
+                             # an integrator with no damping of its own (open_long seed 5: the
+                             # feed-forward drifted 0.45 m/s sideways with a yaw swing and faulted);
+                             # at k it acts like follow with gain_xy / (1 - k) = 12/s
   ff_horizon_steps: 10
   ff_window_steps: 5
   ff_max_speed_mps: 1.5

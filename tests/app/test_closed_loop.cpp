@@ -28,6 +28,7 @@ struct Case {
   const char* task;
   ctrl::ControlMode mode;
   double max_rms_velocity_error_mps = kMaxRmsVelocityErrorMps;
+  std::uint64_t seed = 1;
 };
 
 class ClosedLoop : public ::testing::TestWithParam<Case> {};
@@ -43,7 +44,9 @@ constexpr double kPi = 3.14159265358979323846;
 
 TEST_P(ClosedLoop, FollowsTheLeaderToTheGoal) {
   const Case c = GetParam();
-  auto sys = make_system(sim_config(c.task, 0.0, c.mode));  // 0: the whole plan + 1 s
+  Config config = sim_config(c.task, 0.0, c.mode);  // 0: the whole plan + 1 s
+  config.sim.seed = c.seed;
+  auto sys = make_system(config);
   ASSERT_TRUE(sys);
   std::atomic<bool> stop{false};
   sys->run(stop);
@@ -85,9 +88,18 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"rotate_cw", ctrl::ControlMode::intent, kMaxRmsVelocityErrorTurnMps},
                       Case{"lift_lateral", ctrl::ControlMode::follow},
                       Case{"lift_lateral", ctrl::ControlMode::intent},
-                      Case{"open_long", ctrl::ControlMode::follow}),
+                      Case{"open_long", ctrl::ControlMode::follow},
+                      // Lifted walks (lift_over: 0.15-0.3 m) leave little of the 0.25 m
+                      // displacement limit for the planar follow error: intent seeds 2 and 5
+                      // and follow seed 4 ended in gripper_displacement_limit with
+                      // max_accel_mps2 1.5 / ff_gain 1.0.
+                      Case{"open_long", ctrl::ControlMode::intent, kMaxRmsVelocityErrorMps, 2},
+                      Case{"open_long", ctrl::ControlMode::intent, kMaxRmsVelocityErrorMps, 5},
+                      Case{"open_long", ctrl::ControlMode::follow, kMaxRmsVelocityErrorMps, 4}),
     [](const ::testing::TestParamInfo<Case>& i) {
-      return std::string(i.param.task) + "_" + ctrl::to_string(i.param.mode);
+      std::string name = std::string(i.param.task) + "_" + ctrl::to_string(i.param.mode);
+      if (i.param.seed != 1) name += "_seed" + std::to_string(i.param.seed);
+      return name;
     });
 
 namespace {
