@@ -2,6 +2,7 @@
 #include <array>
 #include <cstdint>
 
+#include "control/mecanum.hpp"
 #include "estimator/types.hpp"
 
 namespace tandem::app {
@@ -20,6 +21,14 @@ class RmsAccumulator {
   double sum_sq_ = 0;
   std::uint64_t n_ = 0;
 };
+
+// How far the base's motion is from the intended motion of one point P of the table, compared
+// like with like: the base's rigid-body velocity AT P (v + wz x p, p = P relative to the base
+// origin) against P's intended velocity, everything in the base frame. Comparing the base
+// ORIGIN's velocity with the table CENTRE's, as this metric once did, reads wz * |p| (about
+// 1.4 m * wz here) in every turn even when the robot follows perfectly.
+double base_velocity_error_mps(const ctrl::BaseTwist& base_twist, double point_x_m,
+                               double point_y_m, double intended_vx_mps, double intended_vy_mps);
 
 // Scores each tick's velocity prediction once the measured samples it predicted have arrived:
 // the prediction made after sample t is compared, step by step, with samples t+1 .. t+H, and its

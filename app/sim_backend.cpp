@@ -103,6 +103,24 @@ ctrl::Vec3 SimBackend::velocity_mps() const {
   return {intent.vx_mps, intent.vy_mps, intent.vz_mps};
 }
 
+ReferenceVelocity::InBase SimBackend::in_base_frame() const {
+  // Ground truth on both sides (true base pose, true table centre, the leader's intent), so
+  // odometry drift does not enter the comparison.
+  const sim::SimWorld& world = robot_->world();
+  const sim::PlanarPose& b = world.base_pose();
+  const sim::TablePose intent = world.human_intent();
+  const double c = std::cos(b.yaw_rad);
+  const double s = std::sin(b.yaw_rad);
+  const double dx = world.table().position_m.x() - b.x_m;
+  const double dy = world.table().position_m.y() - b.y_m;
+  InBase r;
+  r.x_m = c * dx + s * dy;
+  r.y_m = -s * dx + c * dy;
+  r.vx_mps = c * intent.vx_mps + s * intent.vy_mps;
+  r.vy_mps = -s * intent.vx_mps + c * intent.vy_mps;
+  return r;
+}
+
 std::unique_ptr<RobotBackend> make_backend(const Config& c, bool realtime, std::string& error) {
   if (c.backend == Backend::socketcan) return make_socketcan_backend(c, realtime, error);
   sim::Task task{};

@@ -137,14 +137,24 @@ void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::Contr
     force += f;
   }
   metrics_.interaction_force_n.add(force);
-  // Base velocity in the world frame against the team's velocity.
-  const double cy = std::cos(e.base_pose.yaw_rad);
-  const double sy = std::sin(e.base_pose.yaw_rad);
-  const double bx = cy * e.base_twist.vx_mps - sy * e.base_twist.vy_mps;
-  const double by = sy * e.base_twist.vx_mps + cy * e.base_twist.vy_mps;
-  ctrl::Vec3 ref{static_cast<double>(e.sample[0]), static_cast<double>(e.sample[1]), 0.0};
-  if (reference_ != nullptr) ref = reference_->velocity_mps();
-  const double err = std::hypot(bx - ref[0], by - ref[1]);
+  // The base's motion at the table point whose intended velocity is known: with a reference
+  // (simulation), the table centre and the leader's intent; without one, the handle (the grippers'
+  // mid-point) and its measured velocity, turned into the base frame by the odometry heading.
+  ReferenceVelocity::InBase ref;
+  if (reference_ != nullptr) {
+    ref = reference_->in_base_frame();
+  } else {
+    const auto& g = e.gripper_position_m;
+    ref.x_m = 0.5 * (g[0][0] + g[1][0]);
+    ref.y_m = 0.5 * (g[0][1] + g[1][1]);
+    const double cy = std::cos(e.base_pose.yaw_rad);
+    const double sy = std::sin(e.base_pose.yaw_rad);
+    const auto wx = static_cast<double>(e.sample[0]);
+    const auto wy = static_cast<double>(e.sample[1]);
+    ref.vx_mps = cy * wx + sy * wy;
+    ref.vy_mps = -sy * wx + cy * wy;
+  }
+  const double err = base_velocity_error_mps(e.base_twist, ref.x_m, ref.y_m, ref.vx_mps, ref.vy_mps);
   if (std::isfinite(err)) metrics_.base_velocity_error_mps.add(err);
 }
 

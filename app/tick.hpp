@@ -20,7 +20,14 @@ namespace tandem::app {
 class ReferenceVelocity {
  public:
   virtual ~ReferenceVelocity() = default;
-  virtual ctrl::Vec3 velocity_mps() const = 0;  // world frame
+  virtual ctrl::Vec3 velocity_mps() const = 0;  // world frame, the table centre
+  // The same point in the base frame: where it is relative to the base origin now, and its
+  // intended (vx, vy). What the base-velocity metric compares the base's motion at that point to.
+  struct InBase {
+    double x_m = 0, y_m = 0;
+    double vx_mps = 0, vy_mps = 0;
+  };
+  virtual InBase in_base_frame() const = 0;
 };
 
 inline constexpr const char* kWatchdogFault = "watchdog_trip";

@@ -18,11 +18,10 @@ using namespace tandem::app::testing;
 
 namespace {
 
-// rms |base centre velocity - table centre intent velocity| (app/tick.cpp). The base centre is
-// about 1.3 m behind the table centre, so in a turn in place a perfect follower moves at
-// 1.3 m * yaw rate while the table centre stands nearly still: turns get their own bound.
-constexpr double kMaxRmsVelocityErrorMps = 0.3;
-constexpr double kMaxRmsVelocityErrorTurnMps = 0.8;
+// rms |base velocity at the table centre - table centre intent velocity| (app/metrics.hpp). Measured
+// 0.03-0.08 m/s on every task; comparing the base ORIGIN instead read 0.65 m/s on rotate_* and
+// 0.25 m/s on hallway_* and needed a separate bound for turns.
+constexpr double kMaxRmsVelocityErrorMps = 0.15;
 
 struct Case {
   const char* task;
@@ -82,10 +81,10 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"hallway_right", ctrl::ControlMode::intent},
                       Case{"lift_forward", ctrl::ControlMode::follow},
                       Case{"open_short", ctrl::ControlMode::intent},
-                      Case{"rotate_ccw", ctrl::ControlMode::follow, kMaxRmsVelocityErrorTurnMps},
-                      Case{"rotate_ccw", ctrl::ControlMode::intent, kMaxRmsVelocityErrorTurnMps},
-                      Case{"rotate_cw", ctrl::ControlMode::follow, kMaxRmsVelocityErrorTurnMps},
-                      Case{"rotate_cw", ctrl::ControlMode::intent, kMaxRmsVelocityErrorTurnMps},
+                      Case{"rotate_ccw", ctrl::ControlMode::follow},
+                      Case{"rotate_ccw", ctrl::ControlMode::intent},
+                      Case{"rotate_cw", ctrl::ControlMode::follow},
+                      Case{"rotate_cw", ctrl::ControlMode::intent},
                       Case{"lift_lateral", ctrl::ControlMode::follow},
                       Case{"lift_lateral", ctrl::ControlMode::intent},
                       Case{"open_long", ctrl::ControlMode::follow},
