@@ -32,6 +32,8 @@ std::string num(double v) {
   std::snprintf(buf, sizeof buf, "%.9g", v);
   return buf;
 }
+// Scales are float; the explicit widening keeps clang's -Wdouble-promotion quiet.
+std::string num(float v) { return num(static_cast<double>(v)); }
 bool finite_positive(float v) { return std::isfinite(v) && v > 0.0f; }
 
 double multiplier(const MlpWeights& w, const QuantParams& q, int l, int o) {

@@ -1,18 +1,19 @@
 #!/bin/bash
 # Runs one libFuzzer target from its seeds (tests/fuzz/seeds/<target>, plus generated ones) for
-# a number of executions, keeping the corpus in WORK/<target>. Prints
+# a number of executions or a time budget, keeping the corpus in WORK/<target>. Prints
 # `fuzz <target> runs=N execs_per_s=R corpus=C cov=X ft=Y result=PASS|FAIL`; a crash, leak or
 # sanitizer report fails (the reproducer is WORK/<target>/crash-*).
 #   tests/fuzz/run_fuzz.sh --bin BUILD/fuzz/bin --target canopen|model_file|config
-#                          [--runs N] [--work DIR] [--jobs J]
+#                          [--runs N | --seconds S] [--work DIR]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-bin="" target="" runs=20000 work="" 
+bin="" target="" runs=20000 seconds="" work=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin=$2; shift 2 ;;
     --target) target=$2; shift 2 ;;
     --runs) runs=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
     --work) work=$2; shift 2 ;;
     *) echo "run_fuzz.sh: unknown option $1" >&2; exit 2 ;;
   esac
@@ -32,7 +33,9 @@ if [ "$target" = model_file ]; then
 fi
 log=$work/$target.log
 set +e
-(cd "$corpus" && "$bin/fuzz_$target" -runs="$runs" -max_len=4096 -print_final_stats=1 \
+budget=-runs=$runs
+[ -z "$seconds" ] || budget=-max_total_time=$seconds
+(cd "$corpus" && "$bin/fuzz_$target" "$budget" -max_len=4096 -print_final_stats=1 \
    -artifact_prefix="$corpus/" "$corpus" "$seeds") > "$log" 2>&1
 rc=$?
 set -e
