@@ -2,10 +2,15 @@
 
 // With AVX-512 enabled (-march=native on hosts that have it) GCC 12 raises a false
 // -Wmaybe-uninitialized inside Eigen's double-precision QR (the _mm512_undefined_* idiom).
+// Clang has no such warning and rejects the unknown option under -Werror.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <Eigen/Dense>
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 #include <cmath>
 #include <cstddef>
 

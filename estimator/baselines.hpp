@@ -13,7 +13,10 @@ namespace tandem::est {
 // double from a Householder QR of the Legendre basis on time scaled to [-1, 1] (the monomial
 // normal equations on raw sample indices would have a condition number beyond 1e30) and
 // applied in double, because extrapolation amplifies rounding: sum_k |P[h][k]| grows to ~1e5
-// at h = 100.
+// at h = 100. The fit spans the whole window: a shorter span extrapolates further relative to
+// itself (h / span) and measured worse on the dyad data (docs/results.md); the Legendre basis on
+// [-1, 1] with QR gives the same least-squares fit as any other affine time scaling (e.g.
+// [-1, 0]), only better conditioned.
 class Poly8Predictor final : public Predictor {
  public:
   static constexpr int kDegree = 8;
