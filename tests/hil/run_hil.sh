@@ -68,9 +68,9 @@ for t in candump cansend cangen; do copy_with_libs "$(command -v $t)"; done
 for b in tandem tandem-drive-sim tandem-candump-check; do copy_with_libs "$bin/$b"; done
 cp "$config" "$root/config/vcan.yaml"
 # The guest runs config/vcan.yaml with its timing tolerances widened and the MLP swapped for the
-# constant-velocity predictor: TCG on a shared 2-core host stalls the guest for up to ~1 s (seen with load average 6-7),
-# which the firmware's limits (tens of ms) rightly call a fault, and runs the 50-step MLP rollout
-# in ~5.5 ms (median, in-guest), longer than the 5 ms period. Every other key is the file's own;
+# constant-velocity predictor: TCG on a shared 2-core host delays the loop by up to ~150 ms (one
+# vCPU; up to 2.5 s with two), which the firmware's limits (tens of ms) rightly call a fault, and
+# runs the 50-step MLP rollout in ~5.5 ms (median, in-guest), longer than the 5 ms period. Every other key is the file's own;
 # the MLP's timing is measured on the host (tests/timing/jitter.sh, docs/timing.md).
 widen() {  # KEY FROM TO: exactly one line `KEY: FROM` must exist
   n=$(grep -cE "^ +$1: +$2( |\$)" "$root/config/vcan-tcg.yaml")
@@ -108,7 +108,10 @@ chmod +x "$root/init"
 
 console=$work/console.log
 start=$(date +%s)
-timeout 280 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp 2 -m 512 -nographic -no-reboot -net none \
+# One vCPU: with two, the guest kernel finds the TCG TSCs unsynchronised and falls back to the
+# emulated HPET, and the two vCPU threads wait on each other on a loaded host; the firmware then
+# saw wake-up delays of up to 2.5 s (load average 7), against at most 73 ms with one vCPU.
+timeout 280 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 512 -nographic -no-reboot -net none \
   -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
   -append "console=ttyS0 quiet panic=-1" > "$console" 2>&1
 qrc=$?

@@ -71,8 +71,10 @@ field() {  # FILE LINE-PREFIX KEY -> value of KEY=... on the last line starting 
   grep "^$2" "$1" | tail -n 1 | tr ' ' '\n' | grep "^$3=" | head -n 1 | cut -d= -f2
 }
 counters() { field $L/$1.err 'socketcan vcan0: syncs=' $2; }  # PREFIX KEY (firmware stderr)
+maxms() { jget "$1" "$2" | sed -n 's/.*"max": \([0-9.e+]*\).*/\1/p' | awk '{ printf "%.0f", $1 / 1000 }'; }
 summary() {  # PREFIX -> one-line digest of the run for the result detail
-  echo "state=$(jget $L/$1.json safety_state) ticks=$(jget $L/$1.json ticks) wd=$(jget $L/$1.json watchdog_trips) first=[$(first_fault $L/$1.json)]"
+  j=$L/$1.json
+  echo "state=$(jget $j safety_state) ticks=$(jget $j ticks) wd=$(jget $j watchdog_trips) wake_max_ms=$(maxms $j wakeup_latency_us) tick_max_ms=$(maxms $j tick_compute_us) first=[$(first_fault $j)]"
 }
 
 # ---------------------------------------------------------------------------- nominal (10 s)
