@@ -34,7 +34,19 @@ add_compile_options(-Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
 if(TANDEM_NATIVE_ARCH AND NOT CMAKE_CROSSCOMPILING)
   add_compile_options(-march=native)
 elseif(TANDEM_ARCH AND NOT CMAKE_CROSSCOMPILING)
-  add_compile_options(-march=${TANDEM_ARCH})
+  # CI machines differ (some have AVX-512, one had less): a level this CPU cannot run would make
+  # every test die with SIGILL, so check it here and fall back loudly to the compiler's default.
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS -march=${TANDEM_ARCH})
+  check_cxx_source_runs("int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"${TANDEM_ARCH}\") ? 0 : 1; }"
+                        TANDEM_ARCH_RUNS_HERE)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(TANDEM_ARCH_RUNS_HERE)
+    add_compile_options(-march=${TANDEM_ARCH})
+  else()
+    message(WARNING "TANDEM_ARCH=${TANDEM_ARCH}: this CPU (or compiler) cannot run it; building "
+                    "for the compiler's default x86-64 instead (correct, slower MLP)")
+  endif()
 endif()
 if(TANDEM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
