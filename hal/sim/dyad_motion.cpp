@@ -344,7 +344,8 @@ void add_corrections(TrialPlan& plan, double scale, bool follower_only, Rng& r) 
     const TablePose q = leader_at(primary, t + 0.5 * k.duration_s);
     const double speed = std::hypot(q.vx_mps, q.vy_mps, q.vz_mps);
     const double sd = scale * s.correction_m * (0.2 + 0.8 * std::min(1.0, speed / 0.3));
-    const std::array<double, 4> noise = {sd * r.normal(), sd * r.normal(), 0.5 * sd * r.normal(),
+    // Carrying corrections are mostly horizontal: a person barely re-levels a board.
+    const std::array<double, 4> noise = {sd * r.normal(), sd * r.normal(), 0.2 * sd * r.normal(),
                                          0.5 * sd * r.normal()};
     for (std::size_t i = 0; i < 4; ++i) {
       k.delta[i] = -0.5 * offset[i] + noise[i];
@@ -469,9 +470,13 @@ TrialPlan plan_trial(Task task, const DyadStyle& style, Follower follower, std::
   p.rest(r.uniform(1.0, 2.0));
   plan.duration_s = p.t();
   plan.follower_phase_rad = r.uniform(0.0, 2.0 * kPi);
-  // Both people correct; a blindfolded follower feels its way, with larger corrections.
-  add_corrections(plan, 1.0, false, r);
-  add_corrections(plan, follower == Follower::blindfolded ? 1.4 : 0.8, true, r);
+  // Both people correct, but the leader knows the goal and steers smoothly (small corrections):
+  // most of the table's unpredictability comes from the follower, which cannot see the plan, and
+  // a blindfolded follower feels its way with larger corrections still. (At the follower's size,
+  // the leader's corrections alone demand > 3 m/s^2 of a robot following at 0.25 m of gripper
+  // travel: the closed-loop simulation, where the robot is the follower, measured that.)
+  add_corrections(plan, 0.3, false, r);
+  add_corrections(plan, follower == Follower::blindfolded ? 1.6 : 1.15, true, r);
   return plan;
 }
 
