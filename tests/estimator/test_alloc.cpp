@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <new>
@@ -49,10 +50,17 @@ TEST(AllocCounter, SeesMallocWhereItCanBeReplaced) {
 
 // Start-up (construction, first full window, one prediction at each horizon) happens outside
 // the counted region; then 10,000 ticks of push + predict, mostly at the controller's horizon
-// and every tenth at the evaluation's. Float-MLP rollouts take ~25-70 ms each under qemu, so
-// emulated runs do fewer ticks (the code path per tick is the same every tick).
+// and every tenth at the evaluation's. Float-MLP rollouts take ~25-70 ms each under qemu, and
+// a plain rollout costs ~50 ms under ASan (where malloc is not counted anyway, only operator
+// new), so those runs do fewer ticks (the code path per tick is the same every tick); the
+// native release run does all 10,000.
 void expect_no_allocation(Predictor& p, bool heavy) {
+#if defined(__SANITIZE_ADDRESS__)
+  const int ticks = heavy ? 1000 : 10000;
+  if (heavy) std::printf("  sanitizer build: 1000 ticks instead of 10000\n");
+#else
   const int ticks = heavy ? tandem::testing::scaled(10000, 300, "ticks") : 10000;
+#endif
   flush_denormals();
   auto out = std::make_unique<Prediction>();
   long t = 0;
