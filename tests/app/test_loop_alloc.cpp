@@ -27,23 +27,29 @@ constexpr std::uint64_t kFrom = 1000;  // start-up done, window full, running
 // (the self-test that proves the counter sees the loop thread).
 class Window final : public TickHook {
  public:
-  Window(std::uint64_t leak_at, std::uint64_t ticks) : leak_at_(leak_at), ticks_(ticks) {}
+  Window(System& sys, std::uint64_t leak_at, std::uint64_t ticks)
+      : sys_(sys), leak_at_(leak_at), ticks_(ticks) {}
   void before_tick(const TickTiming& t) override {
     if (t.index == kFrom) tandem::testing::count_allocations_on_this_thread(true);
     if (t.index == leak_at_) sink_ = new int(static_cast<int>(t.index));
     if (t.index == kFrom + ticks_) {
       tandem::testing::count_allocations_on_this_thread(false);
       done_ = true;
+      running_at_end_ = sys_.safety().state() == ctrl::SafetyState::running;
     }
   }
   bool done() const { return done_; }
+  // The counted ticks were the controller's full path, not a safe stop's.
+  bool running_at_end() const { return running_at_end_; }
   ~Window() override { delete sink_; }
 
  private:
+  System& sys_;
   std::uint64_t leak_at_;
   std::uint64_t ticks_;
   int* volatile sink_ = nullptr;
   bool done_ = false;
+  bool running_at_end_ = false;
 };
 
 long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::uint64_t ticks) {
@@ -53,14 +59,14 @@ long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::
   c.telemetry.log_path = "/tmp/tandem_app_alloc_" + std::to_string(getpid()) + ".csv";
   auto sys = make_system(c);
   if (!sys) return -1;
-  Window w(leak_at, ticks);
+  Window w(*sys, leak_at, ticks);
   sys->set_hook(&w);
   tandem::testing::reset_allocations();
   std::atomic<bool> stop{false};
   sys->run(stop);
   tandem::testing::count_allocations_on_this_thread(false);
   EXPECT_TRUE(w.done()) << "run ended after " << sys->runner().stats().ticks << " ticks";
-  EXPECT_EQ(sys->safety().state(), ctrl::SafetyState::safe_stop) << fault_list(*sys);
+  EXPECT_TRUE(w.running_at_end()) << fault_list(*sys);
   EXPECT_GT(sys->tick().last_prediction_steps(), 0);
   sys->finish();
   std::remove(c.telemetry.log_path.c_str());
