@@ -165,22 +165,10 @@ class MapReader {
     out = parsed;
   }
   void joint_array(const char* key, std::array<double, 7>& out, double lo, double hi) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    std::ostringstream want;
-    want << "a list of 7 numbers (s0 s1 e0 e1 w0 w1 w2) in [" << lo << ", " << hi << "]";
-    if (!v.IsSequence() || v.size() != out.size()) return error(v, key, want.str(), describe(v));
-    std::array<double, 7> parsed{};
-    std::size_t i = 0;
-    for (const auto& item : v) {
-      const std::string s = item.IsScalar() ? item.Scalar() : std::string();
-      if (!parse_full(s, parsed[i]) || !std::isfinite(parsed[i]) || parsed[i] < lo ||
-          parsed[i] > hi) {
-        return error(item, key, want.str(), item.IsScalar() ? quote(s) : describe(item));
-      }
-      ++i;
-    }
-    out = parsed;
+    number_list(key, out, "7 numbers (s0 s1 e0 e1 w0 w1 w2)", lo, hi);
+  }
+  void vec3(const char* key, std::array<double, 3>& out, double lo, double hi) {
+    number_list(key, out, "3 numbers (x y z)", lo, hi);
   }
   // Returns a reader for a nested mapping, or a reader over nothing when the key is absent or
   // not a mapping (the latter is reported).
@@ -208,6 +196,26 @@ class MapReader {
   }
 
  private:
+  template <std::size_t N>
+  void number_list(const char* key, std::array<double, N>& out, const char* what, double lo,
+                   double hi) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    std::ostringstream want;
+    want << "a list of " << what << " in [" << lo << ", " << hi << "]";
+    if (!v.IsSequence() || v.size() != N) return error(v, key, want.str(), describe(v));
+    std::array<double, N> parsed{};
+    std::size_t i = 0;
+    for (const auto& item : v) {
+      const std::string s = item.IsScalar() ? item.Scalar() : std::string();
+      if (!parse_full(s, parsed[i]) || !std::isfinite(parsed[i]) || parsed[i] < lo ||
+          parsed[i] > hi) {
+        return error(item, key, want.str(), item.IsScalar() ? quote(s) : describe(item));
+      }
+      ++i;
+    }
+    out = parsed;
+  }
   YAML::Node take(const char* key) {
     seen_.emplace_back(key);
     if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
@@ -311,6 +319,14 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
               {"fixed", PredictorKind::fixed_mlp},
               {"constant_velocity", PredictorKind::constant_velocity},
               {"poly8", PredictorKind::poly8}});
+    r.finish();
+  }
+  {
+    MapReader r = top.section("hil_push");
+    r.vec3("force_n", c.hil_push.force_n, -50.0, 50.0);
+    r.number("start_s", c.hil_push.start_s, 0.0, 86400.0);
+    r.number("stop_s", c.hil_push.stop_s, 0.0, 86400.0);
+    r.number("ramp_s", c.hil_push.ramp_s, 0.0, 60.0);
     r.finish();
   }
   {
@@ -421,6 +437,17 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
       names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
     }
     errors.push_back(f + ": 'sim.task': expected one of " + names + ", got \"" + c.sim.task + "\"");
+  }
+  const HilPushConfig& push = c.hil_push;
+  if (push.enabled() && c.backend != Backend::socketcan) {
+    // The sim backend has a simulated human; a push there would be silently ignored.
+    errors.push_back(f + ": 'hil_push.force_n': expected [0, 0, 0] (no push) unless backend is "
+                         "socketcan, got a non-zero force with backend " + to_string(c.backend));
+  }
+  if (push.enabled() && push.stop_s < push.start_s + 2.0 * push.ramp_s) {
+    errors.push_back(f + ": 'hil_push.stop_s': expected at least start_s + 2 * ramp_s (" +
+                     std::to_string(push.start_s + 2.0 * push.ramp_s) + "), got " +
+                     std::to_string(push.stop_s));
   }
   if (c.control.max_speed_mps > c.safety.max_base_speed_mps) {
     errors.push_back(f + ": 'control.max_speed_mps': expected at most safety.max_base_speed_mps (" +

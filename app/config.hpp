@@ -1,4 +1,5 @@
 #pragma once
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -61,6 +62,19 @@ struct CanConfig {
   int heartbeat_consumer_ms = 100;  // drives stop if the master's heartbeat stops this long
 };
 
+// socketcan backend only: a scripted external push on both simulated grippers, standing in for
+// the human on the table (nothing else moves the simulated arms there, so follow mode would
+// command zero wheel speed). Default off (zero force); the HIL's nominal scenario enables it.
+// The force ramps linearly from 0 to force_n over ramp_s from start_s, holds, and ramps back to
+// 0 ending at stop_s; times are seconds after the backend started the drives.
+struct HilPushConfig {
+  std::array<double, 3> force_n{0.0, 0.0, 0.0};  // on each gripper, URDF base frame (x forward)
+  double start_s = 0.0;
+  double stop_s = 0.0;
+  double ramp_s = 0.0;
+  bool enabled() const { return force_n[0] != 0.0 || force_n[1] != 0.0 || force_n[2] != 0.0; }
+};
+
 struct ModelConfig {
   std::string path;  // .tdm file; empty = the built-in reference model
   PredictorKind predictor = PredictorKind::float_mlp;
@@ -75,6 +89,7 @@ struct Config {
   SimConfig sim;
   CanConfig can;
   ModelConfig model;
+  HilPushConfig hil_push;
   // The control modules' own configs, filled from the `robot`, `control` and `safety` sections
   // (period and geometry are shared so they cannot disagree between modules).
   ctrl::StateEstimatorConfig estimator;

@@ -1,10 +1,12 @@
 #include "app/socketcan_backend.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 
 #include "app/posix_clock.hpp"
 #include "app/sim_backend.hpp"
+#include "control/baxter_kinematics.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_world.hpp"
@@ -47,6 +49,8 @@ class SocketCanBackend final : public RobotBackend {
   SocketCanBackend(const Config& c, std::unique_ptr<socketcan::SocketCanBus> bus)
       : bus_(std::move(bus)),
         substep_ns_(c.sim.substep_ns),
+        push_(c.hil_push),
+        gripper_offset_m_(c.estimator.gripper_offset_m),
         arms_(clock_, sim::SimArmsConfig{},
               {sim::nominal_arm_configuration(ctrl::Arm::left),
                sim::nominal_arm_configuration(ctrl::Arm::right)}),
@@ -61,17 +65,22 @@ class SocketCanBackend final : public RobotBackend {
   bool start(std::string& error) override {
     if (!master_.start(error)) return false;
     last_arm_ns_ = clock_.now_ns();
+    start_ns_ = last_arm_ns_;
     return true;
   }
   EmergencyStop& emergency_stop() override { return estop_; }
 
   void before_tick() override {
-    // Arms: physics up to now with no external torque (nothing holds the other end).
+    // Arms: physics up to now. Nothing holds the other end; the only external torque is the
+    // scripted push (hil_push), if configured.
     const std::int64_t now = clock_.now_ns();
-    static const std::array<ctrl::JointVector, hal::kArms> kNoTorque{ctrl::JointVector::Zero(),
-                                                                      ctrl::JointVector::Zero()};
+    std::array<ctrl::JointVector, hal::kArms> tau_ext{ctrl::JointVector::Zero(),
+                                                      ctrl::JointVector::Zero()};
     while (now - last_arm_ns_ >= substep_ns_) {
-      arms_.step(static_cast<double>(substep_ns_) * 1e-9, kNoTorque);
+      if (push_.enabled()) {
+        push_torques(static_cast<double>(last_arm_ns_ - start_ns_) * 1e-9, tau_ext);
+      }
+      arms_.step(static_cast<double>(substep_ns_) * 1e-9, tau_ext);
       last_arm_ns_ += substep_ns_;
     }
     // Link state each tick (one ioctl); state changes land in the bus's event ring and are
@@ -109,10 +118,36 @@ class SocketCanBackend final : public RobotBackend {
   }
 
  private:
+  // Share of hil_push.force_n at t_s after start(): linear ramps up from start_s, down to stop_s.
+  double push_share(double t_s) const {
+    if (t_s <= push_.start_s || t_s >= push_.stop_s) return 0.0;
+    if (push_.ramp_s <= 0.0) return 1.0;
+    const double up = (t_s - push_.start_s) / push_.ramp_s;
+    const double down = (push_.stop_s - t_s) / push_.ramp_s;
+    return std::min(1.0, std::min(up, down));
+  }
+  // The push enters each arm as tau = J^T F (J: gripper Jacobian at the current joint angles,
+  // linear rows, URDF base frame), as the world's grasp force does in the sim backend.
+  void push_torques(double t_s, std::array<ctrl::JointVector, hal::kArms>& tau) const {
+    const double share = push_share(t_s);
+    const Eigen::Vector3d f(share * push_.force_n[0], share * push_.force_n[1],
+                            share * push_.force_n[2]);
+    for (int a = 0; a < hal::kArms; ++a) {
+      ctrl::ArmPose pose;
+      ctrl::Jacobian6x7 jac;
+      ctrl::gripper_pose_and_jacobian(static_cast<ctrl::Arm>(a), arms_.position_rad(a),
+                                      gripper_offset_m_, pose, jac);
+      tau[static_cast<std::size_t>(a)] = jac.topRows<3>().transpose() * f;
+    }
+  }
+
   PosixClock clock_;
   std::unique_ptr<socketcan::SocketCanBus> bus_;
   std::int64_t substep_ns_;
+  HilPushConfig push_;
+  double gripper_offset_m_;
   std::int64_t last_arm_ns_ = 0;
+  std::int64_t start_ns_ = 0;
   sim::SimArms arms_;
   canopen::CanopenWheelBase master_;
   DirectCanStop estop_;

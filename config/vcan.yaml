@@ -5,6 +5,10 @@
 # Every key is checked at start-up; unknown keys are errors. `tandem check-config config/vcan.yaml`.
 # tests/hil runs this file in QEMU with its timing tolerances widened and the constant-velocity
 # predictor (TCG is too slow and stalls too long for the 5 ms loop): see tests/hil/run_hil.sh.
+# Nothing pushes the simulated arms here, so follow mode holds the base still. An optional
+# `hil_push:` block (force_n: [x, y, z] N on each gripper, start_s, stop_s, ramp_s; absent = off)
+# scripts a push in its place; the HIL's nominal scenario adds one (run_hil.sh). Never with real
+# drives unless the robot may move.
 backend: socketcan
 
 can:

@@ -192,3 +192,72 @@ TEST(Config, UnknownTaskListsTheTasks) {
       << e;
   EXPECT_NE(e.find("got \"dance\""), std::string::npos) << e;
 }
+
+TEST(Config, HilPushIsOffByDefaultAndInShippedConfigs) {
+  EXPECT_FALSE(load_config_string("backend: socketcan\n", "t.yaml").config.hil_push.enabled());
+  for (const char* path : {"config/sim.yaml", "config/vcan.yaml"}) {
+    const auto r = load_config_file(path);
+    for (const auto& e : r.errors) ADD_FAILURE() << e;
+    EXPECT_FALSE(r.config.hil_push.enabled()) << path;
+  }
+}
+
+TEST(Config, HilPushValuesAreRead) {
+  const auto r = load_config_string(
+      "backend: socketcan\nhil_push:\n  force_n: [1.5, -0.5, 0]\n  start_s: 2\n  stop_s: 8\n"
+      "  ramp_s: 0.5\n",
+      "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_TRUE(r.config.hil_push.enabled());
+  EXPECT_DOUBLE_EQ(r.config.hil_push.force_n[0], 1.5);
+  EXPECT_DOUBLE_EQ(r.config.hil_push.force_n[1], -0.5);
+  EXPECT_DOUBLE_EQ(r.config.hil_push.force_n[2], 0.0);
+  EXPECT_DOUBLE_EQ(r.config.hil_push.start_s, 2.0);
+  EXPECT_DOUBLE_EQ(r.config.hil_push.stop_s, 8.0);
+  EXPECT_DOUBLE_EQ(r.config.hil_push.ramp_s, 0.5);
+}
+
+TEST(Config, HilPushKeysAreValidated) {
+  const std::string sc = "backend: socketcan\nhil_push:\n";
+  std::string e = only_error(sc + "  force_n: [1, 2]\n");
+  EXPECT_NE(e.find("t.yaml:3: 'hil_push.force_n': expected a list of 3 numbers (x y z) in "
+                   "[-50, 50], got a list of 2"),
+            std::string::npos)
+      << e;
+  e = only_error(sc + "  force_n: [1, 60, 0]\n");
+  EXPECT_NE(e.find("'hil_push.force_n': expected a list of 3 numbers"), std::string::npos) << e;
+  EXPECT_NE(e.find("got \"60\""), std::string::npos) << e;
+  e = only_error(sc + "  start_s: -1\n");
+  EXPECT_NE(e.find("'hil_push.start_s': expected a number in [0, 86400], got \"-1\""),
+            std::string::npos)
+      << e;
+  e = only_error(sc + "  ramp_s: soon\n");
+  EXPECT_NE(e.find("'hil_push.ramp_s': expected a number in [0, 60]"), std::string::npos) << e;
+  e = only_error(sc + "  force: [1, 0, 0]\n");
+  EXPECT_NE(e.find("t.yaml:3: unknown key 'hil_push.force' (expected one of: force_n, start_s, "
+                   "stop_s, ramp_s)"),
+            std::string::npos)
+      << e;
+  e = only_error("backend: socketcan\nhil_push: 3\n");
+  EXPECT_NE(e.find("'hil_push': expected a mapping"), std::string::npos) << e;
+}
+
+TEST(Config, HilPushCrossFieldChecks) {
+  // A push only exists in the socketcan backend; the sim has its own human.
+  std::string e = only_error("backend: sim\nhil_push:\n  force_n: [1, 0, 0]\n  stop_s: 5\n");
+  EXPECT_NE(e.find("'hil_push.force_n': expected [0, 0, 0] (no push) unless backend is "
+                   "socketcan, got a non-zero force with backend sim"),
+            std::string::npos)
+      << e;
+  e = only_error(
+      "backend: socketcan\nhil_push:\n  force_n: [1, 0, 0]\n  start_s: 2\n  stop_s: 2.5\n"
+      "  ramp_s: 0.5\n");
+  EXPECT_NE(e.find("'hil_push.stop_s': expected at least start_s + 2 * ramp_s (3.000000), got "
+                   "2.500000"),
+            std::string::npos)
+      << e;
+  // A zero force is no push: the times are not judged then.
+  EXPECT_TRUE(load_config_string("backend: sim\nhil_push:\n  force_n: [0, 0, 0]\n  start_s: 9\n",
+                                 "t.yaml")
+                  .ok());
+}

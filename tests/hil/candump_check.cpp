@@ -7,8 +7,14 @@
 // within --expect-count-tolerance of --expect-syncs), per node: RPDO1 0x200+n DLC 6, TPDO1 0x180+n DLC 6 whose
 // statusword reaches "operation enabled" (sw & 0x6F == 0x27), TPDO2 0x280+n DLC 4, one TPDO1
 // per SYNC (+-5 %), heartbeats 0x700+n DLC 1, in state operational (0x05) while running, with a period
-// of 10 ms +-50 % (median), the master heartbeat 0x77F; and in the second half of the capture
-// the TPDO1 velocity follows the RPDO1 target (|error| < 0.5 rad/s in mrad/s units, 95 %).
+// of 10 ms +-50 % (median), the master heartbeat 0x77F; and from 1 s after the node's first
+// "operation enabled" TPDO1 (past the enable transient; a fixed point, not the capture's middle,
+// which moves with the guest's start-up time) to 0.1 s before the capture ends, the TPDO1
+// velocity follows the RPDO1 target (|error| < 0.5 rad/s in mrad/s units, 95 %: the
+// drive emulator's 30 ms velocity lag at the ~8 rad/s^2 a ramped push asks for is ~0.3 rad/s).
+// With --min-target-mradps M (check motion): per node the largest |RPDO1 target| is at least M,
+// at least 200 of the follow samples (1 s of SYNCs) have |target| >= M, and the largest |TPDO1 velocity|
+// reaches 80 % of the largest |target| (the wheels really turned, not just zeros compared).
 // With --fault-tick N --silent-node K [--silent-kind any|heartbeat]: the time from node K's last
 // frame (TPDO1/2 or heartbeat; only heartbeats with `heartbeat`) to
 // the controller's SYNC number N+1 (the one its 0-based tick N sent, one SYNC per tick) must be
@@ -83,7 +89,7 @@ int main(int argc, char** argv) {
   }
   std::vector<int> nodes{1, 2, 3, 4};
   double period_ms = 5.0, tol = 0.1, count_tol = 0.1;
-  long expect_syncs = -1, fault_tick = -1, silent_node = -1;
+  long expect_syncs = -1, fault_tick = -1, silent_node = -1, min_target_mradps = -1;
   double max_latency_ms = 0;
   bool heartbeat_only = false;
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -97,6 +103,7 @@ int main(int argc, char** argv) {
     else if (k == "--expect-syncs") expect_syncs = std::atol(v.c_str());
     else if (k == "--sync-tolerance") tol = std::atof(v.c_str());
     else if (k == "--expect-count-tolerance") count_tol = std::atof(v.c_str());
+    else if (k == "--min-target-mradps") min_target_mradps = std::atol(v.c_str());
     else if (k == "--fault-tick") fault_tick = std::atol(v.c_str());
     else if (k == "--silent-node") silent_node = std::atol(v.c_str());
     else if (k == "--max-latency-ms") max_latency_ms = std::atof(v.c_str());
@@ -156,7 +163,6 @@ int main(int argc, char** argv) {
                   fault_tick, ms, max_latency_ms);
     check("stop_latency", have && ms >= 0 && ms <= max_latency_ms, b);
   }
-  const double t_mid = frames.empty() ? 0 : (frames.front().t + frames.back().t) / 2;
   const double t_end = frames.empty() ? 0 : frames.back().t;
 
   std::vector<double> mhb;
@@ -170,7 +176,9 @@ int main(int argc, char** argv) {
 
   for (int n : nodes) {
     long rpdo = 0, tpdo1 = 0, tpdo2 = 0, bad_len = 0, follow = 0, follow_bad = 0, max_target = 0;
+    long moving = 0, max_actual = 0;
     bool enabled = false;
+    double t_enabled = 0;
     std::vector<double> hb;
     int hb_state = -1;
     long hb_operational = 0;
@@ -189,10 +197,15 @@ int main(int argc, char** argv) {
         ++tpdo1;
         if (f.data.size() != 6) { ++bad_len; continue; }
         const unsigned sw = static_cast<unsigned>(f.data[0] | (f.data[1] << 8));
-        if ((sw & 0x6F) == 0x27) enabled = true;
-        if (f.t > t_mid && f.t < t_end - 0.1 && have_target && (sw & 0x6F) == 0x27) {
+        if ((sw & 0x6F) == 0x27 && !enabled) {
+          enabled = true;
+          t_enabled = f.t;
+        }
+        max_actual = std::max(max_actual, static_cast<long>(std::abs(i32(f.data, 2))));
+        if (f.t > t_enabled + 1.0 && f.t < t_end - 0.1 && have_target && (sw & 0x6F) == 0x27) {
           ++follow;
           if (std::abs(i32(f.data, 2) - target) > 500) ++follow_bad;
+          if (min_target_mradps >= 0 && std::abs(target) >= min_target_mradps) ++moving;
         }
       } else if (f.id == 0x280 + un) {
         ++tpdo2;
@@ -218,6 +231,14 @@ int main(int argc, char** argv) {
     std::snprintf(b, sizeof(b), "node=%d samples=%ld over_0.5radps=%ld max_target_mradps=%ld", n,
                   follow, follow_bad, max_target);
     check("follow", follow > 50 && static_cast<double>(follow_bad) <= 0.05 * static_cast<double>(follow), b);
+    if (min_target_mradps >= 0) {
+      std::snprintf(b, sizeof(b),
+                    "node=%d max_target_mradps=%ld max_actual_mradps=%ld moving_samples=%ld min_target_mradps=%ld",
+                    n, max_target, max_actual, moving, min_target_mradps);
+      check("motion", max_target >= min_target_mradps && moving >= 200 &&
+                          static_cast<double>(max_actual) >= 0.8 * static_cast<double>(max_target),
+            b);
+    }
   }
   std::printf("candump-check %s\n", all ? "PASS" : "FAIL");
   return all ? 0 : 1;

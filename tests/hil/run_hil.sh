@@ -86,6 +86,24 @@ widen max_base_age_ms 20 1000
 widen max_tpdo_age_ms 20 1000
 widen max_consecutive_overruns 3 400
 widen predictor float constant_velocity
+# The nominal scenario's stand-in for the human on the table: nothing else moves the socketcan
+# backend's simulated arms, so without it follow mode commands zero wheel speed and the
+# follow check compares zeros. 2.5 N forward and 2.5 N down on each gripper displaces it
+# ~32 mm forward and ~0 vertically (the nominal pose's Cartesian compliance under the hold
+# stiffness), so follow mode asks up to (32 - 2) mm * 6/s = ~0.18 m/s (~2.0 rad/s per wheel measured), from
+# 3 s to 9 s after start-up (ramped over 0.5 s; the run lasts at least 10 s), well after the
+# drives are enabled and before the end-of-run stop ramp. Only the nominal scenario runs it: the
+# fault scenarios judge their reactions from rest, as before.
+grep -q '^hil_push:' "$root/config/vcan-tcg.yaml" && { echo "run_hil.sh: $config: has a hil_push block already (the harness adds its own)" >&2; exit 2; }
+cp "$root/config/vcan-tcg.yaml" "$root/config/vcan-tcg-push.yaml"
+cat >> "$root/config/vcan-tcg-push.yaml" <<'PUSH'
+
+hil_push:                    # added by tests/hil/run_hil.sh for the nominal scenario
+  force_n: [2.5, 0.0, -2.5]  # on each gripper, URDF base frame
+  start_s: 3.0
+  stop_s: 9.0
+  ramp_s: 0.5
+PUSH
 [ -e "$root/lib64/ld-linux-x86-64.so.2" ] || { mkdir -p "$root/lib64"; cp -L /lib64/ld-linux-x86-64.so.2 "$root/lib64/"; }
 m=/lib/modules/$kver/kernel
 for ko in drivers/net/can/dev/can-dev.ko net/can/can.ko net/can/can-raw.ko drivers/net/can/vcan.ko; do

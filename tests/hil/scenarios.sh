@@ -1,7 +1,8 @@
 #!/bin/sh
 # Runs inside the QEMU guest (busybox ash), vcan0 up, cwd /. The controller is the firmware:
 #   tandem run --config config/vcan-tcg.yaml --duration S --summary-json FILE --quiet
-# (config/vcan.yaml with its timing tolerances widened for TCG, see run_hil.sh). Each scenario
+# (config/vcan.yaml with its timing tolerances widened for TCG, see run_hil.sh; the nominal
+# scenario runs config/vcan-tcg-push.yaml, the same plus a scripted hil_push). Each scenario
 # judges the run by its summary JSON (safety state, faults by name and tick, watchdog trips,
 # ticks), the firmware's stderr (bus events, SYNC and drop counters) and, where timing or frames
 # matter, a candump capture decoded independently (tandem-candump-check).
@@ -42,8 +43,8 @@ stop_drives() {
   kill -TERM $DRIVES 2>/dev/null
   wait $DRIVES 2>/dev/null
 }
-tandem_bg() {  # PREFIX DURATION_S: the firmware in the background; $T is its pid
-  tandem run --config $CFG --duration $2 --quiet --summary-json $L/$1.json > $L/$1.out 2> $L/$1.err &
+tandem_bg() {  # PREFIX DURATION_S [CONFIG]: the firmware in the background; $T is its pid
+  tandem run --config ${3:-$CFG} --duration $2 --quiet --summary-json $L/$1.json > $L/$1.out 2> $L/$1.err &
   T=$!
 }
 tandem_wait() {  # PREFIX
@@ -77,12 +78,13 @@ summary() {  # PREFIX -> one-line digest of the run for the result detail
   echo "state=$(jget $j safety_state) ticks=$(jget $j ticks) wd=$(jget $j watchdog_trips) wake_max_ms=$(maxms $j wakeup_latency_us) tick_max_ms=$(maxms $j tick_compute_us) first=[$(first_fault $j)]"
 }
 
-# ---------------------------------------------------------------------------- nominal (10 s)
+# ---------------------------------------------------- nominal (10 s, pushed from 3 s to 9 s)
 if want nominal; then
   candump -L vcan0 > $L/nominal.can 2>&1 &
   DUMP=$!
   start_drives $L/nominal.d.log
-  tandem_bg nominal 10
+  # With the scripted push (hil_push, see run_hil.sh): the wheels must turn and follow.
+  tandem_bg nominal 10 config/vcan-tcg-push.yaml
   tandem_wait nominal
   sleep 0.2
   kill $DUMP; wait $DUMP 2>/dev/null
@@ -90,7 +92,7 @@ if want nominal; then
   syncs=$(counters nominal syncs)
   ticks=$(jget $L/nominal.json ticks)
   tandem-candump-check $L/nominal.can --expect-syncs "${syncs:-0}" --sync-tolerance $SYNC_TOL \
-    --expect-count-tolerance 0.02 > $L/nominal.check 2>&1
+    --expect-count-tolerance 0.02 --min-target-mradps 100 > $L/nominal.check 2>&1
   chk=$?
   grep '^check' $L/nominal.check
   # A 10 s run is 2000 ticks plus the stop ramp; every tick sends one SYNC, shutdown four more.
