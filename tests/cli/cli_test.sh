@@ -86,7 +86,11 @@ case $case_name in
     # pace itself (wall time >= simulated time), measure latency and end in a stop; a late tick
     # may legitimately end it in a timing fault (exit 1), but never in any other fault.
     start=$(python3 -c 'import time; print(time.monotonic())')
-    rc=$(run run --config config/sim.yaml --duration 2 --realtime --quiet --summary-json "$tmp/s.json")
+    # lateral_left: the simulated leader does not react to the robot's end-of-run stop, and on
+    # the default task (forward) it starts walking at ~2 s, so a 2 s cut there ends in a
+    # gripper_displacement_limit fault by design (the base stopped, the human walked on).
+    rc=$(run run --config config/sim.yaml --task lateral_left --duration 2 --realtime --quiet \
+           --summary-json "$tmp/s.json")
     wall=$(python3 -c "import time; print(time.monotonic() - $start)")
     [[ $rc == 0 || $rc == 1 ]] || fail "exit code $rc"
     json_check "$tmp/s.json" "s['wakeup_latency_us']['max'] > 0 and (s['ticks'] >= 400 or s['safety_state'] == 'fault')"
