@@ -65,12 +65,18 @@ case $case_name in
     json_check "$tmp/s.json" "s['log_rows'] == $rows" ;;
   sigint|sigterm)
     sig=INT; [[ $case_name == sigterm ]] && sig=TERM
-    # Lockstep with a long duration: still running when the signal arrives; the signal lands
-    # at whatever tick, and the run must still end with a completed, fault-free stop.
+    # Lockstep with a long duration: still running when the signal arrives, and the run must
+    # end with a completed, fault-free stop. The signal is sent once the log shows the run past
+    # the task's plan (lateral_left: ~4,300 ticks), with the simulated leader at rest: a stop
+    # while the leader walks on ends, by design, in a gripper displacement fault, and where the
+    # signal lands would then depend on the machine's speed (ASan: ~1,400 ticks/s).
     "$tandem" run --config config/sim.yaml --task lateral_left --duration 600 --quiet \
       --log "$tmp/log.csv" --summary-json "$tmp/s.json" >"$tmp/out" 2>"$tmp/err" &
     pid=$!
-    sleep 1.5
+    for _ in $(seq 1200); do
+      (( $(wc -l <"$tmp/log.csv" 2>/dev/null || echo 0) > 5000 )) && break
+      sleep 0.1
+    done
     kill -s "$sig" "$pid"
     wait "$pid"; rc=$?
     expect_rc "$rc" 0
