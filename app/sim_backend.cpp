@@ -17,9 +17,9 @@ void PacedClock::sleep_until_ns(std::int64_t deadline_ns) {
   wall_.sleep_until_ns(deadline_ns + offset_ns_);
 }
 
-void PostedCanStop::engage() {
-  canopen::CanopenWheelBase::send_quick_stop_all(port_, config_);
-  canopen::CanopenWheelBase::send_nmt_stop_all(port_);
+void CanEmergencyStop::engage() {
+  canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_);
+  canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
 }
 
 namespace {
@@ -67,7 +67,7 @@ SimBackend::SimBackend(const Config& c, sim::Task task, bool realtime)
     std::fprintf(stderr, "sim backend: no CAN injection port for the watchdog stop\n");
     std::abort();
   }
-  estop_ = std::make_unique<PostedCanStop>(*port, mc);
+  estop_ = std::make_unique<CanEmergencyStop>(*port, mc);
 }
 
 hal::Clock& SimBackend::loop_clock() {

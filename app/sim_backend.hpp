@@ -24,19 +24,21 @@ class PacedClock final : public hal::Clock {
   std::int64_t offset_ns_;  // wall - sim at start-up
 };
 
-// The watchdog's stop in simulation. engage() runs on the watchdog thread and posts quick-stop
-// and NMT stop into the sim bus's injection port (hal/sim/sim_can_bus.hpp) as sent by the
-// controller's endpoint; the bus takes them onto the wire on its own delivery path, so the loop's
-// tick code never forwards them. In lockstep, simulated time is frozen while the loop stalls:
-// the frames are on the bus at once and act as soon as simulated time moves again.
-class PostedCanStop final : public EmergencyStop {
+// The watchdog's stop: engage() runs on the watchdog thread and sends quick-stop and NMT stop on
+// a bus that thread may use while the loop is stuck. On SocketCAN that is the bus itself (send()
+// is thread-safe). In simulation it is the sim bus's injection port (hal/sim/sim_can_bus.hpp),
+// posting as the controller's endpoint; the bus takes the frames onto the wire on its own
+// delivery path, so the loop's tick code never forwards them. In lockstep, simulated time is
+// frozen while the loop stalls: the frames are on the bus at once and act as soon as simulated
+// time moves again.
+class CanEmergencyStop final : public EmergencyStop {
  public:
-  PostedCanStop(hal::CanBus& port, const canopen::MasterConfig& config)
-      : port_(port), config_(config) {}
+  CanEmergencyStop(hal::CanBus& bus, const canopen::MasterConfig& config)
+      : bus_(bus), config_(config) {}
   void engage() override;
 
  private:
-  hal::CanBus& port_;  // the injection port: the watchdog thread is its only producer
+  hal::CanBus& bus_;  // used by the watchdog thread only (an injection port's only producer)
   canopen::MasterConfig config_;
 };
 
@@ -65,7 +67,7 @@ class SimBackend final : public RobotBackend, private ReferenceVelocity {
   std::unique_ptr<sim::SimRobot> robot_;
   std::unique_ptr<PacedClock> paced_;
   std::unique_ptr<canopen::CanopenWheelBase> master_;
-  std::unique_ptr<PostedCanStop> estop_;
+  std::unique_ptr<CanEmergencyStop> estop_;
 };
 
 canopen::MasterConfig master_config(const Config& c);

@@ -17,21 +17,6 @@
 namespace tandem::app {
 namespace {
 
-// SocketCAN send() is thread-safe, so unlike the sim the watchdog thread sends the stop itself
-// at once: a stalled loop must not delay it.
-class DirectCanStop final : public EmergencyStop {
- public:
-  DirectCanStop(hal::CanBus& bus, const canopen::MasterConfig& config) : bus_(bus), config_(config) {}
-  void engage() override {
-    canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_);
-    canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
-  }
-
- private:
-  hal::CanBus& bus_;
-  canopen::MasterConfig config_;
-};
-
 // On a real bus the master judges the drives with the limits the config states, not with the
 // in-memory defaults: the drives' heartbeats are consumed with the same time the drives use for
 // the master's (can.heartbeat_consumer_ms, CiA 301 practice), and a TPDO1 is stale at the safety
@@ -150,7 +135,7 @@ class SocketCanBackend final : public RobotBackend {
   std::int64_t start_ns_ = 0;
   sim::SimArms arms_;
   canopen::CanopenWheelBase master_;
-  DirectCanStop estop_;
+  CanEmergencyStop estop_;  // SocketCAN send() is thread-safe: the watchdog sends at once
 };
 
 }  // namespace
