@@ -339,7 +339,10 @@ void add_corrections(TrialPlan& plan, double scale, bool follower_only, Rng& r) 
     SubMovement k;
     k.follower_only = follower_only;
     k.t0_s = t;
-    k.duration_s = r.uniform(0.5, 1.1);
+    // Slow enough to be whole-body re-adjustments of a carried table (0.85-1.85 s): with the
+    // 0.5-1.1 s of v3 their jerk steps made the paper's polynomial baseline explode on clean data
+    // (mean h1-50 9 (m/s)^2, signal-dominated), so sensor noise could not hurt it any further.
+    k.duration_s = r.uniform(0.85, 1.85);
     if (t + k.duration_s > last_end_s) break;
     const TablePose q = leader_at(primary, t + 0.5 * k.duration_s);
     const double speed = std::hypot(q.vx_mps, q.vy_mps, q.vz_mps);
@@ -416,7 +419,7 @@ DyadStyle sample_style(std::uint64_t seed, int dyad) {
   s.tremor_m = r.uniform(0.00002, 0.00006);
   s.pause_s = r.uniform(0.3, 1.0);
   s.hesitation = r.uniform(0.05, 0.25);
-  s.correction_m = r.uniform(0.10, 0.22);
+  s.correction_m = r.uniform(0.13, 0.29);
   s.correction_rate_hz = r.uniform(1.0, 2.0);
   s.speed_change = r.uniform(0.15, 0.35);
   return s;

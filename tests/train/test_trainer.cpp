@@ -14,6 +14,7 @@
 #include "estimator/model_file.hpp"
 #include "estimator/quant.hpp"
 #include "estimator/scaler.hpp"
+#include "tools/train/linear_init.hpp"
 #include "tools/train/trainer.hpp"
 
 namespace tandem::train {
@@ -82,6 +83,9 @@ const TrainData& tiny_data() {
 
 TrainOptions tiny_options() {
   TrainOptions o;
+  // The tests below train from the persistence start (the loss has somewhere to fall from);
+  // the linear start, the default, has its own tests at the end.
+  o.init = Init::persistence;
   o.seed = 3;
   o.threshold = 0.05;
   o.min_stage_batches = 150;
@@ -257,6 +261,150 @@ TEST(Trainer, TooShortTrialsFailWithMessage) {
   std::string err;
   EXPECT_FALSE(train_mlp(d, tiny_options(), w, r, err));
   EXPECT_NE(err.find("validation"), std::string::npos) << err;
+}
+
+// One-step prediction of `fit` on every 7th window of `inputs`, scored against `truth` (z units,
+// all channels): the linear map applied in plain C++, independent of the trainer's code.
+double one_step_mse(const LinearOneStep& fit, const est::Scaler& sc, const std::vector<Series>& inputs,
+                    const std::vector<Series>& truth) {
+  double sum = 0.0;
+  long n = 0;
+  for (std::size_t t = 0; t < inputs.size(); ++t) {
+    for (std::size_t s = 0; s + est::kWindow < inputs[t].size(); s += 7) {
+      for (int c = 0; c < est::kChannels; ++c) {
+        const auto uc = static_cast<std::size_t>(c);
+        double y = fit.b[uc];
+        for (int k = 0; k < est::kWindow; ++k) {
+          const est::Sample z = est::normalize(sc, inputs[t][s + static_cast<std::size_t>(k)]);
+          for (int i = 0; i < est::kChannels; ++i) {
+            y += static_cast<double>(fit.w[uc * est::kInputs + static_cast<std::size_t>(k * 6 + i)]) *
+                 static_cast<double>(z[static_cast<std::size_t>(i)]);
+          }
+        }
+        const double want = est::normalize(sc, truth[t][s + est::kWindow])[uc];
+        sum += (y - want) * (y - want);
+        ++n;
+      }
+    }
+  }
+  return sum / static_cast<double>(n);
+}
+
+std::vector<Series> with_noise(const std::vector<Series>& trials, double sd_v, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<Series> out = trials;
+  for (auto& t : out)
+    for (auto& x : t)
+      for (std::size_t c = 0; c < 6; ++c) {
+        // Box-Muller from the raw engine, portable across standard libraries.
+        const double u1 = 1.0 - uniform01(rng), u2 = uniform01(rng);
+        const double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+        x[c] += static_cast<float>((c < 3 ? sd_v : 10.0 * sd_v) * g);
+      }
+  return out;
+}
+
+TEST(LinearInit, FitsSinusoidsAndIsExactlyTheNetworksStart) {
+  const TrainData& d = tiny_data();
+  LinearOneStep fit;
+  std::string err;
+  ASSERT_TRUE(fit_linear_one_step(d.train, {}, d.scaler, 5, 1e-6, fit, err)) << err;
+  // Sums of sinusoids obey a linear recurrence: the one-step error is tiny next to the
+  // persistence error (the z-score of one 5 ms step of change).
+  LinearOneStep persistence;
+  persistence.w.assign(static_cast<std::size_t>(est::kChannels) * est::kInputs, 0.0f);
+  for (int c = 0; c < est::kChannels; ++c) {
+    persistence.w[static_cast<std::size_t>(c) * est::kInputs + static_cast<std::size_t>((est::kWindow - 1) * 6 + c)] = 1.0f;
+  }
+  const double lin = one_step_mse(fit, d.scaler, d.val, d.val);
+  const double pers = one_step_mse(persistence, d.scaler, d.val, d.val);
+  EXPECT_LT(lin, 1e-3 * pers) << lin << " vs persistence " << pers;
+
+  // The default start is this fit inside the network: zero batches, and the 50-step metric
+  // is far below constant velocity; libtorch's forward pass equals the linear map.
+  TrainOptions o = tiny_options();
+  o.init = Init::linear;
+  o.stage_batches = 0;
+  o.linear_ridge = 1e-6;
+  est::MlpWeights w;
+  TrainReport r;
+  ASSERT_TRUE(train_mlp(d, o, w, r, err)) << err;
+  EXPECT_LT(r.val.mlp_mse, 0.01 * r.val.const_vel_mse);
+  const Series& s = d.val[1];
+  for (std::size_t start = 0; start + est::kWindow < s.size(); start += 60) {
+    std::vector<float> z(est::kInputs);
+    for (int p = 0; p < est::kWindow; ++p) {
+      const est::Sample zs = est::normalize(d.scaler, s[start + static_cast<std::size_t>(p)]);
+      for (int c = 0; c < est::kChannels; ++c) z[static_cast<std::size_t>(p * 6 + c)] = zs[static_cast<std::size_t>(c)];
+    }
+    std::vector<float> net_out;
+    ASSERT_TRUE(torch_forward(w, z, net_out, err)) << err;
+    for (int c = 0; c < est::kChannels; ++c) {
+      const auto uc = static_cast<std::size_t>(c);
+      double y = fit.b[uc];
+      for (int i = 0; i < est::kInputs; ++i) {
+        y += static_cast<double>(fit.w[uc * est::kInputs + static_cast<std::size_t>(i)]) * static_cast<double>(z[static_cast<std::size_t>(i)]);
+      }
+      EXPECT_NEAR(static_cast<double>(net_out[uc]), y, 1e-4 * (1.0 + std::fabs(y))) << "window " << start << " channel " << c;
+    }
+  }
+}
+
+TEST(LinearInit, NoisyCopyMakesTheFitRobustToNoisyInputs) {
+  const TrainData& d = tiny_data();
+  const std::vector<Series> train_noisy = with_noise(d.train, 0.01, 11);
+  const std::vector<Series> val_noisy = with_noise(d.val, 0.01, 12);
+  LinearOneStep clean_fit, robust_fit;
+  std::string err;
+  ASSERT_TRUE(fit_linear_one_step(d.train, {}, d.scaler, 5, 1e-6, clean_fit, err)) << err;
+  ASSERT_TRUE(fit_linear_one_step(d.train, train_noisy, d.scaler, 5, 1e-6, robust_fit, err)) << err;
+  // Fed noisy windows (targets measured), the fit that saw noise predicts far better; on
+  // clean windows it gives up a little.
+  const double clean_on_noisy = one_step_mse(clean_fit, d.scaler, val_noisy, d.val);
+  const double robust_on_noisy = one_step_mse(robust_fit, d.scaler, val_noisy, d.val);
+  EXPECT_LT(robust_on_noisy, 0.5 * clean_on_noisy) << robust_on_noisy << " vs " << clean_on_noisy;
+  EXPECT_GT(one_step_mse(robust_fit, d.scaler, d.val, d.val), one_step_mse(clean_fit, d.scaler, d.val, d.val));
+}
+
+TEST(LinearInit, BadInputsFailWithMessage) {
+  const TrainData& d = tiny_data();
+  LinearOneStep fit;
+  std::string err;
+  std::vector<Series> short_copy = d.train;
+  short_copy[3].resize(200);
+  EXPECT_FALSE(fit_linear_one_step(d.train, short_copy, d.scaler, 5, 1e-3, fit, err));
+  EXPECT_NE(err.find("noisy trial 3"), std::string::npos) << err;
+  EXPECT_FALSE(fit_linear_one_step(d.train, {d.train[0]}, d.scaler, 5, 1e-3, fit, err));
+  EXPECT_NE(err.find("1 noisy trials for 40"), std::string::npos) << err;
+  EXPECT_FALSE(fit_linear_one_step({d.train[0]}, {}, d.scaler, 5, 1e-3, fit, err));
+  EXPECT_NE(err.find("need at least 901"), std::string::npos) << err;
+
+  TrainOptions o = tiny_options();
+  o.init = Init::linear;
+  o.activation = est::Activation::tanh;
+  est::MlpWeights w;
+  TrainReport r;
+  EXPECT_FALSE(train_mlp(d, o, w, r, err));
+  EXPECT_NE(err.find("init linear needs relu"), std::string::npos) << err;
+  TrainData bad = d;
+  bad.train_noisy = short_copy;
+  o.activation = est::Activation::relu;
+  EXPECT_FALSE(train_mlp(bad, o, w, r, err));
+  EXPECT_NE(err.find("noisy"), std::string::npos) << err;
+}
+
+TEST(Trainer, NoiseAugmentedTrainingRunsFromTheLinearStart) {
+  TrainData d = tiny_data();
+  d.train_noisy = with_noise(d.train, 0.01, 13);
+  TrainOptions o = tiny_options();
+  o.init = Init::linear;
+  o.max_stage = 1;
+  est::MlpWeights w;
+  TrainReport r;
+  std::string err;
+  ASSERT_TRUE(train_mlp(d, o, w, r, err)) << err;
+  EXPECT_TRUE(r.one_step_converged);
+  EXPECT_LT(r.val.mlp_mse, 0.2 * r.val.const_vel_mse);
 }
 
 }  // namespace

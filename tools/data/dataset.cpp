@@ -101,6 +101,16 @@ std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
   return out;
 }
 
+std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
+                                       const ctrl::CausalFilterConfig& filter) {
+  sim::Rng rng(seed);
+  std::vector<Vec3> pos = trial.positions_m;
+  for (Vec3& p : pos) {
+    for (double& v : p) v += noise_m * rng.normal();
+  }
+  return filter_positions(pos, filter);
+}
+
 // Repairs and filters one trial; appends its usable segments to `out`.
 static void preprocess(const TrialCsv& raw, const ManifestRow& row, const PreprocessOptions& opt,
                        Dataset& out) {

@@ -66,6 +66,12 @@ struct PreprocessOptions {
 std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
                                           const ctrl::CausalFilterConfig& filter);
 
+// The trial's samples as a robot with noisier sensors would see them: white noise of std
+// noise_m per axis on the grid positions (deterministic in `seed`), then the same filter. The
+// evaluator's noisy sets and the trainer's noise augmentation both use it.
+std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
+                                       const ctrl::CausalFilterConfig& filter = {});
+
 // Reads DIR/manifest.csv and every trial it lists that is not flagged bad.
 Dataset load_dataset(const std::string& dir, const PreprocessOptions& options = {});
 

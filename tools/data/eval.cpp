@@ -64,15 +64,6 @@ std::size_t score_trial(Bank& bank, const std::vector<est::Sample>& inputs,
   return windows;
 }
 
-std::vector<est::Sample> noisy_inputs(const TrialSamples& t, double noise_m, std::uint64_t seed) {
-  sim::Rng rng(seed);
-  std::vector<Vec3> pos = t.positions_m;
-  for (Vec3& p : pos) {
-    for (double& v : p) v += noise_m * rng.normal();
-  }
-  return filter_positions(pos, ctrl::CausalFilterConfig{});
-}
-
 std::size_t count_windows(const Dataset& ds, const std::vector<std::size_t>& trials, int stride) {
   std::size_t n = 0;
   for (std::size_t i : trials) {
@@ -98,7 +89,7 @@ SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector
       const TrialSamples& t = ds.trials[trials[j]];
       per_trial[j] = Curves{};
       const std::uint64_t seed = sim::Rng::mix(o.noise_seed, trials[j]);
-      per_windows[j] = noisy ? score_trial(*bank, noisy_inputs(t, o.noise_m, seed), t.samples, o.stride, per_trial[j])
+      per_windows[j] = noisy ? score_trial(*bank, noisy_samples(t, o.noise_m, seed), t.samples, o.stride, per_trial[j])
                              : score_trial(*bank, t.samples, t.samples, o.stride, per_trial[j]);
       const std::size_t d = done_windows += per_windows[j];
       if (progress) {

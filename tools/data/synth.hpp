@@ -18,7 +18,7 @@ struct SynthOptions {
   int reps = 3;
   double rate_hz = 200.0;
   double noise_min_m = 0.0001;  // per-trial capture noise std drawn in [min, max]
-  double noise_max_m = 0.0005;
+  double noise_max_m = 0.0003;  // a calibrated optical system (Vicon/OptiTrack class)
   double repeat_prob = 0.003;    // per frame: the system re-sends the previous frame
   double occlusion_per_s = 0.08; // occlusion events per second (short: 1-30 frames)
   double poor_tracking_prob = 0.04;  // trials with 25x the occlusions (most end up bad)

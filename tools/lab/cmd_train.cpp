@@ -12,6 +12,7 @@
 
 #include "estimator/model_file.hpp"
 #include "estimator/quant.hpp"
+#include "hal/sim/rng.hpp"
 #include "tools/data/dataset.hpp"
 #include "tools/train/trainer.hpp"
 #endif
@@ -35,8 +36,14 @@ constexpr const char* kUsage =
     "  --rollout-steps K        rollout: steps unrolled and back-propagated (50)\n"
     "  --rollout-batches N      rollout: batches after the one-step phase (until the budget)\n"
     "  --activation relu|tanh   hidden activation (relu)\n"
-    "  --init random|persistence|const-accel  start weights (persistence: carries the newest\n"
-    "                           sample through 12 units per layer, so training starts at const vel)\n"
+    "  --init linear|persistence|const-accel|random  start weights (linear, default: the ridge\n"
+    "                           least-squares one-step linear predictor, carried by 12 units per\n"
+    "                           layer; persistence: the newest sample, i.e. constant velocity)\n"
+    "  --input-noise-mm X       noise augmentation: a copy of the training trials with white noise\n"
+    "                           of X mm on the positions (the robot's sensors), 0 = none (1)\n"
+    "  --noisy-fraction F       share of training windows fed from that copy (0.5)\n"
+    "  --freeze-linear          keep the 12 carrier units of the start fixed; the other 88 units\n"
+    "                           per layer learn what the linear predictor misses\n"
     "  --accel-weight X         loss weight of ax,ay,az relative to vx,vy,vz (1)\n"
     "  --eval-every N           rollout: horizon metric (and best-model pick) every N batches (250)\n"
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
@@ -75,6 +82,7 @@ bool parse_double(const char* flag, const char* v, double lo, double hi, double&
 struct Args {
   std::string data, out, history;
   long split_seed = 1;
+  double input_noise_mm = 1.0;
   train::TrainOptions opt;
 };
 
@@ -84,6 +92,10 @@ int parse(int argc, char** argv, Args& a) {
     const char* f = argv[i];
     if (std::strcmp(f, "--quiet") == 0) {
       a.opt.progress = false;
+      continue;
+    }
+    if (std::strcmp(f, "--freeze-linear") == 0) {
+      a.opt.freeze_linear = true;
       continue;
     }
     if (std::strcmp(f, "--from-best") == 0) {
@@ -120,10 +132,15 @@ int parse(int argc, char** argv, Args& a) {
       else if (std::strcmp(v, "tanh") == 0) a.opt.activation = est::Activation::tanh;
       else ok = (std::fprintf(stderr, "tandem-lab train: --activation expects relu or tanh, got '%s'\n", v), false);
     } else if (std::strcmp(f, "--init") == 0) {
-      if (std::strcmp(v, "random") == 0) a.opt.init = train::Init::random;
+      if (std::strcmp(v, "linear") == 0) a.opt.init = train::Init::linear;
+      else if (std::strcmp(v, "random") == 0) a.opt.init = train::Init::random;
       else if (std::strcmp(v, "persistence") == 0) a.opt.init = train::Init::persistence;
       else if (std::strcmp(v, "const-accel") == 0) a.opt.init = train::Init::const_accel;
-      else ok = (std::fprintf(stderr, "tandem-lab train: --init expects random, persistence or const-accel, got '%s'\n", v), false);
+      else ok = (std::fprintf(stderr, "tandem-lab train: --init expects linear, persistence, const-accel or random, got '%s'\n", v), false);
+    } else if (std::strcmp(f, "--input-noise-mm") == 0) {
+      ok = parse_double(f, v, 0.0, 100.0, a.input_noise_mm);
+    } else if (std::strcmp(f, "--noisy-fraction") == 0) {
+      ok = parse_double(f, v, 0.0, 1.0, a.opt.noisy_fraction);
     } else if (std::strcmp(f, "--depth") == 0) {
       if (std::strcmp(v, "upto") == 0) a.opt.depth_up_to_k = true;
       else if (std::strcmp(v, "exact") == 0) a.opt.depth_up_to_k = false;
@@ -216,6 +233,14 @@ int run_train(int argc, char** argv) {
     td.train = data::sample_series(ds, split.train);
     td.val = data::sample_series(ds, split.val);
     td.scaler = data::fit_scaler(ds, split.train);
+    if (a.input_noise_mm > 0.0) {
+      // One fixed noise realisation per trial (seeded by --seed and the trial), so runs repeat.
+      td.train_noisy.reserve(split.train.size());
+      for (std::size_t i : split.train) {
+        td.train_noisy.push_back(data::noisy_samples(ds.trials[i], 1e-3 * a.input_noise_mm,
+                                                     sim::Rng::mix(a.opt.seed ^ 0x401'5E00ULL, i)));
+      }
+    }
     std::fprintf(stderr,
                  "tandem-lab train: %s: %zu trials (%d bad dropped), %zu samples; %zu train dyads, "
                  "%zu validation dyads\n",

@@ -33,7 +33,7 @@ torch::nn::Linear& layer(Net& net, int l) {
 }
 }  // namespace
 
-void init_carriers(Net& net, Init init, const est::Scaler& scaler) {
+void init_carriers(Net& net, Init init, const est::Scaler& scaler, const LinearOneStep* linear) {
   if (init == Init::random) return;
   torch::NoGradGuard ng;
   constexpr int kCarriers = 2 * est::kChannels;
@@ -44,9 +44,22 @@ void init_carriers(Net& net, Init init, const est::Scaler& scaler) {
   auto w0 = net->l0->weight;
   w0.narrow(0, 0, kCarriers).zero_();
   net->l0->bias.narrow(0, 0, kCarriers).zero_();
-  for (int c = 0; c < est::kChannels; ++c) {
-    w0[2 * c][newest + c] = in_gain;
-    w0[2 * c + 1][newest + c] = -in_gain;
+  if (init == Init::linear && linear != nullptr && !linear->w.empty()) {
+    auto lw = torch::from_blob(const_cast<float*>(linear->w.data()), {est::kChannels, est::kInputs},
+                               torch::kFloat32);
+    auto lb = torch::from_blob(const_cast<float*>(linear->b.data()), {est::kChannels},
+                               torch::kFloat32);
+    for (int c = 0; c < est::kChannels; ++c) {
+      w0[2 * c].copy_(lw[c] * in_gain);
+      w0[2 * c + 1].copy_(lw[c] * -in_gain);
+      net->l0->bias[2 * c] = lb[c] * in_gain;
+      net->l0->bias[2 * c + 1] = lb[c] * -in_gain;
+    }
+  } else {
+    for (int c = 0; c < est::kChannels; ++c) {
+      w0[2 * c][newest + c] = in_gain;
+      w0[2 * c + 1][newest + c] = -in_gain;
+    }
   }
   for (torch::nn::Linear* l : {&net->l1, &net->l2}) {
     auto w = (*l)->weight;
@@ -55,7 +68,9 @@ void init_carriers(Net& net, Init init, const est::Scaler& scaler) {
     for (int u = 0; u < kCarriers; ++u) w[u][u] = 1.0f;
   }
   auto w3 = net->l3->weight;
-  w3.mul_(0.01);
+  // The linear start is exact (the other units' outputs start at 0; gradients reach their
+  // input weights once the output weights move); the simpler starts keep a little randomness.
+  w3.mul_(init == Init::linear ? 0.0 : 0.01);
   net->l3->bias.zero_();
   // relu carriers are x+ and x-; tanh carriers are tanh(gain x) and tanh(-gain x), and
   // (tanh(g x) - tanh(-g x)) / 2 ~ g x.

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "estimator/mlp_weights.hpp"
+#include "tools/train/linear_init.hpp"
 #include "tools/train/trainer.hpp"
 
 namespace tandem::train {
@@ -21,7 +22,11 @@ TORCH_MODULE(Net);
 // output copies it (persistence, i.e. constant velocity) or also adds a * dt to each velocity
 // (constant acceleration). The other units start random with a small output weight, so
 // training learns a correction to a sensible rollout rather than the identity from scratch.
-void init_carriers(Net& net, Init init, const est::Scaler& scaler);
+// Init::linear: the carriers of layer 0 compute the whole linear prediction (+ and -), the
+// output is their difference, so the network starts as `linear` exactly (relu only; without
+// a fit, e.g. before a resume overwrites the weights, the carriers start as persistence).
+void init_carriers(Net& net, Init init, const est::Scaler& scaler,
+                   const LinearOneStep* linear = nullptr);
 
 // Linear weights are [out, in] row-major, which is exactly MlpWeights' w[l][o * in + i].
 void export_weights(Net& net, const est::Scaler& scaler, est::MlpWeights& out);

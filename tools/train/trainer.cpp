@@ -72,11 +72,13 @@ struct Batch {
 
 // Stage k: the first round(mix * B) windows get their newest d samples replaced by the
 // network's own predictions (d = k, or uniform in 1..k), fed in one step at a time exactly as
-// the runtime iterates; the rest stay measured. Stage 0 is plain one-step prediction.
-Batch engel_batch(Net& net, const torch::Tensor& seq, int k, double mix, bool up_to_k,
-                  at::Generator& gen) {
-  const long b = seq.size(0);
-  auto window = seq.narrow(1, 0, est::kWindow);
+// the runtime iterates; the rest stay measured. Stage 0 is plain one-step prediction. Windows
+// and the measured samples shifted in come from `seq.input` (what the robot's sensors give),
+// targets from `seq.target`.
+Batch engel_batch(Net& net, const Seqs& seq, int k, double mix, bool up_to_k, at::Generator& gen) {
+  const auto& in = seq.input;
+  const long b = in.size(0);
+  auto window = in.narrow(1, 0, est::kWindow);
   const long n_iter = k == 0 ? 0 : std::lround(mix * static_cast<double>(b));
   if (n_iter > 0) {
     torch::NoGradGuard ng;
@@ -85,18 +87,18 @@ Batch engel_batch(Net& net, const torch::Tensor& seq, int k, double mix, bool up
     auto w = window.narrow(0, 0, n_iter);
     for (int t = 0; t < k; ++t) {
       auto pred = predict_next(net, w);
-      auto truth = seq.narrow(0, 0, n_iter).select(1, est::kWindow + t);
+      auto truth = in.narrow(0, 0, n_iter).select(1, est::kWindow + t);
       auto use_pred = (depth >= (k - t)).unsqueeze(1);
       w = shift_in(w, torch::where(use_pred, pred, truth));
     }
     // The measured rows must see the same span of time (their targets are k steps later too),
     // so every row's window ends k samples further on.
-    auto rest = seq.narrow(0, n_iter, b - n_iter).narrow(1, k, est::kWindow);
+    auto rest = in.narrow(0, n_iter, b - n_iter).narrow(1, k, est::kWindow);
     window = torch::cat({w, rest}, 0);
   } else if (k > 0) {
-    window = seq.narrow(1, k, est::kWindow);
+    window = in.narrow(1, k, est::kWindow);
   }
-  return Batch{window.reshape({b, -1}), seq.select(1, est::kWindow + k)};
+  return Batch{window.reshape({b, -1}), seq.target.select(1, est::kWindow + k)};
 }
 
 // Mean squared error with per-channel weights [6] (normalised so equal weights = plain MSE).
@@ -105,13 +107,12 @@ torch::Tensor weighted_mse(const torch::Tensor& pred, const torch::Tensor& targe
   return ((pred - target).pow(2) * channel_w).mean();
 }
 
-torch::Tensor rollout_loss(Net& net, const torch::Tensor& seq, int steps,
-                           const torch::Tensor& channel_w) {
-  auto window = seq.narrow(1, 0, est::kWindow);
+torch::Tensor rollout_loss(Net& net, const Seqs& seq, int steps, const torch::Tensor& channel_w) {
+  auto window = seq.input.narrow(1, 0, est::kWindow);
   torch::Tensor loss = torch::zeros({});
   for (int t = 0; t < steps; ++t) {
     auto pred = predict_next(net, window);
-    loss = loss + weighted_mse(pred, seq.select(1, est::kWindow + t), channel_w);
+    loss = loss + weighted_mse(pred, seq.target.select(1, est::kWindow + t), channel_w);
     window = shift_in(window, pred);
   }
   return loss / static_cast<double>(steps);
@@ -137,17 +138,36 @@ class Run {
               "eval_every_batches >= 1";
       return false;
     }
+    if (!(o_.noisy_fraction >= 0.0 && o_.noisy_fraction <= 1.0) || o_.linear_stride < 1 ||
+        !(o_.linear_ridge > 0.0)) {
+      error = "train options: need 0 <= noisy_fraction <= 1, linear_stride >= 1, linear_ridge > 0";
+      return false;
+    }
+    if (o_.init == Init::linear && o_.activation != est::Activation::relu) {
+      error = "train options: init linear needs relu (tanh carriers are only linear near 0)";
+      return false;
+    }
     pin_threads(std::max(1, o_.threads));
     torch::manual_seed(o_.seed);
     gen_ = at::detail::createCPUGenerator(o_.seed ^ 0x9e3779b97f4a7c15ULL);
     const int future = std::max(est::kHorizon, o_.method == Method::rollout ? o_.rollout_steps
                                                                            : o_.max_stage) + 1;
-    if (!train_w_.build(data_.train, data_.scaler, future, "training", error)) return false;
+    if (!train_w_.build(data_.train, data_.scaler, future, "training", error, &data_.train_noisy)) {
+      return false;
+    }
     if (!val_w_.build(data_.val, data_.scaler, future, "validation", error)) return false;
     metric_val_ = val_w_.fixed_starts(o_.eval_windows, o_.seed + 1);
     metric_train_ = train_w_.fixed_starts(o_.eval_windows, o_.seed + 2);
     net_ = Net(o_.activation);
-    init_carriers(net_, o_.init, data_.scaler);
+    LinearOneStep linear;
+    if (o_.init == Init::linear && o_.resume_path.empty()) {
+      // The noisy copy enters the fit as a second pass over the same windows (share 1/2).
+      if (!fit_linear_one_step(data_.train, data_.train_noisy, data_.scaler, o_.linear_stride,
+                               o_.linear_ridge, linear, error)) {
+        return false;
+      }
+    }
+    init_carriers(net_, o_.init, data_.scaler, &linear);
     const double aw = o_.accel_weight;
     const double norm = 6.0 / (3.0 + 3.0 * aw);
     channel_w_ = torch::tensor({norm, norm, norm, aw * norm, aw * norm, aw * norm}, torch::kFloat32);
@@ -204,13 +224,14 @@ class Run {
   }
 
   // One Adam step plus the matching validation batch; returns the validation loss.
-  double step(const torch::Tensor& train_seq, const torch::Tensor& val_seq, int k) {
+  double step(const Seqs& train_seq, const Seqs& val_seq, int k) {
     double train_loss = 0.0;
     double val_loss = 0.0;
     if (o_.method == Method::rollout && k > 0) {
       auto loss = rollout_loss(net_, train_seq, o_.rollout_steps, channel_w_);
       adam_->zero_grad();
       loss.backward();
+      freeze_carriers();
       adam_->step();
       train_loss = loss.item<double>();
       torch::NoGradGuard ng;
@@ -220,6 +241,7 @@ class Run {
       auto loss = weighted_mse(net_->forward(b.input), b.target, channel_w_);
       adam_->zero_grad();
       loss.backward();
+      freeze_carriers();
       adam_->step();
       train_loss = loss.item<double>();
       torch::NoGradGuard ng;
@@ -234,6 +256,19 @@ class Run {
     ++s_.total_batches;
     ++s_.stage_batches;
     return val_loss;
+  }
+
+  // freeze_linear: the carrier path (the linear start) keeps its weights; the other units learn
+  // what it misses. Zero gradients leave Adam's moments, and so the weights, untouched.
+  void freeze_carriers() {
+    if (!o_.freeze_linear) return;
+    torch::NoGradGuard ng;
+    constexpr int kCarriers = 2 * est::kChannels;
+    for (torch::nn::Linear* l : {&net_->l0, &net_->l1, &net_->l2}) {
+      (*l)->weight.grad().narrow(0, 0, kCarriers).zero_();
+      (*l)->bias.grad().narrow(0, 0, kCarriers).zero_();
+    }
+    net_->l3->weight.grad().narrow(1, 0, kCarriers).zero_();
   }
 
   void consider_best() {
@@ -282,8 +317,8 @@ class Run {
     while (true) {
       if (out_of_time()) return false;
       if (s_.stage_batches >= o_.stage_batches) return false;
-      auto tr = train_w_.sample(o_.batch, gen_);
-      auto va = val_w_.sample(o_.batch, gen_);
+      const Seqs tr = train_w_.sample(o_.batch, gen_, o_.noisy_fraction);
+      const Seqs va = val_w_.sample(o_.batch, gen_);
       const double v = step(tr, va, s_.stage);
       if (!std::isfinite(v)) {
         error = "training diverged (validation loss not finite) at batch " +
@@ -342,8 +377,8 @@ class Run {
     const auto t_roll = Clock::now();
     const long at_start = s_.stage_batches;
     while (s_.stage_batches < o_.rollout_batches && !out_of_time()) {
-      auto tr = train_w_.sample(o_.batch, gen_);
-      auto va = val_w_.sample(o_.batch, gen_);
+      const Seqs tr = train_w_.sample(o_.batch, gen_, o_.noisy_fraction);
+      const Seqs va = val_w_.sample(o_.batch, gen_);
       const double v = step(tr, va, 1);
       if (!std::isfinite(v)) {
         error = "rollout training diverged at batch " + std::to_string(s_.total_batches) +

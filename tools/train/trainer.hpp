@@ -12,8 +12,9 @@ namespace tandem::train {
 
 enum class Method : std::uint8_t { engel, rollout };
 // Starting point of the weights: random, or the network as a persistence / constant-
-// acceleration predictor plus small random units (see init_carriers in net.hpp).
-enum class Init : std::uint8_t { random, persistence, const_accel };
+// acceleration / least-squares linear one-step predictor plus small random units (see
+// init_carriers in net.hpp and linear_init.hpp).
+enum class Init : std::uint8_t { random, persistence, const_accel, linear };
 
 // One trial as the robot sees it: 6 channels (vx,vy,vz,ax,ay,az) at 200 Hz, SI units.
 using Series = std::vector<est::Sample>;
@@ -23,13 +24,24 @@ struct TrainData {
   std::vector<Series> train;
   std::vector<Series> val;
   est::Scaler scaler{};
+  // Empty, or the training trials as noisier sensors would see them (same trials, same
+  // lengths; data::noisy_samples): noise augmentation, see TrainOptions::noisy_fraction.
+  std::vector<Series> train_noisy;
 };
 
 struct TrainOptions {
   Method method = Method::engel;
   std::uint64_t seed = 1;
   est::Activation activation = est::Activation::relu;
-  Init init = Init::persistence;
+  Init init = Init::linear;
+  // Share of training windows whose inputs (measured history, and the measured samples shifted
+  // in during engel stages) come from train_noisy; targets are always the measured samples.
+  // Ignored when train_noisy is empty. (The linear init's fit always uses both copies, 1:1.)
+  double noisy_fraction = 0.5;
+  // Keep the carrier units (the persistence / linear start) fixed; only the other units train.
+  bool freeze_linear = false;
+  int linear_stride = 5;           // linear init: every N-th training window
+  double linear_ridge = 1e-3;      // linear init: ridge relative to the mean diagonal
   double learning_rate = 1e-3;
   int batch = 32;                  // the paper's batch size
   int threads = 1;                 // fixed so runs repeat bit for bit

@@ -11,21 +11,31 @@
 
 namespace tandem::train {
 
+// A batch: what the network is fed (measured, or for some rows the noisy copy) and what it
+// must predict (always measured); both [B, kWindow + future, 6].
+struct Seqs {
+  torch::Tensor input;
+  torch::Tensor target;
+};
+
 class WindowSet {
  public:
   // Trials shorter than kWindow + future are skipped. False (with message) if no window fits.
+  // `noisy`, when given and not empty, is the same trials seen by noisier sensors.
   bool build(const std::vector<Series>& trials, const est::Scaler& scaler, int future,
-             const char* what, std::string& error);
+             const char* what, std::string& error, const std::vector<Series>* noisy = nullptr);
   long size() const { return starts_.size(0); }
   int length() const { return length_; }
   // [B, kWindow + future, 6]: history then the true samples that follow.
-  torch::Tensor sample(int batch, at::Generator& gen) const;
+  // Each row's input comes from the noisy copy with probability noisy_fraction (if there is one).
+  Seqs sample(int batch, at::Generator& gen, double noisy_fraction = 0.0) const;
   torch::Tensor gather(const torch::Tensor& starts) const;
   // `count` distinct-ish windows spread over the set, fixed by `seed` (for metrics).
   torch::Tensor fixed_starts(int count, std::uint64_t seed) const;
 
  private:
   torch::Tensor data_;    // [N, 6] float, z-scored
+  torch::Tensor noisy_;   // [N, 6] or undefined
   torch::Tensor starts_;  // [W] int64
   torch::Tensor offsets_; // [L] int64: 0..length-1
   int length_ = 0;
