@@ -192,10 +192,12 @@ TEST(DyadMotion, TableCentreIsTheMeanOfLeaderAndLaggedFollower) {
     worst_own_m = std::max(worst_own_m, std::abs(follower_at(p, t).y_m - leader_at(p, t - p.lag_s).y_m));
   }
   EXPECT_GT(worst_own_m, 1e-3);  // the follower really moves on its own
-  // but only by corrections, not a different path (lateral_left walks 1-2 m): the follower's
-  // corrections are N(0, 10-22 cm) x 1.15 each, half undone by the next, so their running offset
-  // peaks near 0.3 m in a long trial (0.325 m on aarch64, whose libm draws a different plan).
-  EXPECT_LT(worst_own_m, 0.45);
+  // but only by corrections, not a different path (lateral_left walks 0.5-1.8 m per move, a few
+  // moves): the follower's corrections are N(0, 13-29 cm) x 1.15 each, half undone by the next,
+  // so their running offset is 0.27 m here. The bound is above the largest of 1000 plans of
+  // this style (seeds 1-1000: median 0.34 m, max 0.83 m), because aarch64's libm draws a
+  // different plan from the same seed (it once gave 0.325 m against 0.30 m here).
+  EXPECT_LT(worst_own_m, 0.85);
   std::erase_if(p.moves, [](const SubMovement& m) { return m.follower_only; });
   p.style.sway_m = p.style.bounce_m = p.style.surge_m = p.style.tremor_m = 0.0;
   for (double t = 1.0; t < p.duration_s; t += 0.5) {

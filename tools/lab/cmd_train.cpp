@@ -82,6 +82,8 @@ bool parse_double(const char* flag, const char* v, double lo, double hi, double&
 struct Args {
   std::string data, out, history;
   long split_seed = 1;
+  // The evaluation's sensor-noise level. More (1.5-2 mm) buys robustness to noisier sensors
+  // for clean accuracy; the measured trade-off is in docs/results.md.
   double input_noise_mm = 1.0;
   train::TrainOptions opt;
 };
