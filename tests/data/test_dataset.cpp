@@ -114,6 +114,36 @@ TEST(Preprocess, LongGapSplitsBadAndShortTrialsAreDropped) {
   EXPECT_EQ(ds.trials[0].samples.size(), 700 - warm);
 }
 
+// The noisy sets (eval) and the noise augmentation (train) re-filter a trial's positions; they
+// must start from the same filter state as the trial's own samples, also for a segment that
+// starts mid-move after a gap, or every noisy window near a start carries a transient the robot
+// never sees.
+TEST(Preprocess, NoisySamplesRefilterFromTheSameStart) {
+  const std::string d = testing::fresh_dir("noisy");
+  TrialCsv gap;
+  const TrialCsv clean = clean_trial(8.0);
+  for (std::size_t k = 0; k < clean.t_s.size(); ++k) {
+    if (k >= 500 && k < 560) continue;  // gap at t = 2.5-2.8 s, mid-move
+    gap.t_s.push_back(clean.t_s[k]);
+    gap.position_m.push_back(clean.position_m[k]);
+  }
+  write_set(d, {{{"gap.csv", 1, "forward", 1, "sighted", false}, gap}});
+  const Dataset ds = load_dataset(d);
+  ASSERT_EQ(ds.trials.size(), 2u);
+  for (const TrialSamples& t : ds.trials) {
+    EXPECT_EQ(noisy_samples(t, 0.0, 5), t.samples) << "segment " << t.segment;
+    const auto a = noisy_samples(t, 1e-3, 5), b = noisy_samples(t, 1e-3, 5), c = noisy_samples(t, 1e-3, 6);
+    ASSERT_EQ(a.size(), t.samples.size());
+    EXPECT_EQ(a, b);
+    EXPECT_NE(a, c);
+    EXPECT_NE(a, t.samples);
+  }
+  // Filtering the segment's positions alone would start the filter at rest on a moving table.
+  const TrialSamples& moving = ds.trials[1];
+  const auto from_rest = filter_positions(moving.positions_m, {});
+  EXPECT_GT(std::fabs(from_rest[0][0] - moving.samples[0][0]), 0.05f);
+}
+
 TEST(Preprocess, ResamplesOtherCaptureRatesOntoThe200HzGrid) {
   const std::string d = testing::fresh_dir("rate");
   TrialCsv t;

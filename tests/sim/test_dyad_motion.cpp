@@ -196,7 +196,7 @@ TEST(DyadMotion, TableCentreIsTheMeanOfLeaderAndLaggedFollower) {
   // moves): the follower's corrections are N(0, 13-29 cm) x 1.15 each, half undone by the next,
   // so their running offset is 0.27 m here. The bound is above the largest of 1000 plans of
   // this style (seeds 1-1000: median 0.34 m, max 0.83 m), because aarch64's libm draws a
-  // different plan from the same seed (it once gave 0.325 m against 0.30 m here).
+  // different plan from the same seed (under v3 it gave 0.325 m where x86 gave 0.30 m).
   EXPECT_LT(worst_own_m, 0.85);
   std::erase_if(p.moves, [](const SubMovement& m) { return m.follower_only; });
   p.style.sway_m = p.style.bounce_m = p.style.surge_m = p.style.tremor_m = 0.0;

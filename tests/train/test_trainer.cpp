@@ -16,6 +16,7 @@
 #include "estimator/scaler.hpp"
 #include "tools/train/linear_init.hpp"
 #include "tools/train/trainer.hpp"
+#include "tools/train/windows.hpp"
 
 namespace tandem::train {
 namespace {
@@ -250,6 +251,12 @@ TEST(Trainer, CheckpointResumesLaterStages) {
   wrong.method = Method::rollout;
   EXPECT_FALSE(train_mlp(tiny_data(), wrong, w2, r2, err));
   EXPECT_NE(err.find("'method'"), std::string::npos) << err;
+  // Another start or freezing would continue a different experiment (and frozen carriers
+  // would move under Adam moments from unfrozen steps).
+  TrainOptions other = more;
+  other.freeze_linear = true;
+  EXPECT_FALSE(train_mlp(tiny_data(), other, w2, r2, err));
+  EXPECT_NE(err.find("'setup'"), std::string::npos) << err;
   std::filesystem::remove(o.checkpoint_path);
 }
 
@@ -391,6 +398,65 @@ TEST(LinearInit, BadInputsFailWithMessage) {
   o.activation = est::Activation::relu;
   EXPECT_FALSE(train_mlp(bad, o, w, r, err));
   EXPECT_NE(err.find("noisy"), std::string::npos) << err;
+  o.init = Init::random;
+  o.freeze_linear = true;
+  EXPECT_FALSE(train_mlp(d, o, w, r, err));
+  EXPECT_NE(err.find("freeze-linear needs a carrier start"), std::string::npos) << err;
+}
+
+// Inputs come from the noisy copy in the share asked for; targets never do.
+TEST(WindowSet, NoisyCopyFeedsInputsOnly) {
+  const TrainData& d = tiny_data();
+  std::vector<Series> shifted = d.train;
+  for (auto& t : shifted)
+    for (auto& x : t) x[0] += 1.0f;  // vx + 1 m/s: a known, visible "noise"
+  WindowSet set;
+  std::string err;
+  ASSERT_TRUE(set.build(d.train, d.scaler, 51, "training", err, &shifted)) << err;
+  auto gen = at::detail::createCPUGenerator(9);
+  const Seqs none = set.sample(64, gen, 0.0);
+  EXPECT_TRUE(torch::equal(none.input, none.target));
+  const Seqs all = set.sample(64, gen, 1.0);
+  const auto diff = all.input - all.target;
+  const float want = 1.0f / d.scaler.std[0];
+  EXPECT_NEAR(diff.select(2, 0).min().item<float>(), want, 1e-3f * want);
+  EXPECT_NEAR(diff.select(2, 0).max().item<float>(), want, 1e-3f * want);
+  EXPECT_EQ(diff.narrow(2, 1, 5).abs().max().item<float>(), 0.0f);
+  const Seqs half = set.sample(1000, gen, 0.5);
+  const long noisy_rows = ((half.input - half.target).abs().amax({1, 2}) > 0.0f).sum().item<long>();
+  EXPECT_GT(noisy_rows, 420);
+  EXPECT_LT(noisy_rows, 580);
+
+  std::vector<Series> short_copy = d.train;
+  short_copy.pop_back();
+  EXPECT_FALSE(set.build(d.train, d.scaler, 51, "training", err, &short_copy));
+  EXPECT_NE(err.find("noisy copy"), std::string::npos) << err;
+}
+
+TEST(Trainer, FreezeLinearKeepsTheCarriersAndTrainsTheRest) {
+  TrainOptions o = tiny_options();  // persistence start: training has something to add
+  o.freeze_linear = true;
+  TrainOptions start = o;
+  start.stage_batches = 0;
+  est::MlpWeights w0, w;
+  TrainReport r0, r;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), start, w0, r0, err)) << err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w, r, err)) << err;
+  EXPECT_LT(r.val.mlp_mse, 0.5 * r0.val.mlp_mse);  // the other units learnt
+  constexpr std::size_t kCarriers = 12;
+  for (int l = 0; l < 3; ++l) {
+    const auto in = static_cast<std::size_t>(est::MlpWeights::kSizes[l]);
+    const auto lu = static_cast<std::size_t>(l);
+    for (std::size_t u = 0; u < kCarriers; ++u) {
+      for (std::size_t i = 0; i < in; ++i) ASSERT_EQ(w.w[lu][u * in + i], w0.w[lu][u * in + i]) << l << " " << u << " " << i;
+      EXPECT_EQ(w.b[lu][u], w0.b[lu][u]);
+    }
+    EXPECT_NE(w.w[lu], w0.w[lu]) << "layer " << l << " did not train at all";
+  }
+  for (std::size_t c = 0; c < 6; ++c) {
+    for (std::size_t u = 0; u < kCarriers; ++u) EXPECT_EQ(w.w[3][c * 100 + u], w0.w[3][c * 100 + u]);
+  }
 }
 
 TEST(Trainer, NoiseAugmentedTrainingRunsFromTheLinearStart) {

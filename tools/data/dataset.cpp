@@ -104,11 +104,14 @@ std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
 std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
                                        const ctrl::CausalFilterConfig& filter) {
   sim::Rng rng(seed);
-  std::vector<Vec3> pos = trial.positions_m;
+  std::vector<Vec3> pos = trial.lead_in_m;
+  pos.insert(pos.end(), trial.positions_m.begin(), trial.positions_m.end());
   for (Vec3& p : pos) {
     for (double& v : p) v += noise_m * rng.normal();
   }
-  return filter_positions(pos, filter);
+  std::vector<est::Sample> out = filter_positions(pos, filter);
+  out.erase(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(trial.lead_in_m.size()));
+  return out;
 }
 
 // Repairs and filters one trial; appends its usable segments to `out`.
@@ -143,6 +146,7 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
     t.rep = row.rep;
     t.follower = row.follower;
     t.segment = segment++;
+    t.lead_in_m.assign(pos.begin(), pos.begin() + skip);
     t.positions_m.assign(pos.begin() + skip, pos.end());
     t.samples.assign(samples.begin() + skip, samples.end());
     out.repaired_frames += repaired;

@@ -43,6 +43,9 @@ struct TrialSamples {
   std::string follower;  // "sighted" / "blindfolded" (free text for foreign data)
   int segment = 0;       // > 0 only when a long gap split the trial
   std::vector<Vec3> positions_m;     // the 200 Hz grid after repair, world frame
+  // The grid positions before positions_m that only warmed the filter up: a re-filtering
+  // (noisy_samples) starts there, so its output has the same settled filter state.
+  std::vector<Vec3> lead_in_m;
   std::vector<est::Sample> samples;  // same length: samples[k] is the filter output at k
 };
 
@@ -67,8 +70,9 @@ std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
                                           const ctrl::CausalFilterConfig& filter);
 
 // The trial's samples as a robot with noisier sensors would see them: white noise of std
-// noise_m per axis on the grid positions (deterministic in `seed`), then the same filter. The
-// evaluator's noisy sets and the trainer's noise augmentation both use it.
+// noise_m per axis on the grid positions, lead-in included (deterministic in `seed`), then the
+// same filter from the same start, lead-in dropped: aligned with `samples`, no extra start-up
+// transient. The evaluator's noisy sets and the trainer's noise augmentation both use it.
 std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
                                        const ctrl::CausalFilterConfig& filter = {});
 

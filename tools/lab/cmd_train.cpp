@@ -23,7 +23,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: tandem-lab train --data DIR --out MODEL [options]\n"
     "  --method engel|rollout   engel: one-step then iterated stages (default); rollout: K-step loss\n"
-    "  --seed N                 network init and batch sampling (default 1)\n"
+    "  --seed N                 network init, batch sampling and the noisy copy (default 1)\n"
     "  --split-seed N           dyad split, must match eval's (default 1)\n"
     "  --threshold X            validation-batch MSE (z units) that counts as converged (0.01)\n"
     "  --consecutive N          batches in a row under the threshold (5)\n"
@@ -35,15 +35,16 @@ constexpr const char* kUsage =
     "  --depth upto|exact       stage k: 1..k predicted samples, or exactly k (upto)\n"
     "  --rollout-steps K        rollout: steps unrolled and back-propagated (50)\n"
     "  --rollout-batches N      rollout: batches after the one-step phase (until the budget)\n"
-    "  --activation relu|tanh   hidden activation (relu)\n"
+    "  --activation relu|tanh   hidden activation (relu; tanh needs --init persistence)\n"
     "  --init linear|persistence|const-accel|random  start weights (linear, default: the ridge\n"
     "                           least-squares one-step linear predictor, carried by 12 units per\n"
     "                           layer; persistence: the newest sample, i.e. constant velocity)\n"
     "  --input-noise-mm X       noise augmentation: a copy of the training trials with white noise\n"
     "                           of X mm on the positions (the robot's sensors), 0 = none (1)\n"
-    "  --noisy-fraction F       share of training windows fed from that copy (0.5)\n"
+    "  --noisy-fraction F       share of SGD training windows fed from that copy (0.5); the\n"
+    "                           linear start is always fitted on both copies 1:1\n"
     "  --freeze-linear          keep the 12 carrier units of the start fixed; the other 88 units\n"
-    "                           per layer learn what the linear predictor misses\n"
+    "                           per layer learn what the start misses (not with --init random)\n"
     "  --accel-weight X         loss weight of ax,ay,az relative to vx,vy,vz (1)\n"
     "  --eval-every N           rollout: horizon metric (and best-model pick) every N batches (250)\n"
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
@@ -82,8 +83,9 @@ bool parse_double(const char* flag, const char* v, double lo, double hi, double&
 struct Args {
   std::string data, out, history;
   long split_seed = 1;
-  // The evaluation's sensor-noise level. More (1.5-2 mm) buys robustness to noisier sensors
-  // for clean accuracy; the measured trade-off is in docs/results.md.
+  // The same level as eval's --noise-mm default (what the robot's sensors are documented to
+  // have), so training sees what the robot will see; more (1.5-2 mm) trades clean accuracy
+  // for robustness to noisier sensors (measured in docs/results.md).
   double input_noise_mm = 1.0;
   train::TrainOptions opt;
 };
@@ -235,6 +237,7 @@ int run_train(int argc, char** argv) {
     td.train = data::sample_series(ds, split.train);
     td.val = data::sample_series(ds, split.val);
     td.scaler = data::fit_scaler(ds, split.train);
+    a.opt.input_noise_mm = a.input_noise_mm;
     if (a.input_noise_mm > 0.0) {
       // One fixed noise realisation per trial (seeded by --seed and the trial), so runs repeat.
       td.train_noisy.reserve(split.train.size());

@@ -5,7 +5,8 @@
 namespace tandem::train {
 namespace {
 
-constexpr std::int64_t kVersion = 1;
+// 2: adds 'setup' (start, frozen carriers, noise augmentation), checked on resume.
+constexpr std::int64_t kVersion = 2;
 
 torch::Tensor vec_tensor(const std::vector<float>& v) {
   return torch::from_blob(const_cast<float*>(v.data()), {static_cast<std::int64_t>(v.size())},
@@ -32,6 +33,8 @@ bool save_checkpoint(const std::string& path, const TrainOptions& o, Net& net,
     ar.write("version", torch::tensor({kVersion}));
     ar.write("method", torch::tensor({static_cast<std::int64_t>(o.method)}));
     ar.write("activation", torch::tensor({static_cast<std::int64_t>(o.activation)}));
+    ar.write("setup", torch::tensor({static_cast<double>(o.init), o.freeze_linear ? 1.0 : 0.0,
+                                     o.noisy_fraction, o.input_noise_mm}, torch::kFloat64));
     ar.write("counters", torch::tensor({static_cast<std::int64_t>(st.stage),
                                         static_cast<std::int64_t>(st.stage_batches),
                                         static_cast<std::int64_t>(st.total_batches),
@@ -91,6 +94,16 @@ bool load_checkpoint(const std::string& path, const TrainOptions& o, Net& net,
     t = get("activation");
     if (t.item<std::int64_t>() != static_cast<std::int64_t>(o.activation)) {
       error = path + ": field 'activation' differs from --activation";
+      return false;
+    }
+    // A different start, freezing or noise set-up would silently continue another experiment;
+    // with frozen carriers it would also let Adam moments from unfrozen steps move them.
+    t = get("setup").contiguous();
+    const double* su = t.data_ptr<double>();
+    if (su[0] != static_cast<double>(o.init) || su[1] != (o.freeze_linear ? 1.0 : 0.0) ||
+        su[2] != o.noisy_fraction || su[3] != o.input_noise_mm) {
+      error = path + ": field 'setup' (init, freeze-linear, noisy-fraction, input-noise-mm) "
+              "differs from the options given (resume with the same ones)";
       return false;
     }
     torch::serialize::InputArchive net_ar, adam_ar;

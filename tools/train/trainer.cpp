@@ -144,7 +144,13 @@ class Run {
       return false;
     }
     if (o_.init == Init::linear && o_.activation != est::Activation::relu) {
-      error = "train options: init linear needs relu (tanh carriers are only linear near 0)";
+      error = "train options: init linear needs relu (tanh carriers are only linear near 0); "
+              "with tanh use init persistence";
+      return false;
+    }
+    if (o_.freeze_linear && o_.init == Init::random) {
+      error = "train options: freeze-linear needs a carrier start (linear, persistence or "
+              "const-accel); with init random there is nothing to keep";
       return false;
     }
     pin_threads(std::max(1, o_.threads));
@@ -258,8 +264,7 @@ class Run {
     return val_loss;
   }
 
-  // freeze_linear: the carrier path (the linear start) keeps its weights; the other units learn
-  // what it misses. Zero gradients leave Adam's moments, and so the weights, untouched.
+  // freeze_linear: the carrier path keeps its weights; the other units learn what it misses.
   void freeze_carriers() {
     if (!o_.freeze_linear) return;
     torch::NoGradGuard ng;

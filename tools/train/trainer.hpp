@@ -36,9 +36,13 @@ struct TrainOptions {
   Init init = Init::linear;
   // Share of training windows whose inputs (measured history, and the measured samples shifted
   // in during engel stages) come from train_noisy; targets are always the measured samples.
-  // Ignored when train_noisy is empty. (The linear init's fit always uses both copies, 1:1.)
+  // Ignored when train_noisy is empty. The linear init's fit always uses both copies 1:1
+  // whatever this says (a closed-form fit has no batches to mix).
   double noisy_fraction = 0.5;
-  // Keep the carrier units (the persistence / linear start) fixed; only the other units train.
+  double input_noise_mm = 0.0;     // what train_noisy was made with: recorded, checked on resume
+  // Keep the carrier units (the persistence / linear start) fixed; only the other units train
+  // (the output bias stays free). Zero gradients keep Adam's moments, and so the carriers, at 0
+  // change as long as every step since the start was frozen (resume checks that).
   bool freeze_linear = false;
   int linear_stride = 5;           // linear init: every N-th training window
   double linear_ridge = 1e-3;      // linear init: ridge relative to the mean diagonal

@@ -74,21 +74,22 @@ bool WindowSet::build(const std::vector<Series>& trials, const est::Scaler& scal
   return true;
 }
 
-torch::Tensor WindowSet::gather(const torch::Tensor& starts) const {
+torch::Tensor WindowSet::gather(const torch::Tensor& starts) const { return gather(starts, data_); }
+
+torch::Tensor WindowSet::gather(const torch::Tensor& starts, const torch::Tensor& from) const {
   auto idx = (starts.unsqueeze(1) + offsets_.unsqueeze(0)).reshape({-1});
-  return data_.index_select(0, idx).view({starts.size(0), length_, est::kChannels});
+  return from.index_select(0, idx).view({starts.size(0), length_, est::kChannels});
 }
 
 Seqs WindowSet::sample(int batch, at::Generator& gen, double noisy_fraction) const {
   auto pick = torch::randint(size(), {batch}, gen, torch::kInt64);
-  auto idx = (starts_.index_select(0, pick).unsqueeze(1) + offsets_.unsqueeze(0)).reshape({-1});
+  const auto starts = starts_.index_select(0, pick);
   Seqs out;
-  out.target = data_.index_select(0, idx).view({batch, length_, est::kChannels});
+  out.target = gather(starts);
   out.input = out.target;
   if (noisy_.defined() && noisy_fraction > 0.0) {
     auto use = (torch::rand({batch}, gen) < noisy_fraction).view({batch, 1, 1});
-    auto noisy = noisy_.index_select(0, idx).view({batch, length_, est::kChannels});
-    out.input = torch::where(use, noisy, out.target);
+    out.input = torch::where(use, gather(starts, noisy_), out.target);
   }
   return out;
 }

@@ -34,6 +34,7 @@ class WindowSet {
   torch::Tensor fixed_starts(int count, std::uint64_t seed) const;
 
  private:
+  torch::Tensor gather(const torch::Tensor& starts, const torch::Tensor& from) const;
   torch::Tensor data_;    // [N, 6] float, z-scored
   torch::Tensor noisy_;   // [N, 6] or undefined
   torch::Tensor starts_;  // [W] int64
