@@ -40,7 +40,7 @@ constexpr const char* kUsage =
     "                           least-squares one-step linear predictor, carried by 12 units per\n"
     "                           layer; persistence: the newest sample, i.e. constant velocity)\n"
     "  --input-noise-mm X       noise augmentation: a copy of the training trials with white noise\n"
-    "                           of X mm on the positions (the robot's sensors), 0 = none (1)\n"
+    "                           of X mm on the positions (1.5x the robot's sensors), 0 = none (1.5)\n"
     "  --noisy-fraction F       share of SGD training windows fed from that copy (0.5); the\n"
     "                           linear start is always fitted on both copies 1:1\n"
     "  --freeze-linear          keep the 12 carrier units of the start fixed; the other 88 units\n"
@@ -83,10 +83,10 @@ bool parse_double(const char* flag, const char* v, double lo, double hi, double&
 struct Args {
   std::string data, out, history;
   long split_seed = 1;
-  // The same level as eval's --noise-mm default (what the robot's sensors are documented to
-  // have), so training sees what the robot will see; more (1.5-2 mm) trades clean accuracy
-  // for robustness to noisier sensors (measured in docs/results.md).
-  double input_noise_mm = 1.0;
+  // 1.5x eval's --noise-mm default (the robot's documented sensor noise), as margin: trained
+  // at exactly 1 mm the model fell behind constant velocity at 2 mm; at 1.5 mm it stays ahead
+  // for 12 % of clean accuracy (measured in docs/results.md).
+  double input_noise_mm = 1.5;
   train::TrainOptions opt;
 };
 
