@@ -49,7 +49,8 @@ constexpr const char* kUsage =
     "  --eval-every N           rollout: horizon metric (and best-model pick) every N batches (250)\n"
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
     "  --checkpoint FILE        write a checkpoint every minute and after every stage\n"
-    "  --resume FILE            continue a checkpointed run (same method and activation)\n"
+    "  --resume FILE            continue a checkpointed run (same method, activation, --init,\n"
+    "                           --freeze-linear, --input-noise-mm and --noisy-fraction)\n"
     "  --from-best              with --resume: start from the checkpoint's best weights, at --lr\n"
     "  --history FILE           loss history CSV (batch,stage,train_loss,val_loss)\n"
     "  --quiet                  no progress line\n";
