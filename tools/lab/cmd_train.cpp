@@ -81,14 +81,20 @@ bool parse_double(const char* flag, const char* v, double lo, double hi, double&
   return true;
 }
 
+// Where the command line's defaults differ from TrainOptions' (the library makes no noisy copy).
+train::TrainOptions cli_defaults() {
+  train::TrainOptions o;
+  // 1.5x eval's --noise-mm default (the robot's documented sensor noise), as margin: trained at
+  // exactly 1 mm the model fell behind constant velocity at 2 mm; at 1.5 mm it stays ahead for
+  // 12 % of clean accuracy (measured in docs/results.md).
+  o.input_noise_mm = 1.5;
+  return o;
+}
+
 struct Args {
   std::string data, out, history;
   long split_seed = 1;
-  // 1.5x eval's --noise-mm default (the robot's documented sensor noise), as margin: trained
-  // at exactly 1 mm the model fell behind constant velocity at 2 mm; at 1.5 mm it stays ahead
-  // for 12 % of clean accuracy (measured in docs/results.md).
-  double input_noise_mm = 1.5;
-  train::TrainOptions opt;
+  train::TrainOptions opt = cli_defaults();
 };
 
 // 0 = ok, 2 = usage error (already reported).
@@ -143,7 +149,7 @@ int parse(int argc, char** argv, Args& a) {
       else if (std::strcmp(v, "const-accel") == 0) a.opt.init = train::Init::const_accel;
       else ok = (std::fprintf(stderr, "tandem-lab train: --init expects linear, persistence, const-accel or random, got '%s'\n", v), false);
     } else if (std::strcmp(f, "--input-noise-mm") == 0) {
-      ok = parse_double(f, v, 0.0, 100.0, a.input_noise_mm);
+      ok = parse_double(f, v, 0.0, 100.0, a.opt.input_noise_mm);
     } else if (std::strcmp(f, "--noisy-fraction") == 0) {
       ok = parse_double(f, v, 0.0, 1.0, a.opt.noisy_fraction);
     } else if (std::strcmp(f, "--depth") == 0) {
@@ -238,12 +244,11 @@ int run_train(int argc, char** argv) {
     td.train = data::sample_series(ds, split.train);
     td.val = data::sample_series(ds, split.val);
     td.scaler = data::fit_scaler(ds, split.train);
-    a.opt.input_noise_mm = a.input_noise_mm;
-    if (a.input_noise_mm > 0.0) {
+    if (a.opt.input_noise_mm > 0.0) {
       // One fixed noise realisation per trial (seeded by --seed and the trial), so runs repeat.
       td.train_noisy.reserve(split.train.size());
       for (std::size_t i : split.train) {
-        td.train_noisy.push_back(data::noisy_samples(ds.trials[i], 1e-3 * a.input_noise_mm,
+        td.train_noisy.push_back(data::noisy_samples(ds.trials[i], 1e-3 * a.opt.input_noise_mm,
                                                      sim::Rng::mix(a.opt.seed ^ 0x401'5E00ULL, i)));
       }
     }

@@ -61,7 +61,7 @@ bool fit_linear_one_step(const std::vector<Series>& train, const std::vector<Ser
             std::to_string(kF);
     return false;
   }
-  a.triangularView<Eigen::StrictlyUpper>() = a.transpose().triangularView<Eigen::StrictlyUpper>();
+  // Only the lower triangle is filled: LDLT reads just that one, and the trace the diagonal.
   a.diagonal().array() += ridge * a.trace() / kF;
   const Eigen::MatrixXd coef = a.ldlt().solve(rhs);  // [kF, kC]
   out.w.assign(static_cast<std::size_t>(kC) * est::kInputs, 0.0f);

@@ -36,14 +36,13 @@ torch::nn::Linear& layer(Net& net, int l) {
 void init_carriers(Net& net, Init init, const est::Scaler& scaler, const LinearOneStep* linear) {
   if (init == Init::random) return;
   torch::NoGradGuard ng;
-  constexpr int kCarriers = 2 * est::kChannels;
   // tanh is only linear near 0: carriers see x * kTanhIn and the output undoes it.
   const bool tanh = net->activation == est::Activation::tanh;
   const float in_gain = tanh ? 0.1f : 1.0f;
   const int newest = (est::kWindow - 1) * est::kChannels;
   auto w0 = net->l0->weight;
-  w0.narrow(0, 0, kCarriers).zero_();
-  net->l0->bias.narrow(0, 0, kCarriers).zero_();
+  w0.narrow(0, 0, kCarrierUnits).zero_();
+  net->l0->bias.narrow(0, 0, kCarrierUnits).zero_();
   if (init == Init::linear && linear != nullptr && !linear->w.empty()) {
     auto lw = torch::from_blob(const_cast<float*>(linear->w.data()), {est::kChannels, est::kInputs},
                                torch::kFloat32);
@@ -63,9 +62,9 @@ void init_carriers(Net& net, Init init, const est::Scaler& scaler, const LinearO
   }
   for (torch::nn::Linear* l : {&net->l1, &net->l2}) {
     auto w = (*l)->weight;
-    w.narrow(0, 0, kCarriers).zero_();
-    (*l)->bias.narrow(0, 0, kCarriers).zero_();
-    for (int u = 0; u < kCarriers; ++u) w[u][u] = 1.0f;
+    w.narrow(0, 0, kCarrierUnits).zero_();
+    (*l)->bias.narrow(0, 0, kCarrierUnits).zero_();
+    for (int u = 0; u < kCarrierUnits; ++u) w[u][u] = 1.0f;
   }
   auto w3 = net->l3->weight;
   // The linear start is exact (the other units' outputs start at 0; gradients reach their
@@ -76,7 +75,7 @@ void init_carriers(Net& net, Init init, const est::Scaler& scaler, const LinearO
   // (tanh(g x) - tanh(-g x)) / 2 ~ g x.
   const float out_gain = tanh ? 0.5f / in_gain : 1.0f;
   for (int c = 0; c < est::kChannels; ++c) {
-    w3[c].narrow(0, 0, kCarriers).zero_();
+    w3[c].narrow(0, 0, kCarrierUnits).zero_();
     w3[c][2 * c] = out_gain;
     w3[c][2 * c + 1] = -out_gain;
   }

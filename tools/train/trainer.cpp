@@ -268,12 +268,11 @@ class Run {
   void freeze_carriers() {
     if (!o_.freeze_linear) return;
     torch::NoGradGuard ng;
-    constexpr int kCarriers = 2 * est::kChannels;
     for (torch::nn::Linear* l : {&net_->l0, &net_->l1, &net_->l2}) {
-      (*l)->weight.grad().narrow(0, 0, kCarriers).zero_();
-      (*l)->bias.grad().narrow(0, 0, kCarriers).zero_();
+      (*l)->weight.grad().narrow(0, 0, kCarrierUnits).zero_();
+      (*l)->bias.grad().narrow(0, 0, kCarrierUnits).zero_();
     }
-    net_->l3->weight.grad().narrow(1, 0, kCarriers).zero_();
+    net_->l3->weight.grad().narrow(1, 0, kCarrierUnits).zero_();
   }
 
   void consider_best() {

@@ -15,6 +15,9 @@ enum class Method : std::uint8_t { engel, rollout };
 // acceleration / least-squares linear one-step predictor plus small random units (see
 // init_carriers in net.hpp and linear_init.hpp).
 enum class Init : std::uint8_t { random, persistence, const_accel, linear };
+// The first units of every hidden layer that carry a start's signal, + and - per channel
+// (relu(y) - relu(-y) = y); init_carriers sets them, freeze_linear keeps them.
+inline constexpr int kCarrierUnits = 2 * est::kChannels;
 
 // One trial as the robot sees it: 6 channels (vx,vy,vz,ax,ay,az) at 200 Hz, SI units.
 using Series = std::vector<est::Sample>;
