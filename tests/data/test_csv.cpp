@@ -109,5 +109,24 @@ TEST(Manifest, RoundTripAndErrors) {
             std::string::npos);
 }
 
+TEST(Manifest, SplitColumnIsOptionalAndChecked) {
+  const std::string d = fresh_dir("manifest-split");
+  std::vector<ManifestRow> rows = {{"trials/a.csv", 3, "forward", 1, "sighted", false},
+                                   {"trials/b.csv", 4, "forward", 1, "sighted", false}};
+  rows[1].test = true;
+  write_manifest(d + "/manifest.csv", rows);
+  const auto r = read_manifest(d + "/manifest.csv");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_FALSE(r[0].test);
+  EXPECT_TRUE(r[1].test);
+  // Manifests written before the column existed hold development trials only.
+  write_text(d + "/old.csv", "file,dyad,task,rep,follower,bad\na.csv,1,forward,1,sighted,0\n");
+  EXPECT_FALSE(read_manifest(d + "/old.csv").at(0).test);
+  write_text(d + "/bad.csv", "file,dyad,task,rep,follower,bad,split\na.csv,1,forward,1,sighted,0,holdout\n");
+  EXPECT_NE(error_of([&] { read_manifest(d + "/bad.csv"); })
+                .find("bad.csv:2: column split = 'holdout', expected dev or test"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace tandem::data

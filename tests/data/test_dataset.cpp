@@ -197,6 +197,49 @@ TEST(Split, NeverPutsADyadInBothSetsAndIsSeeded) {
   EXPECT_EQ(two.val_dyads.size(), 1u);
 }
 
+TEST(Split, TestDyadsAreFixedByTheManifestNotByTheSeed) {
+  Dataset ds = fake(20, 3);
+  for (auto& t : ds.trials) t.test = t.dyad >= 116;
+  for (std::uint64_t seed = 0; seed < 30; ++seed) {
+    const Split s = split_by_dyad(ds, seed, 0.75);
+    EXPECT_EQ(s.test_dyads, (std::vector<int>{116, 117, 118, 119}));
+    EXPECT_EQ(s.train_dyads.size(), 12u);
+    EXPECT_EQ(s.val_dyads.size(), 4u);
+    EXPECT_EQ(s.train.size() + s.val.size() + s.test.size(), ds.trials.size());
+    for (std::size_t i : s.train) EXPECT_FALSE(ds.trials[i].test);
+    for (std::size_t i : s.val) EXPECT_FALSE(ds.trials[i].test);
+    for (std::size_t i : s.test) EXPECT_TRUE(ds.trials[i].test);
+  }
+  // A dyad with trials on both sides would leak: refused, naming the dyad.
+  ds.trials[0].test = true;
+  try {
+    split_by_dyad(ds, 1, 0.75);
+    ADD_FAILURE() << "expected DataError";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("dyad 100 has test and dev trials"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Split, TestTrialsAreLoadedOnlyWhenAskedFor) {
+  const std::string d = testing::fresh_dir("test-split");
+  ManifestRow dev{"a.csv", 1, "forward", 1, "sighted", false};
+  ManifestRow test{"b.csv", 2, "forward", 1, "sighted", false};
+  test.test = true;
+  write_set(d, {{dev, clean_trial(7.0)}, {test, clean_trial(7.0)}});
+  const Dataset train_view = load_dataset(d);  // what training and every choice sees
+  ASSERT_EQ(train_view.trials.size(), 1u);
+  EXPECT_EQ(train_view.trials[0].dyad, 1);
+  EXPECT_EQ(train_view.held_out_test, 1);
+  PreprocessOptions eval_opt;
+  eval_opt.include_test = true;
+  const Dataset eval_view = load_dataset(d, eval_opt);
+  ASSERT_EQ(eval_view.trials.size(), 2u);
+  EXPECT_TRUE(eval_view.trials[1].test);
+  // Only test trials: nothing to train on.
+  write_set(d, {{test, clean_trial(7.0)}});
+  EXPECT_THROW(load_dataset(d), DataError);
+}
+
 TEST(Scaler, UsesOnlyTheGivenTrials) {
   const Dataset ds = fake(4, 1);  // channel 0 = dyad index 0..3, others constant
   const est::Scaler a = fit_scaler(ds, {0, 1});

@@ -95,6 +95,7 @@ class Eval : public ::testing::Test {
     SynthOptions o;
     o.dyads = 2;
     o.reps = 1;
+    o.test_dyads = 0;
     dir_ = new std::string(testing::fresh_dir("eval"));
     synth_dataset(*dir_, o);
     ds_ = new Dataset(load_dataset(*dir_));
@@ -192,6 +193,26 @@ TEST_F(Eval, WholeModeAndThreadCountDoNotChangeNumbers) {
                                  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
                                  return all;
                                }(), est::kMaxHorizon, o.stride).size());
+}
+
+TEST_F(Eval, TestDyadsAreScoredAsTheirOwnSets) {
+  Dataset ds = *ds_;
+  EvalOptions o;
+  o.stride = 120;
+  ASSERT_EQ(evaluate(ds, *model_, o).sets.size(), 3u);  // no test trials: no test sets
+  // A copy of one trial as a held-out dyad.
+  TrialSamples t = ds.trials[0];
+  t.dyad = 99;
+  t.test = true;
+  ds.trials.push_back(t);
+  const EvalResult r = evaluate(ds, *model_, o);
+  ASSERT_EQ(r.sets.size(), 5u);
+  EXPECT_EQ(r.test_dyads, std::vector<int>{99});
+  EXPECT_EQ(r.sets[3].name, "test");
+  EXPECT_EQ(r.sets[4].name, "test_noise");
+  EXPECT_EQ(r.sets[3].windows, index_windows(ds, {ds.trials.size() - 1}, est::kMaxHorizon, o.stride).size());
+  // The train and validation sets do not change when a test dyad is added.
+  EXPECT_EQ(r.sets[0].windows, evaluate(*ds_, *model_, o).sets[0].windows);
 }
 
 TEST_F(Eval, TraceStartsAPredictionEverySecond) {

@@ -24,6 +24,7 @@ TEST(Synth, DeterministicForASeed) {
   SynthOptions o;
   o.dyads = 2;
   o.reps = 1;
+  o.test_dyads = 0;
   const std::string a = testing::fresh_dir("synth-a"), b = testing::fresh_dir("synth-b"),
                     c = testing::fresh_dir("synth-c");
   synth_dataset(a, o);
@@ -44,6 +45,7 @@ TEST(Synth, StudyShapeAndLoadableOutput) {
   SynthOptions o;
   o.dyads = 2;
   o.reps = 2;
+  o.test_dyads = 0;
   const std::string d = testing::fresh_dir("synth-shape");
   const SynthSummary s = synth_dataset(d, o);
   EXPECT_EQ(s.trials, 2 * 12 * 2);
@@ -60,6 +62,22 @@ TEST(Synth, StudyShapeAndLoadableOutput) {
   const Dataset ds = load_dataset(d);
   EXPECT_GT(ds.total_samples(), 48u * 1500u);
   EXPECT_EQ(ds.dropped_bad, s.bad);
+}
+
+TEST(Synth, LastDyadsAreTheHeldOutTestSet) {
+  SynthOptions o;
+  o.dyads = 5;
+  o.reps = 1;
+  o.test_dyads = 2;
+  const std::string d = testing::fresh_dir("synth-test-split");
+  const SynthSummary s = synth_dataset(d, o);
+  EXPECT_EQ(s.test, 2 * 12);
+  for (const auto& r : read_manifest(d + "/manifest.csv")) EXPECT_EQ(r.test, r.dyad >= 3) << r.file;
+  const Dataset ds = load_dataset(d);
+  for (const auto& t : ds.trials) EXPECT_LT(t.dyad, 3);
+  EXPECT_EQ(ds.held_out_test, 24);
+  o.test_dyads = 4;  // would leave one development dyad
+  EXPECT_THROW(synth_dataset(d, o), DataError);
 }
 
 TEST(Synth, CaptureNoiseGapsAndBadFlagAsSpecified) {

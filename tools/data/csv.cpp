@@ -42,12 +42,14 @@ std::vector<std::string_view> split(std::string_view line) {
 struct Table {
   std::string path;
   std::string text;
-  std::vector<std::size_t> col;  // index of each wanted column in a row
+  std::vector<std::size_t> col;  // index of each wanted column in a row, then of each optional one
+  static constexpr std::size_t kAbsent = static_cast<std::size_t>(-1);  // optional column not there
   std::size_t n_fields = 0;
   std::vector<std::pair<std::size_t, std::vector<std::string_view>>> rows;
 };
 
-Table read_table(const std::string& path, const std::vector<std::string_view>& wanted) {
+Table read_table(const std::string& path, const std::vector<std::string_view>& wanted,
+                 const std::vector<std::string_view>& optional = {}) {
   Table t;
   t.path = path;
   std::ifstream in(path, std::ios::binary);
@@ -79,6 +81,11 @@ Table read_table(const std::string& path, const std::vector<std::string_view>& w
         if (i == fields.size())
           fail(path, line_no, "missing column '", w, "', expected header ", expected_header);
         t.col.push_back(i);
+      }
+      for (auto o : optional) {
+        std::size_t i = 0;
+        while (i < fields.size() && fields[i] != o) ++i;
+        t.col.push_back(i == fields.size() ? Table::kAbsent : i);
       }
       continue;
     }
@@ -150,7 +157,8 @@ void write_trial_csv(const std::string& path, const TrialCsv& trial) {
 
 std::vector<ManifestRow> read_manifest(const std::string& path) {
   static const std::vector<std::string_view> kCols = {"file", "dyad", "task", "rep", "follower", "bad"};
-  const Table t = read_table(path, kCols);
+  // `split` came later: manifests without it hold development trials only.
+  const Table t = read_table(path, kCols, {"split"});
   std::vector<ManifestRow> out;
   for (const auto& [line, f] : t.rows) {
     ManifestRow r;
@@ -164,6 +172,11 @@ std::vector<ManifestRow> read_manifest(const std::string& path) {
     if (bad == "1" || bad == "true") r.bad = true;
     else if (bad == "0" || bad == "false") r.bad = false;
     else fail(path, line, "column bad = '", bad, "', expected 0 or 1");
+    if (t.col[6] != Table::kAbsent) {
+      const std::string_view which = f[t.col[6]];
+      if (which == "test") r.test = true;
+      else if (which != "dev") fail(path, line, "column split = '", which, "', expected dev or test");
+    }
     out.push_back(std::move(r));
   }
   return out;
@@ -171,10 +184,10 @@ std::vector<ManifestRow> read_manifest(const std::string& path) {
 
 void write_manifest(const std::string& path, const std::vector<ManifestRow>& rows) {
   std::FILE* f = open_for_write(path);
-  std::fputs("file,dyad,task,rep,follower,bad\n", f);
+  std::fputs("file,dyad,task,rep,follower,bad,split\n", f);
   for (const auto& r : rows) {
-    std::fprintf(f, "%s,%d,%s,%d,%s,%d\n", r.file.c_str(), r.dyad, r.task.c_str(), r.rep,
-                 r.follower.c_str(), r.bad ? 1 : 0);
+    std::fprintf(f, "%s,%d,%s,%d,%s,%d,%s\n", r.file.c_str(), r.dyad, r.task.c_str(), r.rep,
+                 r.follower.c_str(), r.bad ? 1 : 0, r.test ? "test" : "dev");
   }
   close_written(f, path);
 }

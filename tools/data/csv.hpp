@@ -26,6 +26,9 @@ struct ManifestRow {
   int rep = 0;
   std::string follower;
   bool bad = false;
+  // Held-out test trial (column `split` = test): only evaluation loads it, see
+  // PreprocessOptions::include_test. Absent column or `dev`: train/validation data.
+  bool test = false;
 };
 
 std::vector<ManifestRow> read_manifest(const std::string& path);

@@ -146,6 +146,7 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
     t.rep = row.rep;
     t.follower = row.follower;
     t.segment = segment++;
+    t.test = row.test;
     t.lead_in_m.assign(pos.begin(), pos.begin() + skip);
     t.positions_m.assign(pos.begin() + skip, pos.end());
     t.samples.assign(samples.begin() + skip, samples.end());
@@ -168,6 +169,10 @@ Dataset load_dataset(const std::string& dir, const PreprocessOptions& options) {
       ++ds.dropped_bad;
       continue;
     }
+    if (row.test && !options.include_test) {
+      ++ds.held_out_test;
+      continue;
+    }
     preprocess(read_trial_csv(join(dir, row.file)), row, options, ds);
   }
   if (ds.trials.empty()) {
@@ -180,8 +185,16 @@ Dataset load_dataset(const std::string& dir, const PreprocessOptions& options) {
 }
 
 Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction) {
-  std::set<int> unique;
-  for (const auto& t : dataset.trials) unique.insert(t.dyad);
+  std::set<int> unique, test;
+  for (const auto& t : dataset.trials) (t.test ? test : unique).insert(t.dyad);
+  for (int d : test) {
+    if (unique.count(d) != 0) {
+      std::ostringstream m;
+      m << dataset.dir << "/manifest.csv: dyad " << d
+        << " has test and dev trials, expected each dyad's trials all in one split";
+      throw DataError(m.str());
+    }
+  }
   std::vector<int> dyads(unique.begin(), unique.end());
   sim::Rng rng(sim::Rng::mix(seed, 0x5B11'7000ULL));
   for (std::size_t i = dyads.size(); i > 1; --i) {
@@ -194,9 +207,14 @@ Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fra
   Split s;
   s.train_dyads.assign(dyads.begin(), dyads.begin() + n_train);
   s.val_dyads.assign(dyads.begin() + n_train, dyads.end());
+  s.test_dyads.assign(test.begin(), test.end());
   std::sort(s.train_dyads.begin(), s.train_dyads.end());
   std::sort(s.val_dyads.begin(), s.val_dyads.end());
   for (std::size_t i = 0; i < dataset.trials.size(); ++i) {
+    if (dataset.trials[i].test) {
+      s.test.push_back(i);
+      continue;
+    }
     const bool train = std::binary_search(s.train_dyads.begin(), s.train_dyads.end(), dataset.trials[i].dyad);
     (train ? s.train : s.val).push_back(i);
   }

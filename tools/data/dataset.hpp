@@ -42,6 +42,7 @@ struct TrialSamples {
   int rep = 0;
   std::string follower;  // "sighted" / "blindfolded" (free text for foreign data)
   int segment = 0;       // > 0 only when a long gap split the trial
+  bool test = false;     // a held-out test trial (manifest column split = test)
   std::vector<Vec3> positions_m;     // the 200 Hz grid after repair, world frame
   // The grid positions before positions_m that only warmed the filter up: a re-filtering
   // (noisy_samples) starts there, so its output has the same settled filter state.
@@ -54,6 +55,7 @@ struct Dataset {
   std::vector<TrialSamples> trials;
   int dropped_bad = 0;       // trials flagged bad in the manifest
   int dropped_short = 0;     // segments shorter than min_samples
+  int held_out_test = 0;     // test trials not loaded (PreprocessOptions::include_test off)
   std::size_t repaired_frames = 0;  // grid samples that were interpolated over missing rows
   std::size_t total_samples() const;
 };
@@ -63,6 +65,9 @@ struct PreprocessOptions {
   double max_gap_s = 0.1;  // longest run of missing frames bridged by interpolation
   // Segments with fewer samples (after the warm-up) are dropped: one window + the eval horizon.
   int min_samples = est::kWindow + est::kMaxHorizon;
+  // Test trials are for final numbers only: nothing that makes a choice (training, model or
+  // parameter selection) loads them; only evaluation turns this on.
+  bool include_test = false;
 };
 
 // Positions -> samples through the causal filter (segment already on the grid).
@@ -80,11 +85,13 @@ std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m
 Dataset load_dataset(const std::string& dir, const PreprocessOptions& options = {});
 
 struct Split {
-  std::vector<int> train_dyads, val_dyads;  // sorted
-  std::vector<std::size_t> train, val;      // indices into Dataset::trials
+  std::vector<int> train_dyads, val_dyads, test_dyads;  // sorted
+  std::vector<std::size_t> train, val, test;            // indices into Dataset::trials
 };
-// Dyads (not trials) are shuffled by `seed`; round(train_fraction * dyads) go to train, at least
-// one to each side when there are two or more dyads.
+// Dyads of test trials form the test set whatever the seed (the manifest decides, not a seed).
+// The other dyads (not trials) are shuffled by `seed`; round(train_fraction * dyads) go to
+// train, at least one to each side when there are two or more dyads. Throws DataError when a
+// dyad has both test and development trials (its trials would leak across the split).
 Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction = 0.75);
 
 // Per-channel mean and standard deviation over every sample of the given trials (the training

@@ -159,6 +159,11 @@ EvalResult evaluate(const Dataset& ds, const est::ModelFile& model, const EvalOp
   res.sets.push_back(eval_set("train", ds, split.train, false, model, *fixed, opt, progress));
   res.sets.push_back(eval_set("val", ds, split.val, false, model, *fixed, opt, progress));
   res.sets.push_back(eval_set("val_noise", ds, split.val, true, model, *fixed, opt, progress));
+  if (!split.test.empty()) {
+    res.test_dyads = split.test_dyads;
+    res.sets.push_back(eval_set("test", ds, split.test, false, model, *fixed, opt, progress));
+    res.sets.push_back(eval_set("test_noise", ds, split.test, true, model, *fixed, opt, progress));
+  }
   return res;
 }
 

@@ -39,13 +39,14 @@ struct SetResult {
 
 struct EvalResult {
   std::vector<SetResult> sets;
-  std::vector<int> train_dyads, val_dyads;  // empty with `whole`
+  std::vector<int> train_dyads, val_dyads, test_dyads;  // empty with `whole`
 };
 
 // (set name, windows done, windows total) after each trial.
 using EvalProgress = std::function<void(const std::string&, std::size_t, std::size_t)>;
 
-// Throws DataError when the model cannot drive a predictor.
+// Sets train, val, val_noise and, when the dataset was loaded with include_test and has test
+// trials, test and test_noise. Throws DataError when the model cannot drive a predictor.
 EvalResult evaluate(const Dataset& dataset, const est::ModelFile& model, const EvalOptions& options,
                     const EvalProgress& progress = {});
 

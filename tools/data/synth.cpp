@@ -59,6 +59,7 @@ SynthTrial synth_trial(const SynthOptions& o, int dyad, int task, int rep) {
                 std::string(sim::task_name(t.plan.task)).c_str(), rep + 1);
   t.row.file = name;
   t.row.dyad = dyad;
+  t.row.test = dyad >= o.dyads - o.test_dyads;
   t.row.task = std::string(sim::task_name(t.plan.task));
   t.row.rep = rep + 1;
   t.row.follower = std::string(sim::follower_name(follower));
@@ -68,6 +69,12 @@ SynthTrial synth_trial(const SynthOptions& o, int dyad, int task, int rep) {
 
 SynthSummary synth_dataset(const std::string& out_dir, const SynthOptions& o,
                            const std::function<void(int, int)>& progress) {
+  if (o.test_dyads < 0 || o.test_dyads > o.dyads - 2) {
+    std::ostringstream m;
+    m << "synth: test dyads (--test-dyads) = " << o.test_dyads << ", expected 0.." << o.dyads - 2
+      << " (two development dyads must remain for training and validation)";
+    throw DataError(m.str());
+  }
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(out_dir) / "trials", ec);
   if (ec) {
@@ -86,6 +93,7 @@ SynthSummary synth_dataset(const std::string& out_dir, const SynthOptions& o,
         rows.push_back(t.row);
         ++s.trials;
         s.bad += t.row.bad ? 1 : 0;
+        s.test += t.row.test ? 1 : 0;
         s.rows += t.csv.t_s.size();
         s.missing += t.missing_frames;
         if (progress) progress(s.trials, total);

@@ -16,6 +16,10 @@ struct SynthOptions {
   std::uint64_t seed = 1;
   int dyads = 20;
   int reps = 3;
+  // The last test_dyads dyads are the held-out test set (manifest split = test): fixed before
+  // anything was measured on them, and no seed moves them. Styles are drawn i.i.d. per dyad, so
+  // the last ones are as typical as any.
+  int test_dyads = 4;
   double rate_hz = 200.0;
   double noise_min_m = 0.0001;  // per-trial capture noise std drawn in [min, max]
   double noise_max_m = 0.0003;  // a calibrated optical system (Vicon/OptiTrack class)
@@ -38,6 +42,7 @@ SynthTrial synth_trial(const SynthOptions& options, int dyad, int task, int rep)
 struct SynthSummary {
   int trials = 0;
   int bad = 0;
+  int test = 0;  // trials of the held-out test dyads
   std::size_t rows = 0;
   std::size_t missing = 0;
 };

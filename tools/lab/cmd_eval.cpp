@@ -71,7 +71,9 @@ int run_eval(int argc, char** argv) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    const data::Dataset ds = data::load_dataset(args.text("data"));
+    data::PreprocessOptions pre;
+    pre.include_test = true;  // evaluation is the one place the test dyads are read
+    const data::Dataset ds = data::load_dataset(args.text("data"), pre);
     std::fprintf(stderr, "eval: %zu trial segments, %zu samples (%d bad trials dropped)\n", ds.trials.size(),
                  ds.total_samples(), ds.dropped_bad);
     const data::EvalResult r = data::evaluate(ds, *loaded.model, o, [&](const std::string& set, std::size_t done,

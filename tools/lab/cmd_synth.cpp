@@ -11,12 +11,13 @@ namespace tandem::lab {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: tandem-lab synth --out DIR [--seed N] [--dyads 20] [--reps 3]\n"
+    "usage: tandem-lab synth --out DIR [--seed N] [--dyads 20] [--reps 3] [--test-dyads 4]\n"
     "  writes DIR/manifest.csv and DIR/trials/*.csv: dyads x 12 tasks x reps trials at 200 Hz\n"
-    "  (format: tools/data/FORMAT.md). Deterministic for a seed.\n";
+    "  (format: tools/data/FORMAT.md). Deterministic for a seed. The last --test-dyads dyads are\n"
+    "  the held-out test set (manifest split = test): train never loads them, eval scores them.\n";
 
 int run_synth(int argc, char** argv) {
-  data::Args args(argc, argv, {"out", "seed", "dyads", "reps"}, {});
+  data::Args args(argc, argv, {"out", "seed", "dyads", "reps", "test-dyads"}, {});
   if (args.help()) {
     std::fputs(kUsage, stdout);
     return 0;
@@ -26,6 +27,7 @@ int run_synth(int argc, char** argv) {
   o.seed = static_cast<std::uint64_t>(args.integer("seed", 1, 0, INT64_MAX));
   o.dyads = static_cast<int>(args.integer("dyads", 20, 1, 1000));
   o.reps = static_cast<int>(args.integer("reps", 3, 1, 100));
+  o.test_dyads = static_cast<int>(args.integer("test-dyads", 4, 0, 1000));
   if (!args.ok()) {
     std::fprintf(stderr, "tandem-lab synth: %s\n%s", args.error().c_str(), kUsage);
     return 2;
@@ -41,8 +43,8 @@ int run_synth(int argc, char** argv) {
     });
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr, "\n");
-    std::printf("synth: %d trials (%d bad), %zu rows, %zu missing/repeated frames, %.1f s -> %s\n",
-                s.trials, s.bad, s.rows, s.missing, secs, out.c_str());
+    std::printf("synth: %d trials (%d bad, %d of the %d test dyads), %zu rows, %zu missing/repeated frames, %.1f s -> %s\n",
+                s.trials, s.bad, s.test, o.test_dyads, s.rows, s.missing, secs, out.c_str());
   } catch (const data::DataError& e) {
     std::fprintf(stderr, "\ntandem-lab synth: %s\n", e.what());
     return 1;
