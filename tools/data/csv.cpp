@@ -26,18 +26,6 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t from = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', from);
-    out.push_back(trim(line.substr(from, comma == std::string_view::npos ? comma : comma - from)));
-    if (comma == std::string_view::npos) break;
-    from = comma + 1;
-  }
-  return out;
-}
-
 // A CSV file as header + rows of fields, with the line number of every row for messages.
 struct Table {
   std::string path;
@@ -69,7 +57,7 @@ Table read_table(const std::string& path, const std::vector<std::string_view>& w
     all = nl == std::string_view::npos ? std::string_view{} : all.substr(nl + 1);
     ++line_no;
     if (line.empty()) continue;
-    auto fields = split(line);
+    auto fields = split_csv_line(line);
     if (!have_header) {
       have_header = true;
       t.n_fields = fields.size();
@@ -119,6 +107,18 @@ void close_written(std::FILE* f, const std::string& path) {
 
 }  // namespace
 
+std::vector<std::string_view> split_csv_line(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t from = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', from);
+    out.push_back(trim(line.substr(from, comma == std::string_view::npos ? comma : comma - from)));
+    if (comma == std::string_view::npos) break;
+    from = comma + 1;
+  }
+  return out;
+}
+
 TrialCsv read_trial_csv(const std::string& path) {
   static const std::vector<std::string_view> kCols = {"t_s", "x_m", "y_m", "z_m"};
   const Table t = read_table(path, kCols);
@@ -138,12 +138,12 @@ TrialCsv read_trial_csv(const std::string& path) {
   return out;
 }
 
-void write_trial_csv(const std::string& path, const TrialCsv& trial) {
+void write_trial_csv(const std::string& path, const TrialCsv& trial, int time_decimals) {
   std::FILE* f = open_for_write(path);
   std::fputs("t_s,x_m,y_m,z_m\n", f);
   for (std::size_t i = 0; i < trial.t_s.size(); ++i) {
     const Vec3& p = trial.position_m[i];
-    std::fprintf(f, "%.4f,%.6f,%.6f,%.6f\n", trial.t_s[i], p[0], p[1], p[2]);
+    std::fprintf(f, "%.*f,%.6f,%.6f,%.6f\n", time_decimals, trial.t_s[i], p[0], p[1], p[2]);
   }
   close_written(f, path);
 }

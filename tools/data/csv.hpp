@@ -3,6 +3,7 @@
 // format is described in tools/data/FORMAT.md. Columns are found by header name (any order,
 // extra columns ignored). Every error throws DataError "<file>:<line>: <what>, expected <what>".
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tools/data/dataset.hpp"
@@ -17,7 +18,13 @@ struct TrialCsv {
 // Rejects: missing file, missing column, wrong field count, empty or non-numeric or non-finite
 // value, time not strictly increasing.
 TrialCsv read_trial_csv(const std::string& path);
-void write_trial_csv(const std::string& path, const TrialCsv& trial);
+// Times with `time_decimals` decimals (4 = 0.1 ms suits 200 Hz; the importer writes 6 so rates
+// above 5 kHz keep strictly increasing times); positions always with 6 (1 um).
+void write_trial_csv(const std::string& path, const TrialCsv& trial, int time_decimals = 4);
+
+// One CSV line split at commas, each field trimmed of blanks and a trailing '\r' (the parsing
+// the readers here use; shared with the motion-capture importer).
+std::vector<std::string_view> split_csv_line(std::string_view line);
 
 struct ManifestRow {
   std::string file;
