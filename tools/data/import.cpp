@@ -32,8 +32,13 @@ std::size_t mark_jumps(const std::vector<Valid>& v, const CleanOptions& o, std::
       last = i++;
       continue;
     }
+    // The return must itself be a jump (back): the allowed distance from `last` grows with the
+    // time away, so a real step would otherwise look like a jump that came back slowly.
+    const auto returns = [&](std::size_t j) {
+      return speed_mps(v[j - 1], v[j]) > o.max_speed_mps && speed_mps(v[last], v[j]) <= o.max_speed_mps;
+    };
     std::size_t j = i + 1;
-    while (j < v.size() && v[j].t_s - v[i].t_s <= o.max_jump_s && speed_mps(v[last], v[j]) > o.max_speed_mps) ++j;
+    while (j < v.size() && v[j].t_s - v[i].t_s <= o.max_jump_s && !returns(j)) ++j;
     if (j < v.size() && v[j].t_s - v[i].t_s <= o.max_jump_s) {
       for (std::size_t k = i; k < j; ++k) drop[k] = 1;
       ++runs;

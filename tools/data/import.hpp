@@ -9,10 +9,11 @@
 // - same time as the previous row: identical (same mapped values) -> dropped as a duplicate;
 //   different -> the first row of that time is kept, later ones dropped and counted conflicting;
 // - time going backwards -> error;
-// - jumps (marker swaps): a frame, or a run lasting at most max_jump_s, whose implied speed from
-//   the last kept frame exceeds max_speed_mps and after which the track comes back (a later
-//   frame within max_jump_s is again within max_speed_mps of the last kept frame) is dropped.
-//   A jump that does not come back is kept: it cannot be told from a real step.
+// - jumps (marker swaps): a frame whose implied speed from the last kept frame exceeds
+//   max_speed_mps starts a run that is dropped if the track comes back: a frame less than
+//   max_jump_s after the run's first one jumps again (above max_speed_mps from the frame before
+//   it) and lands within max_speed_mps of the last kept frame. The returning frame is kept. A
+//   jump that does not come back is kept: it cannot be told from a real step.
 // Dropped rows become gaps, which load_dataset interpolates or splits at (max_gap_s) as for
 // any occlusion.
 #include <array>

@@ -1,6 +1,8 @@
 // tandem-lab import: motion-capture exports (CSV with a column mapping, BVH) -> a dataset dir
 // (tools/data/FORMAT.md, "Importing motion capture"). All inputs are read and cleaned before
 // anything is written, so a bad input leaves the output directory untouched.
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -167,6 +169,7 @@ int run_import(int argc, char** argv) {
     int next_dyad = 0;
     for (const auto& r : existing) next_dyad = std::max(next_dyad, r.dyad + 1);
     std::vector<std::pair<data::ManifestRow, data::TrialCsv>> added;
+    std::string summary;
     for (std::size_t k = 0; k < p.inputs.size(); ++k) {
       const std::string& in = p.inputs[k];
       const bool bvh = is_bvh(p, in);
@@ -182,14 +185,18 @@ int run_import(int argc, char** argv) {
       row.rep = static_cast<int>(p.rep);
       row.follower = p.follower;
       const data::ImportStats& s = t.stats;
-      std::printf("import: %s -> %s/%s (dyad %d, task %s): %zu rows in, %zu duplicates, %zu conflicting, "
-                  "%zu occluded, %zu jump rows (%zu runs) dropped; %zu rows out, %.3f s at %.2f Hz\n",
-                  in.c_str(), p.out.c_str(), row.file.c_str(), row.dyad, row.task.c_str(), s.rows_in,
-                  s.duplicates, s.conflicting, s.occluded, s.jump_rows, s.jump_runs, s.rows_out, s.duration_s,
-                  s.rate_hz);
+      char line[2048];
+      std::snprintf(line, sizeof line,
+                    "import: %s -> %s/%s (dyad %d, task %s): %zu rows in, %zu duplicates, %zu conflicting, "
+                    "%zu occluded, %zu jump rows (%zu runs) dropped; %zu rows out, %.3f s at %.2f Hz\n",
+                    in.c_str(), p.out.c_str(), row.file.c_str(), row.dyad, row.task.c_str(), s.rows_in,
+                    s.duplicates, s.conflicting, s.occluded, s.jump_rows, s.jump_runs, s.rows_out, s.duration_s,
+                    s.rate_hz);
+      summary += line;
       added.emplace_back(std::move(row), t.trial);
     }
     data::write_imported(p.out, existing, added);
+    std::fputs(summary.c_str(), stdout);  // only once everything is written
   } catch (const data::DataError& e) {
     std::fprintf(stderr, "tandem-lab import: %s\n", e.what());
     return 1;
