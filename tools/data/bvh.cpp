@@ -2,8 +2,6 @@
 
 #include <array>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <string_view>
 
 #include "tools/data/import_util.hpp"
@@ -141,11 +139,7 @@ std::size_t next_filled(const std::vector<std::string_view>& lines, std::size_t 
 }  // namespace
 
 BvhRootMotion read_bvh_root(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_at(path, 0, "cannot open file, expected a readable BVH file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = detail::read_file_text(path, "a readable BVH file");
   std::vector<std::string_view> lines;
   for (std::string_view all(text); !all.empty();) {
     const std::size_t nl = all.find('\n');

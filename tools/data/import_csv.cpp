@@ -1,7 +1,6 @@
 // The CSV side of the importer: a header row (after skip_lines), columns found by name or by
 // "#N", one frame per non-blank row.
 #include <cmath>
-#include <fstream>
 #include <sstream>
 #include <string_view>
 
@@ -66,11 +65,7 @@ bool value(const std::string& path, std::size_t line, std::string_view field, co
 ImportedTrial import_csv(const std::string& path, const CsvMapping& mapping, const CleanOptions& clean) {
   if (mapping.markers.empty() || mapping.time_column.empty() == !(mapping.rate_hz > 0))
     throw DataError(path + ": CSV mapping needs marker columns and either a time column or a rate");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_at(path, 0, "cannot open file, expected a readable CSV file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = detail::read_file_text(path, "a readable CSV file");
   std::string_view all(text);
   std::size_t line_no = 0;
   const auto next_line = [&]() {

@@ -3,6 +3,7 @@
 // builder and number parsing. Not part of the data API.
 #include <charconv>
 #include <cstddef>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -19,6 +20,15 @@ template <class... Parts>
   m << path << ':' << line << ": ";
   (m << ... << parts);
   throw DataError(m.str());
+}
+
+// The whole file; `what` names the expected kind for the message ("a readable BVH file").
+inline std::string read_file_text(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail_at(path, 0, "cannot open file, expected ", what);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 // Whole-field decimal number (a leading '+' allowed); nan/inf are parsed too, the caller
