@@ -212,6 +212,14 @@ TEST(ImportCsv, MarkerSwapThatComesBackIsRemovedAndInterpolatedByTheDataset) {
   const Dataset ds = load_dataset(out);
   EXPECT_EQ(ds.trials.size(), 1u);
   EXPECT_GT(ds.repaired_frames, 0u);
+  // A single swapped frame; and none at all with a speed limit above the 80 m/s of the swap.
+  const std::string one = write_csv("swap1", walk_with_swap(50, 1, true));
+  const auto t1 = import_csv(one, mapping("time", 0, {{"px", "py", "pz"}}), clean());
+  EXPECT_EQ(t1.stats.jump_rows, 1u);
+  EXPECT_NEAR(t1.trial.t_s[50], 0.255, 1e-12);
+  CleanOptions lax = clean();
+  lax.max_speed_mps = 100;
+  EXPECT_EQ(import_csv(one, mapping("time", 0, {{"px", "py", "pz"}}), lax).stats.jump_rows, 0u);
 }
 
 TEST(ImportCsv, StepThatDoesNotComeBackIsKeptAndLongRunsAreNotJumps) {
