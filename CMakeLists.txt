@@ -109,6 +109,8 @@ tandem_link(tandem_socketcan tandem_hal)
 tandem_module(tandem_app app)
 tandem_link(tandem_app tandem_hal tandem_canopen tandem_sim tandem_socketcan tandem_control
             tandem_estimator yaml-cpp Threads::Threads)
+# tools/data's trial CSV reader and resampler, for `tandem run --leader-trial` (app/sim_backend).
+tandem_link(tandem_app tandem_data)
 
 # The firmware process and the offline lab; each folder's main_*.cpp becomes one executable.
 function(tandem_executables dir)

@@ -7,8 +7,8 @@ namespace tandem::app {
 const char* usage() {
   return "usage:\n"
          "  tandem run --config FILE [--duration S] [--task NAME] [--seed N]\n"
-         "             [--mode follow|intent] [--log FILE] [--summary-json FILE] [--realtime]\n"
-         "             [--quiet]\n"
+         "             [--mode follow|intent] [--leader-trial FILE.csv] [--log FILE]\n"
+         "             [--summary-json FILE] [--realtime] [--quiet]\n"
          "  tandem check-config FILE\n"
          "  tandem help\n";
 }
@@ -72,13 +72,14 @@ ParsedArgs parse_args(const std::vector<std::string>& args) {
       continue;
     }
     static const char* const kValued[] = {"--config", "--duration", "--task", "--seed",
-                                          "--mode",   "--log",      "--summary-json"};
+                                          "--mode",   "--log",      "--summary-json",
+                                          "--leader-trial"};
     bool known = false;
     for (const char* k : kValued) known = known || a == k;
     if (!known) {
       p.error = "unknown option '" + a +
-                "': expected one of --config, --duration, --task, --seed, --mode, --log, "
-                "--summary-json, --realtime, --quiet";
+                "': expected one of --config, --duration, --task, --seed, --mode, --leader-trial, "
+                "--log, --summary-json, --realtime, --quiet";
       return p;
     }
     if (i + 1 >= args.size()) {
@@ -117,6 +118,12 @@ ParsedArgs parse_args(const std::vector<std::string>& args) {
         p.error = "option --mode: expected follow or intent, got '" + v + "'";
         return p;
       }
+    } else if (a == "--leader-trial") {
+      if (v.empty()) {
+        p.error = "option --leader-trial: expected a trial CSV file (t_s,x_m,y_m,z_m), got ''";
+        return p;
+      }
+      o.leader_trial = v;
     } else if (a == "--log") {
       o.log_path = v;
     } else {
@@ -133,6 +140,7 @@ void apply_overrides(const RunOptions& opt, Config& c, std::vector<std::string>&
   if (opt.seed) c.sim.seed = *opt.seed;
   if (opt.mode) c.control.mode = *opt.mode;
   if (opt.log_path) c.telemetry.log_path = *opt.log_path;
+  if (opt.leader_trial) c.sim.leader_trial = *opt.leader_trial;
   if (opt.realtime) {
     if (c.loop.realtime == RealtimePolicy::off) c.loop.realtime = RealtimePolicy::best_effort;
     // A real-time run must never stall the loop on the logger.

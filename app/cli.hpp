@@ -16,6 +16,7 @@ struct RunOptions {
   std::optional<std::uint64_t> seed;
   std::optional<ControlMode> mode;
   std::optional<std::string> log_path;
+  std::optional<std::string> leader_trial;
   std::string summary_json_path;
   bool realtime = false;
   bool quiet = false;  // no live status line

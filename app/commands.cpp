@@ -126,7 +126,9 @@ int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
     return 1;
   }
   err << "tandem: model " << sys->model_description() << ", " << sys->duration_ticks()
-      << " ticks planned, " << (sys->backend().lockstep() ? "lockstep" : "real time") << "\n";
+      << " ticks planned, " << (sys->backend().lockstep() ? "lockstep" : "real time");
+  if (!r.config.sim.leader_trial.empty()) err << ", leader trial " << r.config.sim.leader_trial;
+  err << "\n";
 
   SignalScope signals(sys->tick());
   const double tick_s = static_cast<double>(r.config.loop.period_ns) * 1e-9;
@@ -155,6 +157,11 @@ int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
   s.realtime_applied = rt.applied;
   s.realtime_failed = rt.failed;
   s.stopped_by_signal = g_signal_stop.load();
+  if (!r.config.sim.leader_trial.empty()) {
+    // The task's plan is not what the leader did: name the recording instead.
+    s.task = "recorded";
+    s.leader_trial = r.config.sim.leader_trial;
+  }
   out << to_text(s);
   if (!opt.summary_json_path.empty()) {
     const std::string e = write_text_file(opt.summary_json_path, to_json(s));

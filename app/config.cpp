@@ -302,6 +302,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     std::int64_t substep_us = c.sim.substep_ns / 1000;
     r.integer("substep_us", substep_us, 10, 5000);
     c.sim.substep_ns = substep_us * 1000;
+    r.string("leader_trial", c.sim.leader_trial);
     r.finish();
   }
   {
@@ -437,6 +438,10 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
       names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
     }
     errors.push_back(f + ": 'sim.task': expected one of " + names + ", got \"" + c.sim.task + "\"");
+  }
+  if (!c.sim.leader_trial.empty() && c.backend != Backend::sim) {
+    errors.push_back(f + ": 'sim.leader_trial': expected \"\" unless backend is sim, got \"" +
+                     c.sim.leader_trial + "\"");
   }
   const HilPushConfig& push = c.hil_push;
   if (push.enabled() && c.backend != Backend::socketcan) {

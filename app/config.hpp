@@ -54,6 +54,9 @@ struct SimConfig {
   std::string task = "forward";
   double duration_s = 20.0;
   std::int64_t substep_ns = 1'000'000;
+  // A recorded trial (tools/data/FORMAT.md) the simulated leader follows instead of `task`'s
+  // dyad-motion plan; "" = the plan. Read and checked when the backend starts.
+  std::string leader_trial;
 };
 
 struct CanConfig {

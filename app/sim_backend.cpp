@@ -5,6 +5,8 @@
 #include <cstdlib>
 
 #include "app/socketcan_backend.hpp"
+#include "tools/data/csv.hpp"
+#include "tools/data/dataset.hpp"
 
 namespace tandem::app {
 
@@ -33,6 +35,44 @@ int controller_endpoint(sim::SimRobot& robot) {
 }
 }  // namespace
 
+std::optional<sim::RecordedLeader> load_leader_trial(const std::string& path,
+                                                     const sim::RecordedLeaderConfig& config,
+                                                     std::string& note, std::string& error) {
+  std::vector<data::GridSegment> segments;
+  const double max_gap_s = data::PreprocessOptions{}.max_gap_s;
+  try {
+    segments = data::grid_segments(data::read_trial_csv(path), config.sample_period_s, max_gap_s);
+  } catch (const data::DataError& e) {
+    error = e.what();
+    return std::nullopt;
+  }
+  if (segments.empty()) {
+    error = path + ": fewer than 2 rows, expected a recorded trial";
+    return std::nullopt;
+  }
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < segments.size(); ++i) {
+    if (segments[i].positions_m.size() > segments[best].positions_m.size()) best = i;
+  }
+  const data::GridSegment& seg = segments[best];
+  const double seg_s = static_cast<double>(seg.positions_m.size() - 1) * config.sample_period_s;
+  char span[160];
+  std::snprintf(span, sizeof span, "t_s %.3f .. %.3f (%.3f s)", seg.t0_s, seg.t0_s + seg_s, seg_s);
+  note.clear();
+  if (segments.size() > 1) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%zu gap(s) longer than %.3f s split the recording into %zu segments",
+                  segments.size() - 1, max_gap_s, segments.size());
+    note = path + ": " + buf + "; the leader follows the longest, " + span;
+  }
+  std::string why;
+  std::optional<sim::RecordedLeader> leader = sim::RecordedLeader::make(seg.positions_m, config, why);
+  if (!leader) {
+    error = path + ": " + (segments.size() > 1 ? "longest gap-free segment, " + std::string(span) + ": " : "") + why;
+  }
+  return leader;
+}
+
 canopen::MasterConfig master_config(const Config& c) {
   canopen::MasterConfig m;
   for (std::size_t i = 0; i < m.node_ids.size(); ++i) {
@@ -54,8 +94,11 @@ sim::SimRobotConfig sim_robot_config(const Config& c) {
   return r;
 }
 
-SimBackend::SimBackend(const Config& c, sim::Task task, bool realtime)
-    : robot_(std::make_unique<sim::SimRobot>(sim_robot_config(c), c.sim.seed, task)) {
+SimBackend::SimBackend(const Config& c, sim::Task task, bool realtime,
+                       const sim::RecordedLeader* leader)
+    : robot_(leader != nullptr
+                 ? std::make_unique<sim::SimRobot>(sim_robot_config(c), c.sim.seed, *leader)
+                 : std::make_unique<sim::SimRobot>(sim_robot_config(c), c.sim.seed, task)) {
   if (realtime) paced_ = std::make_unique<PacedClock>(robot_->sim_clock());
   const canopen::MasterConfig mc = master_config(c);
   master_ = std::make_unique<canopen::CanopenWheelBase>(robot_->controller_bus(), loop_clock(), mc);
@@ -133,7 +176,16 @@ std::unique_ptr<RobotBackend> make_backend(const Config& c, bool realtime, std::
     error = c.source + ": simulated robot: " + e;
     return nullptr;
   }
-  return std::make_unique<SimBackend>(c, task, realtime);
+  if (c.sim.leader_trial.empty()) return std::make_unique<SimBackend>(c, task, realtime);
+  std::string note;
+  const std::optional<sim::RecordedLeader> leader =
+      load_leader_trial(c.sim.leader_trial, sim::RecordedLeaderConfig{}, note, error);
+  if (!leader) {
+    error = c.source + ": 'sim.leader_trial': " + error;
+    return nullptr;
+  }
+  if (!note.empty()) std::fprintf(stderr, "tandem: %s\n", note.c_str());
+  return std::make_unique<SimBackend>(c, task, realtime, &*leader);
 }
 
 }  // namespace tandem::app

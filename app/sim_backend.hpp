@@ -1,9 +1,12 @@
 #pragma once
 #include <memory>
+#include <optional>
+#include <string>
 
 #include "app/backend.hpp"
 #include "app/posix_clock.hpp"
 #include "hal/canopen/master.hpp"
+#include "hal/sim/recorded_leader.hpp"
 #include "hal/sim/sim_robot.hpp"
 
 namespace tandem::app {
@@ -44,7 +47,9 @@ class CanEmergencyStop final : public EmergencyStop {
 
 class SimBackend final : public RobotBackend, private ReferenceVelocity {
  public:
-  SimBackend(const Config& c, sim::Task task, bool realtime);
+  // `leader`: a recorded path the simulated human follows instead of `task`'s plan.
+  SimBackend(const Config& c, sim::Task task, bool realtime,
+             const sim::RecordedLeader* leader = nullptr);
   const char* name() const override { return "sim"; }
   hal::Clock& loop_clock() override;
   hal::ArmJoints& arms() override { return robot_->arms(); }
@@ -69,6 +74,16 @@ class SimBackend final : public RobotBackend, private ReferenceVelocity {
   std::unique_ptr<canopen::CanopenWheelBase> master_;
   std::unique_ptr<CanEmergencyStop> estop_;
 };
+
+// `sim.leader_trial`: a trial CSV (tools/data/FORMAT.md) as the simulated leader's path, read
+// and resampled as the trainer's preprocessing does (tools/data: repeated frames dropped,
+// 200 Hz cubic Hermite; gaps longer than its max_gap_s are not bridged), then smoothed and
+// ramped in and out as hal/sim/recorded_leader.hpp describes. When gaps split the recording,
+// the longest gap-free segment is played and `note` says which; nullopt with `error`
+// ("<file>:<line>: ..." for a malformed row, "<file>: ..." otherwise) when it cannot be used.
+std::optional<sim::RecordedLeader> load_leader_trial(const std::string& path,
+                                                     const sim::RecordedLeaderConfig& config,
+                                                     std::string& note, std::string& error);
 
 canopen::MasterConfig master_config(const Config& c);
 sim::SimRobotConfig sim_robot_config(const Config& c);

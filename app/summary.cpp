@@ -54,6 +54,7 @@ std::string to_json(const RunSummary& s) {
   o << "{\n"
     << "  \"backend\": " << quoted(s.backend) << ",\n"
     << "  \"task\": " << quoted(s.task) << ",\n"
+    << "  \"leader_trial\": " << (s.leader_trial.empty() ? "null" : quoted(s.leader_trial)) << ",\n"
     << "  \"mode\": " << quoted(s.mode) << ",\n"
     << "  \"seed\": " << s.seed << ",\n"
     << "  \"sim_time_s\": " << num(s.sim_time_s) << ",\n"
@@ -85,8 +86,9 @@ std::string to_json(const RunSummary& s) {
 std::string to_text(const RunSummary& s) {
   std::ostringstream o;
   o << "== tandem run: backend " << s.backend << ", task " << s.task << ", mode " << s.mode
-    << ", seed " << s.seed << "\n"
-    << "  ticks " << s.ticks << " (" << num(s.sim_time_s) << " s), overruns " << s.overruns
+    << ", seed " << s.seed << "\n";
+  if (!s.leader_trial.empty()) o << "  leader: recorded trial " << s.leader_trial << "\n";
+  o << "  ticks " << s.ticks << " (" << num(s.sim_time_s) << " s), overruns " << s.overruns
     << ", watchdog trips " << s.watchdog_trips << "\n"
     << "  tick compute us: median " << num(s.tick_compute_us.median_us) << ", p99 "
     << num(s.tick_compute_us.p99_us) << ", max " << num(s.tick_compute_us.max_us) << "\n"

@@ -11,6 +11,7 @@ namespace tandem::app {
 struct RunSummary {
   std::string backend;
   std::string task;
+  std::string leader_trial;  // sim: the recorded trial the leader followed; "" = the task's plan
   std::string mode;
   std::uint64_t seed = 0;
   double sim_time_s = 0;

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <utility>
 
 namespace tandem::sim {
 namespace {
@@ -42,6 +43,12 @@ SimRobot::SimRobot(const SimRobotConfig& config, std::uint64_t seed, Task task)
     : SimRobot(config, seed, make_plan(config, seed, task)) {}
 
 SimRobot::SimRobot(const SimRobotConfig& config, std::uint64_t seed, const TrialPlan& plan)
+    : SimRobot(config, seed, LeaderPath(plan), PathTag{}) {}
+
+SimRobot::SimRobot(const SimRobotConfig& config, std::uint64_t seed, const RecordedLeader& path)
+    : SimRobot(config, seed, LeaderPath(path), PathTag{}) {}
+
+SimRobot::SimRobot(const SimRobotConfig& config, std::uint64_t seed, LeaderPath path, PathTag)
     : config_(config),
       clock_(config.physics_step_ns, config.start_ns),
       can_(clock_, seeded(config.can, seed)),
@@ -57,7 +64,7 @@ SimRobot::SimRobot(const SimRobotConfig& config, std::uint64_t seed, const Trial
     wheels[i] = &drives_[i]->drive();
     if (!clock_.add_listener(drives_[i].get())) wiring_failure("SimClock listener table full");
   }
-  world_ = std::make_unique<SimWorld>(config.world, arms_, wheels, plan, config.start_ns);
+  world_ = std::make_unique<SimWorld>(config.world, arms_, wheels, std::move(path), config.start_ns);
   if (!clock_.add_listener(world_.get())) wiring_failure("SimClock listener table full");
 }
 

@@ -43,6 +43,8 @@ class SimRobot {
   SimRobot(const SimRobotConfig& config, std::uint64_t seed, Task task);
   // The human follows the given plan (tests: a plan without moves is a human standing still).
   SimRobot(const SimRobotConfig& config, std::uint64_t seed, const TrialPlan& plan);
+  // The human leads along a recorded path (hal/sim/recorded_leader.hpp).
+  SimRobot(const SimRobotConfig& config, std::uint64_t seed, const RecordedLeader& path);
   SimRobot(const SimRobot&) = delete;
   SimRobot& operator=(const SimRobot&) = delete;
 
@@ -67,6 +69,8 @@ class SimRobot {
 
  private:
   static TrialPlan make_plan(const SimRobotConfig& config, std::uint64_t seed, Task task);
+  struct PathTag {};
+  SimRobot(const SimRobotConfig& config, std::uint64_t seed, LeaderPath path, PathTag);
 
   SimRobotConfig config_;
   SimClock clock_;

@@ -1,6 +1,7 @@
 #include "hal/sim/sim_world.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -66,9 +67,10 @@ const char* validate(const WorldConfig& c) {
 
 SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
                    const std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels>& wheels,
-                   const TrialPlan& plan, std::int64_t start_ns)
-    : config_(config), arms_(arms), wheels_(wheels), plan_(plan), start_ns_(start_ns),
+                   LeaderPath path, std::int64_t start_ns)
+    : config_(config), arms_(arms), wheels_(wheels), path_(std::move(path)), start_ns_(start_ns),
       now_ns_(start_ns) {
+  const std::array<double, 4>& start = plan().start;
   const TableConfig& t = config_.table;
   yaw_inertia_kgm2_ = t.mass_kg * (t.length_m * t.length_m + t.width_m * t.width_m) / 12.0;
   hold_local_m_ = Eigen::Vector3d(0.5 * t.length_m - config_.human.hold_inset_m, 0.0, 0.0);
@@ -86,13 +88,13 @@ SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
   for (int a = 0; a < hal::kArms; ++a) grasp_local_m_[idx(a)] = grip_b[idx(a)] - centre_b;
 
   // Place the base so the table centre starts at the plan's start.
-  base_.yaw_rad = plan_.start[3];
+  base_.yaw_rad = start[3];
   const Eigen::Vector3d c_w = rot_z(base_.yaw_rad) * centre_b;
-  base_.x_m = plan_.start[0] - c_w.x();
-  base_.y_m = plan_.start[1] - c_w.y();
-  table_.position_m = Eigen::Vector3d(plan_.start[0], plan_.start[1], centre_b.z());
-  table_.yaw_rad = plan_.start[3];
-  intent_offset_ = {0.0, 0.0, centre_b.z() - plan_.start[2], 0.0};
+  base_.x_m = start[0] - c_w.x();
+  base_.y_m = start[1] - c_w.y();
+  table_.position_m = Eigen::Vector3d(start[0], start[1], centre_b.z());
+  table_.yaw_rad = start[3];
+  intent_offset_ = {0.0, 0.0, centre_b.z() - start[2], 0.0};
   human_ff_force_n_ = Eigen::Vector3d(0.0, 0.0, config_.human.weight_share * t.mass_kg * t.gravity_mps2);
   for (auto& v : grip_pos_) v.setZero();
   for (auto& v : grip_force_) v.setZero();
@@ -109,7 +111,7 @@ SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
   // kept and the intent and the table coincide at t = 0.
   human_ff_force_n_ = human_force_;
   human_ff_torque_nm_ = human_torque_;
-  const TablePose in0 = leader_at(plan_, 0.0);
+  const TablePose in0 = leader(0.0);
   intent_offset_ = {table_.position_m.x() - in0.x_m, table_.position_m.y() - in0.y_m,
                     table_.position_m.z() - in0.z_m, table_.yaw_rad - in0.yaw_rad};
   table_.acceleration_mps2.setZero();
@@ -119,8 +121,18 @@ SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
 
 double SimWorld::elapsed_s() const { return 1e-9 * static_cast<double>(now_ns_ - start_ns_); }
 
+const TrialPlan& SimWorld::plan() const {
+  if (const auto* r = std::get_if<RecordedLeader>(&path_)) return r->plan();
+  return std::get<TrialPlan>(path_);
+}
+
+TablePose SimWorld::leader(double t_s) const {
+  if (const auto* r = std::get_if<RecordedLeader>(&path_)) return r->at(t_s);
+  return leader_at(std::get<TrialPlan>(path_), t_s);
+}
+
 TablePose SimWorld::human_intent_at(double t_s) const {
-  TablePose p = leader_at(plan_, t_s);
+  TablePose p = leader(t_s);
   p.x_m += intent_offset_[0];
   p.y_m += intent_offset_[1];
   p.z_m += intent_offset_[2];

@@ -15,7 +15,8 @@
 //
 // Human leader: an impedance (arm stiffness/damping) pulling the table's far-end point and
 // heading toward where they would be if the table centre followed the dyad-motion library's
-// leader intent (hal/sim/dyad_motion.hpp leader_at), plus a feed-forward carrying a share of
+// leader intent (hal/sim/dyad_motion.hpp leader_at) or a recorded person's path
+// (hal/sim/recorded_leader.hpp, yaw held at the start heading), plus a feed-forward carrying a share of
 // the table's weight; the pull is capped at max_force_n (a person cannot pull harder).
 // Start-up: the table is placed at the plan's start (x, y, yaw; z where the grippers hold it)
 // and the system settles under gravity with time frozen (settle_s); then the human is
@@ -30,6 +31,7 @@
 // at the start of the step; no allocation, deterministic.
 #include <array>
 #include <cstdint>
+#include <variant>
 
 #include <Eigen/Core>
 
@@ -37,6 +39,7 @@
 #include "control/mecanum.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/sim/dyad_motion.hpp"
+#include "hal/sim/recorded_leader.hpp"
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_clock.hpp"
 #include "hal/sim/state_hash.hpp"
@@ -102,14 +105,17 @@ struct TableState {
   double yaw_acc_radps2 = 0;
 };
 
+// Where the human leader wants the table to go: a dyad-motion plan or a recorded path.
+using LeaderPath = std::variant<TrialPlan, RecordedLeader>;
+
 class SimWorld final : public SimClock::Listener {
  public:
   // `wheels`: the four drives in hal::WheelBase order; a null entry is a wheel that never
-  // turns. `plan` is copied (start-up allocation). The base is placed so the table, held at the
-  // arms' current grasp pose, starts at the plan's start (x, y, yaw).
+  // turns. `path` is copied (start-up allocation). The base is placed so the table, held at the
+  // arms' current grasp pose, starts at the path's plan().start (x, y, yaw).
   SimWorld(const WorldConfig& config, SimArms& arms,
            const std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels>& wheels,
-           const TrialPlan& plan, std::int64_t start_ns);
+           LeaderPath path, std::int64_t start_ns);
 
   void advance_to(std::int64_t now_ns) override;
 
@@ -130,7 +136,9 @@ class SimWorld final : public SimClock::Listener {
   TablePose human_intent() const { return human_intent_at(elapsed_s()); }
   // The same at any time since the start (e.g. the plan's end: the goal).
   TablePose human_intent_at(double t_s) const;
-  const TrialPlan& plan() const { return plan_; }
+  // The dyad-motion plan, or for a recorded path its motionless stand-in (start, duration).
+  const TrialPlan& plan() const;
+  bool recorded_leader() const { return std::holds_alternative<RecordedLeader>(path_); }
   double elapsed_s() const;
 
   // --- fault / disturbance hooks ---------------------------------------------------------
@@ -146,11 +154,12 @@ class SimWorld final : public SimClock::Listener {
   static std::size_t idx(int arm) { return static_cast<std::size_t>(arm); }
   void step(double dt_s);
   Eigen::Matrix3d base_rotation() const;
+  TablePose leader(double t_s) const;  // the path, before the start-up offsets
 
   WorldConfig config_;
   SimArms& arms_;
   std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels> wheels_;
-  TrialPlan plan_;
+  LeaderPath path_;
   std::int64_t start_ns_;
   std::int64_t now_ns_;
   std::array<double, 4> intent_offset_{};  // added to the plan's x, y, z, yaw

@@ -48,6 +48,30 @@ case $case_name in
     expect_err "'control.mode': expected one of follow, intent, got \"lead\""
     expect_err "unknown key 'extra_section'"
     expect_err "3 error(s)" ;;
+  leader_trial)
+    # A synthetic recorded trial (a 0.6 m minimum-jerk move at 120 Hz, time origin 3 s) as the
+    # leader's path: the run covers the whole trial, ends without a fault and names the trial.
+    python3 -c "
+print('t_s,x_m,y_m,z_m')
+for i in range(601):
+    t = i / 120.0; u = min(max((t - 1.0) / 3.0, 0.0), 1.0)
+    print('%.5f,%.6f,%.6f,%.6f' % (3.0 + t, 0.2 + 0.6 * (10*u**3 - 15*u**4 + 6*u**5), 0.1, 0.8))
+" >"$tmp/trial.csv"
+    expect_rc "$(run run --config config/sim.yaml --leader-trial "$tmp/trial.csv" --duration 0 \
+      --mode follow --quiet --summary-json "$tmp/s.json")" 0
+    expect_out "== tandem run: backend sim, task recorded, mode follow"
+    expect_out "leader: recorded trial $tmp/trial.csv"
+    expect_err "ticks planned, lockstep, leader trial $tmp/trial.csv"
+    # 0.5 s hold + 5 s trial + 2 s of ramps + 1 s settle = 1700 ticks, then the stop.
+    json_check "$tmp/s.json" "s['leader_trial'] == '$tmp/trial.csv' and s['task'] == 'recorded'"
+    json_check "$tmp/s.json" "s['ticks'] >= 1700 and s['safety_state'] == 'safe_stop' and s['faults'] == []"
+    json_check "$tmp/s.json" "s['goal_error_m'] < 0.05" ;;
+  leader_trial_bad)
+    printf 't_s,x_m,y_m,z_m\n0,0,0,0\n0.01,0,zero,0\n' >"$tmp/bad.csv"
+    expect_rc "$(run run --config config/sim.yaml --leader-trial "$tmp/bad.csv" --quiet)" 1
+    expect_err "config/sim.yaml: 'sim.leader_trial': $tmp/bad.csv:3: column y_m = 'zero', expected a finite number"
+    expect_rc "$(run run --config config/sim.yaml --leader-trial "$tmp/none.csv" --quiet)" 1
+    expect_err "$tmp/none.csv:0: cannot open file" ;;
   run_summary)
     # Duration 0: the whole forward plan, so the stop happens with the table at rest.
     expect_rc "$(run run --config config/sim.yaml --duration 0 --seed 5 --mode intent --quiet \

@@ -114,6 +114,23 @@ std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m
   return out;
 }
 
+std::vector<GridSegment> grid_segments(const TrialCsv& raw, double dt_s, double max_gap_s) {
+  std::vector<GridSegment> out;
+  if (raw.t_s.size() < 2) return out;
+  const std::vector<std::size_t> idx = valid_rows(raw, max_gap_s);
+  std::size_t lo = 0;
+  while (lo < idx.size()) {
+    std::size_t hi = lo + 1;
+    while (hi < idx.size() && raw.t_s[idx[hi]] - raw.t_s[idx[hi - 1]] <= max_gap_s + 0.5 * dt_s) ++hi;
+    GridSegment g;
+    g.t0_s = raw.t_s[idx[lo]];
+    g.positions_m = resample(raw, idx, lo, hi, dt_s, g.repaired);
+    out.push_back(std::move(g));
+    lo = hi;
+  }
+  return out;
+}
+
 // Repairs and filters one trial; appends its usable segments to `out`.
 static void preprocess(const TrialCsv& raw, const ManifestRow& row, const PreprocessOptions& opt,
                        Dataset& out) {
@@ -121,18 +138,11 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
     ++out.dropped_short;
     return;
   }
-  const double dt = opt.filter.sample_period_s;
-  const std::vector<std::size_t> idx = valid_rows(raw, opt.max_gap_s);
   const ctrl::CausalFilter3 probe(opt.filter);
   const auto warmup = static_cast<std::size_t>(probe.warmup_samples());
   int segment = 0;
-  std::size_t lo = 0;
-  while (lo < idx.size()) {
-    std::size_t hi = lo + 1;
-    while (hi < idx.size() && raw.t_s[idx[hi]] - raw.t_s[idx[hi - 1]] <= opt.max_gap_s + 0.5 * dt) ++hi;
-    std::size_t repaired = 0;
-    std::vector<Vec3> pos = resample(raw, idx, lo, hi, dt, repaired);
-    lo = hi;
+  for (GridSegment& g : grid_segments(raw, opt.filter.sample_period_s, opt.max_gap_s)) {
+    std::vector<Vec3>& pos = g.positions_m;
     std::vector<est::Sample> samples = filter_positions(pos, opt.filter);
     if (pos.size() < warmup + static_cast<std::size_t>(opt.min_samples)) {
       ++out.dropped_short;
@@ -149,7 +159,7 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
     t.lead_in_m.assign(pos.begin(), pos.begin() + skip);
     t.positions_m.assign(pos.begin() + skip, pos.end());
     t.samples.assign(samples.begin() + skip, samples.end());
-    out.repaired_frames += repaired;
+    out.repaired_frames += g.repaired;
     out.trials.push_back(std::move(t));
   }
 }

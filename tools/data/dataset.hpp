@@ -65,6 +65,18 @@ struct PreprocessOptions {
   int min_samples = est::kWindow + est::kMaxHorizon;
 };
 
+struct TrialCsv;
+
+// A trial's valid rows (repeated frames dropped) cut at every gap longer than max_gap_s, each
+// run resampled onto the exact dt_s grid from its first row: preprocessing steps 2-4 without
+// the filter. Also what `tandem run --leader-trial` plays back (app/sim_backend.cpp).
+struct GridSegment {
+  double t0_s = 0;                // capture time of positions_m[0]
+  std::vector<Vec3> positions_m;  // positions_m[k] at t0_s + k * dt_s
+  std::size_t repaired = 0;       // grid samples interpolated over missing rows
+};
+std::vector<GridSegment> grid_segments(const TrialCsv& raw, double dt_s, double max_gap_s);
+
 // Positions -> samples through the causal filter (segment already on the grid).
 std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
                                           const ctrl::CausalFilterConfig& filter);
