@@ -27,6 +27,8 @@ sim:
   task: forward              # see hal/sim/dyad_motion.hpp (forward, lateral_left, hallway_left, ...)
   duration_s: 0              # 0 = the whole task plan plus 1 s; tandem run --duration S overrides
   substep_us: 1000
+  leader_trial: ""           # trial CSV (tools/data/FORMAT.md) the leader follows instead of the task;
+                             # "" = the task's plan; tandem run --leader-trial FILE overrides
 
 model:
   path: config/models/default.tdm  # relative to the working directory; "" = built-in reference model
