@@ -15,6 +15,7 @@
 #include "app/sim_backend.hpp"
 #include "hal/sim/dyad_motion.hpp"
 #include "sim_fixture.hpp"
+#include "support/alloc_counter.hpp"
 
 namespace tandem::app {
 namespace {
@@ -194,6 +195,47 @@ TEST(LeaderTrial, ClosedLoopFollowsARecordedPath) {
     const sim::TablePose start = w.human_intent_at(0.0);
     EXPECT_NEAR(w.table().position_m.x() - start.x_m, 0.8, 0.05);
   }
+  std::remove(path.c_str());
+}
+
+// The recorded path is sampled every physics substep on the loop thread (lockstep): no heap
+// allocation there either (the dyad-motion path is covered by test_loop_alloc).
+class CountWindow final : public TickHook {
+ public:
+  CountWindow(System& sys, std::uint64_t from, std::uint64_t to) : sys_(sys), from_(from), to_(to) {}
+  void before_tick(const TickTiming& t) override {
+    if (t.index == from_) tandem::testing::count_allocations_on_this_thread(true);
+    if (t.index == to_) {
+      tandem::testing::count_allocations_on_this_thread(false);
+      running_ = sys_.safety().state() == ctrl::SafetyState::running;
+    }
+  }
+  bool running_at_end() const { return running_; }
+
+ private:
+  System& sys_;
+  std::uint64_t from_, to_;
+  bool running_ = false;
+};
+
+TEST(LeaderTrial, NoAllocationOnTheLoopThreadWhileFollowingARecording) {
+  Line line;
+  line.move_s = 6.0;  // 8 s trial: the run lasts 11.5 s
+  const std::string path = tmp_path("alloc.csv");
+  write_file(path, line.csv());
+  Config c = testing::sim_config("forward", 0.0, ctrl::ControlMode::intent);
+  c.sim.leader_trial = path;
+  auto sys = testing::make_system(c);
+  ASSERT_TRUE(sys);
+  CountWindow w(*sys, 300, 2000);  // from rest through the whole move
+  sys->set_hook(&w);
+  tandem::testing::reset_allocations();
+  std::atomic<bool> never{false};
+  sys->run(never);
+  tandem::testing::count_allocations_on_this_thread(false);
+  EXPECT_TRUE(w.running_at_end()) << testing::fault_list(*sys);
+  EXPECT_EQ(tandem::testing::allocations(), 0);
+  sys->finish();
   std::remove(path.c_str());
 }
 
