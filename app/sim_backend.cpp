@@ -68,7 +68,8 @@ std::optional<sim::RecordedLeader> load_leader_trial(const std::string& path,
   std::string why;
   std::optional<sim::RecordedLeader> leader = sim::RecordedLeader::make(seg.positions_m, config, why);
   if (!leader) {
-    error = path + ": " + (segments.size() > 1 ? "longest gap-free segment, " + std::string(span) + ": " : "") + why;
+    const std::string which = segments.size() > 1 ? "longest gap-free segment, " + std::string(span) + ": " : "";
+    error = path + ": " + which + why;
   }
   return leader;
 }

@@ -144,7 +144,9 @@ TEST(LeaderTrial, ConfigKeyAndStartUpCheck) {
   const ConfigResult s = load_config_string(yaml, "t.yaml");
   ASSERT_FALSE(s.ok());
   bool found = false;
-  for (const auto& e : s.errors) found = found || e.find("'sim.leader_trial': expected \"\" unless backend is sim") != std::string::npos;
+  for (const auto& e : s.errors) {
+    found = found || e.find("'sim.leader_trial': expected \"\" unless backend is sim") != std::string::npos;
+  }
   EXPECT_TRUE(found) << s.errors[0];
   // The command-line option overrides it; a broken file stops the start-up with its line.
   const std::string bad = tmp_path("startup.csv");

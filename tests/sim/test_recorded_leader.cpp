@@ -66,7 +66,8 @@ TEST(RecordedLeader, VelocityAndAccelerationOfAMinimumJerkLine) {
   for (double t = 0.0; t <= line.total_s(); t += 0.0013) {
     const TablePose p = r.at(run_time(r, t));
     const Vec3 want = line.pos(t);
-    max_p = std::max({max_p, std::abs(p.x_m - want[0]), std::abs(p.y_m - want[1]), std::abs(p.z_m - want[2])});
+    max_p = std::max(
+        {max_p, std::abs(p.x_m - want[0]), std::abs(p.y_m - want[1]), std::abs(p.z_m - want[2])});
     max_v = std::max({max_v, std::abs(p.vx_mps - line.vel(t, 0)), std::abs(p.vy_mps - line.vel(t, 1)),
                       std::abs(p.vz_mps - line.vel(t, 2))});
     max_a = std::max({max_a, std::abs(p.ax_mps2 - line.acc(t, 0)), std::abs(p.ay_mps2 - line.acc(t, 1)),
