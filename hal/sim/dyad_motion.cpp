@@ -11,6 +11,12 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 // Peak of s'(tau) = 30 tau^2 (1 - tau)^2, at tau = 1/2: peak speed = 1.875 D / T.
 constexpr double kMinJerkPeak = 1.875;
+// Peak of |s''(tau)| is 10 / sqrt(3) (at tau = 1/2 -+ sqrt(3)/6): peak acceleration = 5.77 D / T^2.
+constexpr double kMinJerkPeakAcc = 5.773502691896258;
+// The leader's corrections accelerate its end at most this much (the planned moves ramp at 1-2).
+constexpr double kMaxCorrectionAccMps2 = 2.0;
+// Second-harmonic share of the gait's surge (displacement amplitude relative to the fundamental).
+constexpr double kGaitHarmonic = 0.5;
 
 constexpr std::array<std::string_view, kTaskCount> kTaskNames = {
     "lateral_left", "lateral_right", "forward",      "backward",     "rotate_ccw",  "rotate_cw",
@@ -21,6 +27,8 @@ constexpr std::array<std::string_view, kTaskCount> kTaskNames = {
 struct Jet {
   double p = 0, v = 0, a = 0;
 };
+
+Jet operator+(const Jet& f, const Jet& g) { return {f.p + g.p, f.v + g.v, f.a + g.a}; }
 
 Jet operator*(const Jet& f, const Jet& g) {
   return {f.p * g.p, f.v * g.p + f.p * g.v, f.a * g.p + 2.0 * f.v * g.v + f.p * g.a};
@@ -339,10 +347,11 @@ void add_corrections(TrialPlan& plan, double scale, bool follower_only, Rng& r) 
     SubMovement k;
     k.follower_only = follower_only;
     k.t0_s = t;
-    // Slow enough to be whole-body re-adjustments of a carried table (0.85-1.85 s): with the
-    // 0.5-1.1 s of v3 their jerk steps made the paper's polynomial baseline explode on clean data
-    // (mean h1-50 9 (m/s)^2, signal-dominated), so sensor noise could not hurt it any further.
-    k.duration_s = r.uniform(0.85, 1.85);
+    // Durations and sizes (style.correction_m) are calibrated on real motion (v5, `tandem-lab
+    // stats`): 0.35-1.3 s puts the correction power in 0.5-4 Hz where real hand-moved objects and
+    // a walking pelvis have it. v4's 0.85-1.85 s were chosen to make a predictor's target come
+    // true and left almost no power above 1 Hz (docs/results.md, "Motion model v5").
+    k.duration_s = r.uniform(0.35, 1.3);
     if (t + k.duration_s > last_end_s) break;
     const TablePose q = leader_at(primary, t + 0.5 * k.duration_s);
     const double speed = std::hypot(q.vx_mps, q.vy_mps, q.vz_mps);
@@ -350,10 +359,18 @@ void add_corrections(TrialPlan& plan, double scale, bool follower_only, Rng& r) 
     // Carrying corrections are mostly horizontal: a person barely re-levels a board.
     const std::array<double, 4> noise = {sd * r.normal(), sd * r.normal(), 0.2 * sd * r.normal(),
                                          0.5 * sd * r.normal()};
-    for (std::size_t i = 0; i < 4; ++i) {
-      k.delta[i] = -0.5 * offset[i] + noise[i];
-      offset[i] += k.delta[i];
+    for (std::size_t i = 0; i < 4; ++i) k.delta[i] = -0.5 * offset[i] + noise[i];
+    // The leader steers smoothly: a large correction of its end takes longer, so that its peak
+    // acceleration (10 / sqrt(3) D / T^2 for a minimum-jerk move) stays within the planned moves'
+    // 1-2 m/s^2 ramps and the base's limit when the robot follows it (closed loop). The follower's
+    // corrections are what the real recordings' 1-8 Hz power calibrates: applied to them the cap
+    // stretched most of them and the table lost that power again (v5 probe: 2-4 Hz share 0.0029).
+    if (!follower_only) {
+      const double size_m = std::hypot(k.delta[0], k.delta[1], k.delta[2]);
+      k.duration_s = std::max(k.duration_s, std::sqrt(kMinJerkPeakAcc * size_m / kMaxCorrectionAccMps2));
     }
+    if (t + k.duration_s > last_end_s) break;
+    for (std::size_t i = 0; i < 4; ++i) offset[i] += k.delta[i];
     plan.moves.push_back(k);
     t += exponential(r, s.correction_rate_hz);
   }
@@ -411,15 +428,17 @@ DyadStyle sample_style(std::uint64_t seed, int dyad) {
   s.peak_yaw_rate_rps = r.uniform(0.5, 1.2);
   s.smoothness = r.uniform(0.3, 0.95);
   s.lag_s = r.uniform(0.15, 0.30);
-  // Step frequency 1.75-2.05 Hz; amplitudes give a few cm/s of sway, bounce and surge.
+  // Step frequency 1.75-2.05 Hz. Sway 1-2.5 cm at the hands (a walking pelvis sways 2-4 cm) and
+  // corrections of N(0, 8-18 cm) while walking: calibrated on the real recordings' band shares
+  // and constant-velocity error growth (v5); bounce stays small (the arms hold the table level).
   s.gait_freq_hz = r.uniform(1.75, 2.05);
-  s.sway_m = r.uniform(0.003, 0.008);
+  s.sway_m = r.uniform(0.01, 0.025);
   s.bounce_m = r.uniform(0.002, 0.004);
   s.surge_m = r.uniform(0.002, 0.005);
   s.tremor_m = r.uniform(0.00002, 0.00006);
   s.pause_s = r.uniform(0.3, 1.0);
   s.hesitation = r.uniform(0.05, 0.25);
-  s.correction_m = r.uniform(0.13, 0.29);
+  s.correction_m = r.uniform(0.08, 0.18);
   s.correction_rate_hz = r.uniform(1.0, 2.0);
   s.speed_change = r.uniform(0.15, 0.35);
   return s;
@@ -506,7 +525,9 @@ TablePose end_at(const TrialPlan& plan, double t_s, double phase_rad, bool follo
       add(out, 1, sway, m.side_y);
       add(out, 2, env * sine(s.bounce_m, s.gait_freq_hz, 2.0 * ph, t_s), 1.0);
       // Speed rises and falls with every step, along the walking direction (side rotated -90).
-      const Jet surge = env * sine(s.surge_m, s.gait_freq_hz, ph + 1.0, t_s);
+      // Steps are not sinusoids (heel strike): a second harmonic puts gait power at 3.5-4 Hz.
+      const Jet surge = env * (sine(s.surge_m, s.gait_freq_hz, ph + 1.0, t_s) +
+                               sine(kGaitHarmonic * s.surge_m, 2.0 * s.gait_freq_hz, 2.0 * ph + 0.5, t_s));
       add(out, 0, surge, m.side_y);
       add(out, 1, surge, -m.side_x);
     }

@@ -13,8 +13,10 @@
 // times throughout the trial (a Poisson stream, each partly undoing the accumulated error),
 // speed changes and stop-and-go dips on long walks (zero-sum extra cruise profiles inside the
 // main plateau), and stalls part-way through moves; blindfolded followers hesitate more.
-// On top: gait sway/bounce/surge during walking sub-movements (at step frequency, scaled by the
-// sub-movement's speed profile) and physiological tremor (8-12 Hz).
+// On top: gait sway/bounce/surge during walking sub-movements (at step frequency, the surge
+// with a second harmonic, scaled by the sub-movement's speed profile) and physiological tremor
+// (8-12 Hz). Sizes and durations of corrections and gait are calibrated on real recordings'
+// speed, spectrum and constant-velocity error statistics (`tandem-lab stats`, v5).
 // The table centre is the mean of the leader's end and the follower's end. The follower
 // reproduces the leader's path `lag_s` later but walks with its own gait phase and tremor:
 // centre(t) = (L(t) + F(t)) / 2, F(t) = L(t - lag) with phases shifted by follower_phase_rad.
@@ -56,13 +58,13 @@ struct DyadStyle {
   double smoothness = 0.7;          // 0..1: 1 = few, small corrections
   double lag_s = 0.2;               // sighted follower lag, 0.15-0.30
   double gait_freq_hz = 1.8;        // step frequency (vertical bounce); sway at half of it
-  double sway_m = 0.004;            // lateral sway amplitude while walking
+  double sway_m = 0.015;            // lateral sway amplitude while walking
   double bounce_m = 0.002;          // vertical bounce amplitude while walking
   double surge_m = 0.004;           // fore-aft speed oscillation of steps (along the walk)
   double tremor_m = 0.00004;        // physiological tremor amplitude per axis
   double pause_s = 0.8;             // typical pause between moves
   double hesitation = 0.1;          // probability that a move stalls half-way (sighted)
-  double correction_m = 0.03;       // std of a corrective sub-movement's size while walking
+  double correction_m = 0.12;       // std of a corrective sub-movement's size while walking
   double correction_rate_hz = 1.5;  // mean rate of corrective sub-movements
   double speed_change = 0.25;       // relative size of speed changes on long walks
 };

@@ -9,6 +9,7 @@
 
 #include "data/support_tmpdir.hpp"
 #include "tools/data/dataset.hpp"
+#include "tools/data/motion_stats.hpp"
 
 namespace tandem::data {
 namespace {
@@ -60,6 +61,24 @@ TEST(Synth, StudyShapeAndLoadableOutput) {
   const Dataset ds = load_dataset(d);
   EXPECT_GT(ds.total_samples(), 48u * 1500u);
   EXPECT_EQ(ds.dropped_bad, s.bad);
+  // Motion model v5 is calibrated on real motion (docs/results.md, "Motion model v5"): power
+  // above 1 Hz and the normalized constant-velocity error growth of real hand-moved objects and
+  // walking. Two dyads scatter (the 20-dyad study: 1-2 Hz 0.049, 2-4 Hz 0.012, h=20 0.053,
+  // h=50 0.21), so the bounds are wide, but v4 (2-4 Hz 0.0006, h=20 0.025) is outside them.
+  std::vector<std::size_t> all(ds.trials.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  const MotionStats m = motion_stats(filtered_series(ds, all));
+  EXPECT_GT(m.horizontal_bands.fraction[2], 0.02);
+  EXPECT_LT(m.horizontal_bands.fraction[2], 0.15);
+  EXPECT_GT(m.horizontal_bands.fraction[3], 0.004);
+  EXPECT_LT(m.horizontal_bands.fraction[3], 0.05);
+  EXPECT_GT(m.cv_normalized[19], 0.035);
+  EXPECT_LT(m.cv_normalized[19], 0.15);
+  EXPECT_GT(m.cv_normalized[49], 0.15);
+  EXPECT_LT(m.cv_normalized[49], 0.5);
+  // A table carry stays a walk: speeds of the study's setting, not of a run.
+  EXPECT_LT(m.horizontal.p99, 1.4);
+  EXPECT_GT(m.horizontal.p90, 0.3);
 }
 
 TEST(Synth, CaptureNoiseGapsAndBadFlagAsSpecified) {
