@@ -63,16 +63,17 @@ TEST(Synth, StudyShapeAndLoadableOutput) {
   EXPECT_EQ(ds.dropped_bad, s.bad);
   // Motion model v5 is calibrated on real motion (docs/results.md, "Motion model v5"): power
   // above 1 Hz and the normalized constant-velocity error growth of real hand-moved objects and
-  // walking. Two dyads scatter (the 20-dyad study: 1-2 Hz 0.049, 2-4 Hz 0.012, h=20 0.053,
-  // h=50 0.21), so the bounds are wide, but v4 (2-4 Hz 0.0006, h=20 0.025) is outside them.
+  // walking. Two dyads scatter (this study: 1-2 Hz 0.10, 2-4 Hz 0.022, h=20 0.093, h=50 0.36;
+  // the 20-dyad study: 0.049, 0.012, 0.053, 0.21), so the bounds are wide; v4 on this same
+  // 2-dyad study (1-2 Hz 0.021, 2-4 Hz 0.0005, h=20 0.037) fails three of them.
   std::vector<std::size_t> all(ds.trials.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
   const MotionStats m = motion_stats(filtered_series(ds, all));
-  EXPECT_GT(m.horizontal_bands.fraction[2], 0.02);
+  EXPECT_GT(m.horizontal_bands.fraction[2], 0.03);
   EXPECT_LT(m.horizontal_bands.fraction[2], 0.15);
   EXPECT_GT(m.horizontal_bands.fraction[3], 0.004);
   EXPECT_LT(m.horizontal_bands.fraction[3], 0.05);
-  EXPECT_GT(m.cv_normalized[19], 0.035);
+  EXPECT_GT(m.cv_normalized[19], 0.05);
   EXPECT_LT(m.cv_normalized[19], 0.15);
   EXPECT_GT(m.cv_normalized[49], 0.15);
   EXPECT_LT(m.cv_normalized[49], 0.5);
