@@ -1,0 +1,156 @@
+#include "estimator/guarded_predictor.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "estimator/horizon.hpp"
+
+namespace tandem::est {
+namespace {
+
+constexpr std::size_t kSteps = static_cast<std::size_t>(kHorizon);
+
+std::string out_of_range(const char* field, const char* want, double got) {
+  std::ostringstream s;
+  s << field << ": expected " << want << ", got " << got;
+  return s.str();
+}
+
+}  // namespace
+
+std::string validate(const GuardConfig& c) {
+  // Below ~10 samples an exponential mean of squared errors is mostly noise, and the blend
+  // weights with it; beyond 10 minutes the guard would answer a change far too late to matter.
+  if (!(c.time_constant_s >= 0.05 && c.time_constant_s <= 600.0))
+    return out_of_range("time_constant_s", "a number in [0.05, 600]", c.time_constant_s);
+  if (!(c.margin >= 0.0 && c.margin <= 1.0)) return out_of_range("margin", "a number in [0, 1]", c.margin);
+  if (!(c.alarm_budget_s >= 0.0 && c.alarm_budget_s <= 10.0))
+    return out_of_range("alarm_budget_s", "a number in [0, 10]", c.alarm_budget_s);
+  if (!(c.min_evidence_s >= 0.0 && c.min_evidence_s <= 600.0))
+    return out_of_range("min_evidence_s", "a number in [0, 600]", c.min_evidence_s);
+  return "";
+}
+
+GuardedPredictor::GuardedPredictor(std::unique_ptr<Predictor> inner, const GuardConfig& config)
+    : inner_(std::move(inner)),
+      config_(config),
+      decay_(std::exp(-kSamplePeriodS / config.time_constant_s)),
+      budget_pushes_(config.alarm_budget_s / kSamplePeriodS),
+      min_evidence_pushes_(static_cast<std::uint64_t>(std::llround(config.min_evidence_s / kSamplePeriodS))),
+      pending_(std::make_unique<std::array<Pending, kHorizon>>()) {}
+
+void GuardedPredictor::reset() {
+  inner_->reset();
+  for (Pending& p : *pending_) p.made_at = 0;
+  stats_ = Stats{};
+  last_ = Sample{};
+  pushes_ = 0;
+  fallback_ = false;
+  state_.mean_weight = 0;
+  state_.fallback = false;
+  state_.recent_net_mse = state_.recent_const_vel_mse = state_.recent_guarded_mse = 0;
+}
+
+float GuardedPredictor::weight(int h) const {
+  const auto i = static_cast<std::size_t>(std::clamp(h, 0, kHorizon - 1));
+  if (stats_.scored_pushes < min_evidence_pushes_ || !(stats_.net_sq[i] > 0.0)) return 0.0f;
+  return static_cast<float>(std::clamp(stats_.cross[i] / stats_.net_sq[i], 0.0, 1.0));
+}
+
+void GuardedPredictor::push(const Sample& x) {
+  inner_->push(x);
+  last_ = x;
+  ++pushes_;
+  const double d = decay_;
+  for (std::size_t i = 0; i < kSteps; ++i) {
+    stats_.cross[i] *= d;
+    stats_.net_sq[i] *= d;
+  }
+  if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) return;
+
+  double s_net = 0, s_held = 0, s_blend = 0, s_out = 0;
+  std::uint64_t items = 0;
+  for (std::uint64_t k = 1; k <= kSteps && k < pushes_; ++k) {
+    const Pending& e = (*pending_)[(pushes_ - k) % kSteps];
+    if (e.made_at != pushes_ - k || static_cast<std::uint64_t>(e.rows) < k) continue;
+    const std::size_t h = k - 1;
+    const auto& n = e.net[h];
+    if (!std::isfinite(n[0]) || !std::isfinite(n[1]) || !std::isfinite(n[2])) continue;
+    const double w = static_cast<double>(e.w[h]);
+    double cross = 0, net_sq = 0, held_se = 0, net_se = 0, blend_se = 0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      const double dy = static_cast<double>(x[c]) - static_cast<double>(e.held[c]);
+      const double dn = static_cast<double>(n[c]) - static_cast<double>(e.held[c]);
+      cross += dy * dn;
+      net_sq += dn * dn;
+      held_se += dy * dy;
+      net_se += (dy - dn) * (dy - dn);
+      blend_se += (dy - w * dn) * (dy - w * dn);
+    }
+    stats_.cross[h] += cross;
+    stats_.net_sq[h] += net_sq;
+    s_net += net_se;
+    s_held += held_se;
+    s_blend += blend_se;
+    s_out += e.fallback ? held_se : blend_se;
+    ++items;
+  }
+  if (items == 0) return;
+
+  Stats& s = stats_;
+  s.net = d * s.net + s_net;
+  s.held = d * s.held + s_held;
+  s.blend = d * s.blend + s_blend;
+  s.out = d * s.out + s_out;
+  s.pushes = d * s.pushes + 1.0;
+  s.items = d * s.items + static_cast<double>(items);
+  ++s.scored_pushes;
+  // The CUSUM follows the blend, not the output, so it keeps measuring during a fallback and
+  // the fallback ends only once the blend has paid back its whole excess.
+  const double budget = budget_pushes_ * s.held / s.pushes;
+  s.cusum = std::clamp(s.cusum + s_blend - (1.0 + config_.margin) * s_held, 0.0, 2.0 * budget);
+  if (!fallback_ && s.cusum > budget) fallback_ = true;
+  else if (fallback_ && s.cusum <= 0.0) fallback_ = false;
+
+  state_.fallback = fallback_;
+  const double per = 1.0 / (3.0 * s.items);
+  state_.recent_net_mse = s.net * per;
+  state_.recent_const_vel_mse = s.held * per;
+  state_.recent_guarded_mse = s.out * per;
+  state_.total_net_se += s_net;
+  state_.total_const_vel_se += s_held;
+  state_.total_guarded_se += s_out;
+  state_.scored_steps += items;
+}
+
+void GuardedPredictor::predict(int horizon, Prediction& out) {
+  inner_->predict(horizon, out);
+  const int steps = clamp_horizon(horizon);
+  const int rows = std::min(steps, kHorizon);
+  Pending& e = (*pending_)[pushes_ % kSteps];
+  e.made_at = pushes_;
+  e.rows = rows;
+  e.fallback = fallback_;
+  for (std::size_t c = 0; c < 3; ++c) e.held[c] = last_[c];
+  double weight_sum = 0;
+  for (int h = 0; h < steps; ++h) {
+    const auto i = static_cast<std::size_t>(h);
+    auto& row = out[i];
+    const float w = weight(h);
+    if (h < rows) {
+      for (std::size_t c = 0; c < 3; ++c) e.net[i][c] = row[c];
+      e.w[i] = w;
+    }
+    const float use = fallback_ ? 0.0f : w;
+    if (h < rows) weight_sum += static_cast<double>(use);
+    for (std::size_t c = 0; c < 3; ++c) row[c] = last_[c] + use * (row[c] - last_[c]);
+    for (std::size_t c = 3; c < static_cast<std::size_t>(kChannels); ++c) row[c] = use * row[c];
+  }
+  state_.mean_weight = static_cast<float>(weight_sum / rows);
+  ++state_.predictions;
+  if (fallback_) ++state_.fallback_predictions;
+  state_.weight_sum += static_cast<double>(state_.mean_weight);
+}
+
+}  // namespace tandem::est

@@ -1,0 +1,106 @@
+#pragma once
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "estimator/predictor.hpp"
+
+namespace tandem::est {
+
+// The runtime guard's parameters (config key model.guard). Plain data so the estimator does not
+// depend on the app's config code; app/config.cpp parses and range-checks it, validate() below
+// is the one place that knows what a usable set is.
+struct GuardConfig {
+  bool enabled = true;
+  // Memory of the blend statistics and of the reported recent MSEs (exponential, per push).
+  double time_constant_s = 2.0;
+  // Excess over constant velocity's squared error the blend may run up before falling back:
+  // the fallback fires when sum(guarded - (1 + margin) * const_vel) since the last time the
+  // guard was no worse exceeds alarm_budget_s seconds of constant velocity's mean error.
+  double margin = 0.03;
+  double alarm_budget_s = 0.05;
+  // Pure constant velocity until this much of the stream has been scored since reset().
+  double min_evidence_s = 1.0;
+};
+// "" when usable, else "<field>: expected ..., got ...".
+std::string validate(const GuardConfig& c);
+
+// What the guard is doing (telemetry, run summary). Recent values are the exponential means;
+// run totals count from construction (reset() does not clear them).
+struct GuardState {
+  float mean_weight = 0;   // of the last predict(): 0 = constant velocity, 1 = the network
+  bool fallback = false;   // the hard fallback is on (weights forced to 0)
+  // Recent mean squared velocity error per scored step, (m/s)^2, over h = 1..kHorizon.
+  double recent_net_mse = 0, recent_const_vel_mse = 0, recent_guarded_mse = 0;
+  // Run totals: sums of squared velocity error over every scored (prediction, step) pair.
+  double total_net_se = 0, total_const_vel_se = 0, total_guarded_se = 0;
+  std::uint64_t scored_steps = 0;
+  std::uint64_t predictions = 0, fallback_predictions = 0;
+  double weight_sum = 0;   // sum of mean_weight over predictions
+};
+
+// Never lets the output be much worse than constant velocity (the newest sample held). Wraps a
+// predictor (the network) and scores both online: each push x is the truth for step k of the
+// prediction made k pushes ago (k = 1..kHorizon), so nothing is scored that the robot would not
+// know by then. Per step h the output is c + w_h (n_h - c), w_h in [0, 1] the least-squares
+// optimum E[(y-c)(n-c)] / E[(n-c)^2] of the recent past (w = 0 can only lose to it in
+// expectation). Because the past does not always predict the future (the network can turn bad
+// between one second and the next), a CUSUM of the blend's excess over (1 + margin) times
+// constant velocity's error triggers a hard fallback (all w = 0) once the excess passes the
+// budget; the blend keeps being scored in the shadow and takes over again when its CUSUM has
+// returned to zero, i.e. when it has earned back every bit it lost (the hysteresis).
+// Acceleration rows are blended with the same w_h against constant velocity's zero
+// acceleration, so they stay the derivative of the blended velocity. Steps past kHorizon (the
+// evaluator asks for 100) use w of step kHorizon. A non-finite network row is passed on as it is
+// (the safety monitor's invalid-prediction path owns that case) and is not scored.
+// reset() forgets the window, the pending predictions and the statistics: a new stream starts
+// at pure constant velocity again, like start-up (a reset means the history was broken, and the
+// network's skill on the old stream says little about the new one).
+// Memory is allocated in the constructor; push() and predict() neither allocate nor throw.
+class GuardedPredictor final : public Predictor {
+ public:
+  // Precondition: inner != nullptr, validate(config) == "".
+  GuardedPredictor(std::unique_ptr<Predictor> inner, const GuardConfig& config);
+  const char* name() const override { return "guarded"; }
+  void reset() override;
+  void push(const Sample& x) override;
+  bool ready() const override { return inner_->ready(); }
+  void predict(int horizon, Prediction& out) override;
+
+  const GuardState& state() const { return state_; }
+  const Predictor& inner() const { return *inner_; }
+  // The blend weight step h+1 would get now (before any fallback), for tests.
+  float weight(int h) const;
+
+ private:
+  struct Pending {
+    std::uint64_t made_at = 0;  // push count when predicted; 0 = empty slot
+    int rows = 0;
+    bool fallback = false;
+    std::array<float, 3> held{};                 // constant velocity's prediction
+    std::array<std::array<float, 3>, kHorizon> net{};
+    std::array<float, kHorizon> w{};             // the blend's weight (before fallback)
+  };
+  struct Stats {
+    std::array<double, kHorizon> cross{}, net_sq{};  // per step, decayed
+    // Per push sums of squared error (network, held, blend, output), pushes and items, decayed.
+    double net = 0, held = 0, blend = 0, out = 0, pushes = 0, items = 0;
+    double cusum = 0;
+    std::uint64_t scored_pushes = 0;
+  };
+
+  std::unique_ptr<Predictor> inner_;
+  GuardConfig config_;
+  double decay_;                 // per push
+  double budget_pushes_;
+  std::uint64_t min_evidence_pushes_;
+  std::unique_ptr<std::array<Pending, kHorizon>> pending_;
+  Stats stats_;
+  Sample last_{};
+  std::uint64_t pushes_ = 0;
+  bool fallback_ = false;
+  GuardState state_;
+};
+
+}  // namespace tandem::est

@@ -1,0 +1,321 @@
+// The runtime guard against adversarial and good inner predictors on a known signal: the guarded
+// output is scored here independently of the guard's own bookkeeping, over sliding windows of
+// predictions, against constant velocity (the newest sample held).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "estimator/baselines.hpp"
+#include "estimator/guarded_predictor.hpp"
+
+namespace tandem::est {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Walking-like team velocity: a few slow sinusoids per axis (0.15..1.3 Hz, up to ~0.8 m/s),
+// acceleration channels their exact derivative.
+Sample signal(long t) {
+  const double s = static_cast<double>(t) * kSamplePeriodS;
+  static constexpr double f[3][3] = {{0.15, 0.55, 1.3}, {0.21, 0.7, 1.1}, {0.3, 0.9, 1.25}};
+  static constexpr double a[3][3] = {{0.5, 0.2, 0.08}, {0.3, 0.15, 0.06}, {0.05, 0.03, 0.02}};
+  Sample x{};
+  for (int c = 0; c < 3; ++c) {
+    double v = 0, dv = 0;
+    for (int i = 0; i < 3; ++i) {
+      const double w = 2 * kPi * f[c][i];
+      const double ph = 0.7 * (c + 1) + 1.9 * i;
+      v += a[c][i] * std::sin(w * s + ph);
+      dv += a[c][i] * w * std::cos(w * s + ph);
+    }
+    x[static_cast<std::size_t>(c)] = static_cast<float>(v);
+    x[static_cast<std::size_t>(c + 3)] = static_cast<float>(dv);
+  }
+  return x;
+}
+
+// An inner predictor that knows the signal: `distort(t, h, truth, held)` turns the true future
+// sample of step h (1-based) into its prediction.
+using Distort = std::function<Sample(long t, int h, const Sample& truth, const Sample& held)>;
+class Scripted final : public Predictor {
+ public:
+  explicit Scripted(Distort d) : distort_(std::move(d)) {}
+  const char* name() const override { return "scripted"; }
+  // Every test restarts its stream at sample 0 after a reset.
+  void reset() override { count_ = t_ = 0; }
+  void push(const Sample& x) override {
+    held_ = x;
+    ++count_;
+    ++t_;
+  }
+  bool ready() const override { return count_ >= kWindow; }
+  void predict(int horizon, Prediction& out) override {
+    for (int h = 1; h <= horizon; ++h) out[static_cast<std::size_t>(h - 1)] = distort_(t_, h, signal(t_ + h - 1), held_);
+  }
+
+ private:
+  Distort distort_;
+  Sample held_{};
+  long count_ = 0;
+  long t_ = 0;  // index of the next sample the stream will deliver
+};
+
+Sample oracle(long, int, const Sample& truth, const Sample&) { return truth; }
+Sample wrong_sign(long, int, const Sample& truth, const Sample& held) {
+  Sample o = truth;
+  for (std::size_t c = 0; c < 3; ++c) o[c] = 2 * held[c] - truth[c];
+  return o;
+}
+Sample offset(long, int, const Sample& truth, const Sample&) {
+  Sample o = truth;
+  for (std::size_t c = 0; c < 3; ++c) o[c] += 0.15f;
+  return o;
+}
+Distort noisy(double std_mps, std::uint64_t seed) {
+  auto rng = std::make_shared<std::mt19937_64>(seed);
+  return [rng, std_mps](long, int, const Sample& truth, const Sample&) {
+    std::normal_distribution<double> n(0.0, std_mps);
+    Sample o = truth;
+    for (std::size_t c = 0; c < 3; ++c) o[c] += static_cast<float>(n(*rng));
+    return o;
+  };
+}
+// Good for `period` ticks, then wrong-signed for `period`, and so on.
+Distort switching(long period) {
+  return [period](long t, int h, const Sample& truth, const Sample& held) {
+    return (t / period) % 2 == 0 ? oracle(t, h, truth, held) : wrong_sign(t, h, truth, held);
+  };
+}
+
+struct Score {
+  double worst_window_ratio = 0;  // guarded / const vel over the worst sliding window
+  double total_ratio = 0;
+  double net_ratio = 0;           // the inner predictor's own total / const vel
+};
+
+// Streams `seconds` of the signal, predicting 50 steps after every push as the tick does, and
+// scores steps 1..50 of every prediction; windows of `window_s` seconds of predictions, every
+// 0.25 s.
+Score run(Distort d, double seconds, double window_s, const GuardConfig& cfg = GuardConfig{}) {
+  GuardedPredictor g(std::make_unique<Scripted>(d), cfg);
+  Scripted net(d);
+  ConstVelPredictor cv;
+  const long n = std::lround(seconds / kSamplePeriodS);
+  std::vector<double> se_g, se_c, se_n;
+  std::vector<Sample> stream;
+  for (long t = 0; t < n + kHorizon; ++t) stream.push_back(signal(t));
+  Prediction pg{}, pc{}, pn{};
+  for (long t = 0; t < n; ++t) {
+    g.push(stream[static_cast<std::size_t>(t)]);
+    net.push(stream[static_cast<std::size_t>(t)]);
+    cv.push(stream[static_cast<std::size_t>(t)]);
+    if (!g.ready()) continue;
+    g.predict(kHorizon, pg);
+    net.predict(kHorizon, pn);
+    cv.predict(kHorizon, pc);
+    double a = 0, b = 0, e = 0;
+    for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h) {
+      const Sample& y = stream[static_cast<std::size_t>(t + 1) + h];
+      for (std::size_t c = 0; c < 3; ++c) {
+        a += std::pow(static_cast<double>(pg[h][c] - y[c]), 2);
+        b += std::pow(static_cast<double>(pc[h][c] - y[c]), 2);
+        e += std::pow(static_cast<double>(pn[h][c] - y[c]), 2);
+      }
+    }
+    se_g.push_back(a);
+    se_c.push_back(b);
+    se_n.push_back(e);
+  }
+  Score s;
+  const auto w = static_cast<std::size_t>(std::lround(window_s / kSamplePeriodS));
+  double tg = 0, tc = 0, tn = 0;
+  for (std::size_t i = 0; i < se_g.size(); ++i) {
+    tg += se_g[i];
+    tc += se_c[i];
+    tn += se_n[i];
+  }
+  s.total_ratio = tg / tc;
+  s.net_ratio = tn / tc;
+  for (std::size_t start = 0; start + w <= se_g.size(); start += 50) {
+    double a = 0, b = 0;
+    for (std::size_t i = start; i < start + w; ++i) {
+      a += se_g[i];
+      b += se_c[i];
+    }
+    s.worst_window_ratio = std::max(s.worst_window_ratio, a / b);
+  }
+  std::printf("  guarded/const_vel: total %.4f, worst %.1f s window %.4f; inner/const_vel %.4f\n", s.total_ratio,
+              window_s, s.worst_window_ratio, s.net_ratio);
+  return s;
+}
+
+// The bound the guard promises for a network that is bad all along: never more than a few per
+// cent worse than constant velocity over any 3 s.
+constexpr double kWorstWindow = 1.05;
+
+TEST(GuardedPredictor, WrongSignNetworkNeverCostsMoreThanAFewPercent) {
+  const Score s = run(wrong_sign, 60, 3);
+  EXPECT_GT(s.net_ratio, 3.0);  // the adversary is really bad
+  EXPECT_LE(s.worst_window_ratio, kWorstWindow);
+  EXPECT_LE(s.total_ratio, 1.01);
+}
+
+TEST(GuardedPredictor, ConstantOffsetNetworkNeverCostsMoreThanAFewPercent) {
+  const Score s = run(offset, 60, 3);
+  EXPECT_GT(s.net_ratio, 1.5);
+  EXPECT_LE(s.worst_window_ratio, kWorstWindow);
+}
+
+TEST(GuardedPredictor, PureNoiseNetworkNeverCostsMoreThanAFewPercent) {
+  const Score s = run(noisy(0.3, 7), 60, 3);
+  EXPECT_GT(s.net_ratio, 3.0);
+  EXPECT_LE(s.worst_window_ratio, kWorstWindow);
+}
+
+TEST(GuardedPredictor, OracleKeepsNearlyAllOfItsAdvantage) {
+  const Score s = run(oracle, 60, 3);
+  EXPECT_EQ(s.net_ratio, 0.0);
+  // The first second is constant velocity by design (min_evidence_s); after that w = 1.
+  EXPECT_LE(s.total_ratio, 0.05);
+  EXPECT_LE(s.worst_window_ratio, 1.0);
+}
+
+TEST(GuardedPredictor, NoisyButUsefulNetworkKeepsMostOfItsAdvantage) {
+  const Score s = run(noisy(0.05, 3), 60, 3);
+  ASSERT_LT(s.net_ratio, 0.6);
+  EXPECT_LE(s.total_ratio, s.net_ratio + 0.05);
+  EXPECT_LE(s.worst_window_ratio, 1.0);
+}
+
+// A network that turns bad without warning every 4 s: the loss before the fallback fires is
+// bounded by the alarm budget plus the predictions already made (up to 50 steps each), not by
+// the time constant; that sunk part is why the bound here is 1.25 and not 1.05. (Measured:
+// 1.10-1.40 for time constants 0.5-4 s and budgets 0.01-0.2 s; the shipped 2 s / 0.05 s: 1.23.)
+TEST(GuardedPredictor, NetworkThatTurnsBadIsCaughtQuickly) {
+  const Score s = run(switching(800), 64, 3);
+  EXPECT_LT(s.total_ratio, 0.85);  // it still gains in the good phases
+  EXPECT_LE(s.worst_window_ratio, 1.25);
+}
+
+TEST(GuardedPredictor, FallbackFlagAndStateAreReported) {
+  GuardedPredictor g(std::make_unique<Scripted>(wrong_sign), GuardConfig{});
+  Prediction out{};
+  for (long t = 0; t < 3000; ++t) {
+    g.push(signal(t));
+    if (g.ready()) g.predict(kHorizon, out);
+  }
+  const GuardState& s = g.state();
+  EXPECT_GT(s.recent_net_mse, 3.0 * s.recent_const_vel_mse);
+  EXPECT_LE(s.recent_guarded_mse, 1.03 * s.recent_const_vel_mse);
+  EXPECT_LE(s.total_guarded_se, 1.03 * s.total_const_vel_se);
+  EXPECT_EQ(s.predictions, 3000u - kWindow + 1);
+  EXPECT_GT(s.scored_steps, 0u);
+  EXPECT_LT(s.weight_sum / static_cast<double>(s.predictions), 0.01);
+}
+
+TEST(GuardedPredictor, StartsAsConstantVelocityAndAfterResetAgain) {
+  GuardConfig cfg;
+  GuardedPredictor g(std::make_unique<Scripted>(oracle), cfg);
+  ConstVelPredictor cv;
+  Prediction pg{}, pc{};
+  const long evidence = std::lround(cfg.min_evidence_s / kSamplePeriodS);
+  for (int round = 0; round < 2; ++round) {
+    long t = 0;
+    for (; t < kWindow + evidence - 1; ++t) {  // scoring starts one push after the first prediction
+      g.push(signal(t));
+      cv.push(signal(t));
+      if (!g.ready()) continue;
+      g.predict(kHorizon, pg);
+      cv.predict(kHorizon, pc);
+      for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h)
+        for (std::size_t c = 0; c < 6; ++c) ASSERT_EQ(pg[h][c], pc[h][c]) << "round " << round << " t " << t;
+    }
+    for (; t < kWindow + evidence + 400; ++t) {
+      g.push(signal(t));
+      g.predict(kHorizon, pg);
+    }
+    EXPECT_GT(g.state().mean_weight, 0.99f);
+    g.reset();
+    cv.reset();
+    EXPECT_FALSE(g.ready());
+    EXPECT_EQ(g.state().recent_net_mse, 0.0);
+    EXPECT_EQ(g.weight(10), 0.0f);
+  }
+}
+
+TEST(GuardedPredictor, DeterministicAndResetEqualsFresh) {
+  auto stream = [](GuardedPredictor& g, std::vector<float>& trace) {
+    Prediction out{};
+    for (long t = 0; t < 2000; ++t) {
+      g.push(signal(t));
+      if (!g.ready()) continue;
+      g.predict(t % 10 == 0 ? kMaxHorizon : kHorizon, out);
+      trace.push_back(out[9][0]);
+      trace.push_back(out[49][1]);
+      trace.push_back(out[49][4]);
+    }
+  };
+  GuardedPredictor a(std::make_unique<Scripted>(noisy(0.05, 11)), GuardConfig{});
+  GuardedPredictor b(std::make_unique<Scripted>(noisy(0.05, 11)), GuardConfig{});
+  std::vector<float> ta, tb, tc;
+  stream(a, ta);
+  stream(b, tb);
+  ASSERT_EQ(ta.size(), tb.size());
+  EXPECT_EQ(std::memcmp(ta.data(), tb.data(), ta.size() * sizeof(float)), 0);
+  // A guard that was reset behaves as one that never saw anything.
+  GuardedPredictor c(std::make_unique<Scripted>(oracle), GuardConfig{});
+  GuardedPredictor d(std::make_unique<Scripted>(oracle), GuardConfig{});
+  std::vector<float> warm, after_reset, fresh;
+  stream(c, warm);
+  c.reset();
+  stream(c, after_reset);
+  stream(d, fresh);
+  ASSERT_EQ(after_reset.size(), fresh.size());
+  EXPECT_EQ(std::memcmp(after_reset.data(), fresh.data(), fresh.size() * sizeof(float)), 0);
+}
+
+TEST(GuardedPredictor, NonFiniteNetworkRowsPassThroughAndDoNotPoisonTheScores) {
+  Distort sometimes_nan = [](long t, int h, const Sample& truth, const Sample& held) {
+    Sample o = oracle(t, h, truth, held);
+    if (t % 100 == 0 && h == 5) o[1] = std::numeric_limits<float>::quiet_NaN();
+    return o;
+  };
+  GuardedPredictor g(std::make_unique<Scripted>(sometimes_nan), GuardConfig{});
+  Prediction out{};
+  int nan_rows = 0;
+  for (long t = 0; t < 2000; ++t) {
+    g.push(signal(t));
+    if (!g.ready()) continue;
+    g.predict(kHorizon, out);
+    nan_rows += std::isnan(out[4][1]) ? 1 : 0;
+  }
+  EXPECT_GT(nan_rows, 0);
+  EXPECT_TRUE(std::isfinite(g.state().recent_guarded_mse));
+  EXPECT_GT(g.weight(4), 0.99f);
+}
+
+TEST(GuardConfig, ValidateNamesTheField) {
+  GuardConfig c;
+  EXPECT_EQ(validate(c), "");
+  c.time_constant_s = 0;
+  EXPECT_EQ(validate(c).rfind("time_constant_s:", 0), 0u) << validate(c);
+  c = GuardConfig{};
+  c.margin = -0.1;
+  EXPECT_EQ(validate(c).rfind("margin:", 0), 0u);
+  c = GuardConfig{};
+  c.alarm_budget_s = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(validate(c).rfind("alarm_budget_s:", 0), 0u);
+  c = GuardConfig{};
+  c.min_evidence_s = 1e9;
+  EXPECT_EQ(validate(c).rfind("min_evidence_s:", 0), 0u);
+}
+
+}  // namespace
+}  // namespace tandem::est
