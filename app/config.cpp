@@ -319,6 +319,17 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
               {"fixed", PredictorKind::fixed_mlp},
               {"constant_velocity", PredictorKind::constant_velocity},
               {"poly8", PredictorKind::poly8}});
+    {
+      // Ranges are est::validate(GuardConfig)'s, so a file that loads always builds a guard.
+      MapReader g = r.section("guard");
+      est::GuardConfig& gc = c.model.guard;
+      g.boolean("enabled", gc.enabled);
+      g.number("time_constant_s", gc.time_constant_s, 0.05, 600.0);
+      g.number("margin", gc.margin, 0.0, 1.0);
+      g.number("alarm_budget_s", gc.alarm_budget_s, 0.0, 10.0);
+      g.number("min_evidence_s", gc.min_evidence_s, 0.0, 600.0);
+      g.finish();
+    }
     r.finish();
   }
   {

@@ -7,6 +7,7 @@
 #include "control/controller.hpp"
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
+#include "estimator/guarded_predictor.hpp"
 
 namespace tandem::app {
 
@@ -78,6 +79,9 @@ struct HilPushConfig {
 struct ModelConfig {
   std::string path;  // .tdm file; empty = the built-in reference model
   PredictorKind predictor = PredictorKind::float_mlp;
+  // model.guard: the network is blended with / falls back to constant velocity at run time
+  // (estimator/guarded_predictor.hpp); not applied to constant_velocity itself.
+  est::GuardConfig guard;
 };
 
 struct Config {

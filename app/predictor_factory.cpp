@@ -7,8 +7,9 @@
 
 namespace tandem::app {
 
-bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error) {
-  out = PredictorBundle{};
+namespace {
+
+bool make_unguarded(const ModelConfig& model, PredictorBundle& out, std::string& error) {
   if (model.predictor == PredictorKind::constant_velocity) {
     out.predictor = std::make_unique<est::ConstVelPredictor>();
     out.model_description = "constant-velocity baseline";
@@ -48,6 +49,23 @@ bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string&
     error = out.model_description + ": " + ex.what();
     return false;
   }
+  return true;
+}
+
+}  // namespace
+
+bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error) {
+  out = PredictorBundle{};
+  if (!make_unguarded(model, out, error)) return false;
+  if (!model.guard.enabled || model.predictor == PredictorKind::constant_velocity) return true;
+  if (const std::string e = est::validate(model.guard); !e.empty()) {
+    error = "model.guard." + e;
+    return false;
+  }
+  auto guarded = std::make_unique<est::GuardedPredictor>(std::move(out.predictor), model.guard);
+  out.guard = guarded.get();
+  out.predictor = std::move(guarded);
+  out.model_description += " (guarded against constant velocity)";
   return true;
 }
 

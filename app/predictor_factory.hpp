@@ -3,6 +3,7 @@
 #include <string>
 
 #include "app/config.hpp"
+#include "estimator/guarded_predictor.hpp"
 #include "estimator/mlp_fixed.hpp"
 #include "estimator/predictor.hpp"
 
@@ -13,10 +14,13 @@ struct PredictorBundle {
   std::unique_ptr<est::FixedMlp> fixed_net;
   std::unique_ptr<est::Predictor> predictor;
   std::string model_description;  // "config/models/default.tdm" or "built-in reference model"
+  // The run-time guard `predictor` is (model.guard.enabled), else null; owned by `predictor`.
+  const est::GuardedPredictor* guard = nullptr;
 };
 
 // Start-up only. model.path empty = the estimator's deterministic reference model (a stand-in
-// until a trained model is shipped); errors name the file and field.
+// until a trained model is shipped); errors name the file and field. Every predictor but
+// constant velocity itself is wrapped in the guard when model.guard.enabled.
 bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error);
 
 }  // namespace tandem::app

@@ -47,6 +47,14 @@ std::string list(const std::vector<std::string>& v) {
   return out + "]";
 }
 
+std::string guard(const RunSummary::Guard& g) {
+  if (!g.enabled) return "null";
+  return "{\"fallback_fraction\": " + num(g.fallback_fraction) + ", \"mean_weight\": " + num(g.mean_weight) +
+         ", \"net_mse_mps2\": " + num(g.net_mse_mps2) + ", \"const_vel_mse_mps2\": " +
+         num(g.const_vel_mse_mps2) + ", \"guarded_mse_mps2\": " + num(g.guarded_mse_mps2) +
+         ", \"scored_steps\": " + std::to_string(g.scored_steps) + "}";
+}
+
 }  // namespace
 
 std::string to_json(const RunSummary& s) {
@@ -69,6 +77,7 @@ std::string to_json(const RunSummary& s) {
     << "  \"rms_base_velocity_error_mps\": " << num(s.rms_base_velocity_error_mps) << ",\n"
     << "  \"prediction_mse_mps2\": " << num(s.prediction_mse_mps2) << ",\n"
     << "  \"predictions_scored\": " << s.predictions_scored << ",\n"
+    << "  \"guard\": " << guard(s.guard) << ",\n"
     << "  \"running_ticks\": " << s.running_ticks << ",\n"
     << "  \"intent_ticks\": " << s.intent_ticks << ",\n"
     << "  \"log_rows\": " << s.log_rows << ",\n"
@@ -98,8 +107,13 @@ std::string to_text(const RunSummary& s) {
   o << "\n  rms interaction force " << num(s.rms_interaction_force_n)
     << " N, rms base velocity error " << num(s.rms_base_velocity_error_mps)
     << " m/s, prediction mse " << num(s.prediction_mse_mps2) << " (m/s)^2 over "
-    << s.predictions_scored << " predictions\n"
-    << "  intent feed-forward on " << s.intent_ticks << " of " << s.running_ticks
+    << s.predictions_scored << " predictions\n";
+  if (s.guard.enabled) {
+    o << "  guard: fallback on " << num(100.0 * s.guard.fallback_fraction) << " % of predicting ticks, mean weight "
+      << num(s.guard.mean_weight) << ", mse network " << num(s.guard.net_mse_mps2) << " / const vel "
+      << num(s.guard.const_vel_mse_mps2) << " / guarded " << num(s.guard.guarded_mse_mps2) << " (m/s)^2\n";
+  }
+  o << "  intent feed-forward on " << s.intent_ticks << " of " << s.running_ticks
     << " running ticks\n"
     << "  log rows " << s.log_rows << ", dropped " << s.log_rows_dropped << "\n";
   if (s.have_goal) o << "  goal error " << num(s.goal_error_m) << " m\n";

@@ -26,6 +26,14 @@ struct RunSummary {
   double rms_base_velocity_error_mps = 0;
   double prediction_mse_mps2 = 0;
   std::uint64_t predictions_scored = 0;
+  // The run-time guard (model.guard), over the whole run; MSEs per scored step and axis, h 1..50.
+  struct Guard {
+    bool enabled = false;
+    double fallback_fraction = 0;  // of the predicting ticks
+    double mean_weight = 0;        // 0 = constant velocity, 1 = the network
+    double net_mse_mps2 = 0, const_vel_mse_mps2 = 0, guarded_mse_mps2 = 0;
+    std::uint64_t scored_steps = 0;
+  } guard;
   std::uint64_t intent_ticks = 0;
   std::uint64_t running_ticks = 0;
   std::uint64_t log_rows = 0;

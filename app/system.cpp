@@ -1,5 +1,6 @@
 #include "app/system.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -50,6 +51,7 @@ void System::build_tick(est::Predictor* predictor) {
   tick_ = std::make_unique<ControlTick>(b.loop_clock(), b.arms(), b.base(), *estimator_, predictor,
                                         *controller_, *safety_, ts);
   tick_->set_reference(b.reference());
+  tick_->set_guard(predictor_.guard);
   tick_->set_telemetry(log_.get());
   if (watchdog_) tick_->set_watchdog_flag(&watchdog_->tripped_flag());
 }
@@ -118,6 +120,18 @@ RunSummary System::summary() const {
   s.rms_base_velocity_error_mps = m.base_velocity_error_mps.rms();
   s.prediction_mse_mps2 = m.prediction.mse_mps2();
   s.predictions_scored = m.prediction.scored();
+  if (const est::GuardedPredictor* g = predictor_.guard) {
+    const est::GuardState& gs = g->state();
+    s.guard.enabled = true;
+    const double preds = static_cast<double>(std::max<std::uint64_t>(gs.predictions, 1));
+    const double steps = 3.0 * static_cast<double>(std::max<std::uint64_t>(gs.scored_steps, 1));
+    s.guard.fallback_fraction = static_cast<double>(gs.fallback_predictions) / preds;
+    s.guard.mean_weight = gs.weight_sum / preds;
+    s.guard.net_mse_mps2 = gs.total_net_se / steps;
+    s.guard.const_vel_mse_mps2 = gs.total_const_vel_se / steps;
+    s.guard.guarded_mse_mps2 = gs.total_guarded_se / steps;
+    s.guard.scored_steps = gs.scored_steps;
+  }
   s.intent_ticks = m.intent_ticks;
   s.running_ticks = m.running_ticks;
   s.log_rows = log_->written();

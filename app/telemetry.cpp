@@ -7,7 +7,8 @@ namespace tandem::app {
 
 const char* telemetry_csv_header() {
   return "tick,time_s,vx_mps,vy_mps,vz_mps,ax_mps2,ay_mps2,az_mps2,"
-         "pred_vx_mps,pred_vy_mps,pred_vz_mps,ref_vx_mps,ref_vy_mps,ref_vz_mps,"
+         "pred_vx_mps,pred_vy_mps,pred_vz_mps,guard_weight,guard_fallback,"
+         "ref_vx_mps,ref_vy_mps,ref_vz_mps,"
          "cmd_vx_mps,cmd_vy_mps,cmd_wz_radps,base_vx_mps,base_vy_mps,base_wz_radps,"
          "wheel_fl_radps,wheel_fr_radps,wheel_rl_radps,wheel_rr_radps,"
          "force_left_n,force_right_n,effort_left_nm,effort_right_nm,"
@@ -18,14 +19,14 @@ int format_row(const TelemetryRow& r, char* buf, int size) {
   const auto d = [](float f) { return static_cast<double>(f); };
   const int n = std::snprintf(
       buf, static_cast<std::size_t>(size),
-      "%llu,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
+      "%llu,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%u,%.6g,%.6g,%.6g,"
       "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
       "%u,%u,%u,%.1f,%.1f,%u",
       static_cast<unsigned long long>(r.tick), r.time_s, d(r.table_velocity_mps[0]),
       d(r.table_velocity_mps[1]), d(r.table_velocity_mps[2]), d(r.table_accel_mps2[0]),
       d(r.table_accel_mps2[1]), d(r.table_accel_mps2[2]), d(r.predicted_velocity_mps[0]),
-      d(r.predicted_velocity_mps[1]), d(r.predicted_velocity_mps[2]),
-      d(r.reference_velocity_mps[0]), d(r.reference_velocity_mps[1]),
+      d(r.predicted_velocity_mps[1]), d(r.predicted_velocity_mps[2]), d(r.guard_weight),
+      unsigned{r.guard_fallback}, d(r.reference_velocity_mps[0]), d(r.reference_velocity_mps[1]),
       d(r.reference_velocity_mps[2]), d(r.base_command[0]), d(r.base_command[1]),
       d(r.base_command[2]), d(r.base_measured[0]), d(r.base_measured[1]), d(r.base_measured[2]),
       d(r.wheel_command_radps[0]), d(r.wheel_command_radps[1]), d(r.wheel_command_radps[2]),

@@ -172,6 +172,10 @@ void ControlTick::fill_row(const TickTiming& t, const ctrl::StateEstimate& e,
     r.predicted_velocity_mps[i] =
         prediction_steps_ > 0 ? prediction_[static_cast<std::size_t>(h)][i] : 0.0f;
   }
+  if (guard_ != nullptr) {
+    r.guard_weight = guard_->state().mean_weight;
+    r.guard_fallback = guard_->state().fallback ? 1 : 0;
+  }
   if (reference_ != nullptr) {
     const ctrl::Vec3 ref = reference_->velocity_mps();
     for (std::size_t i = 0; i < 3; ++i) r.reference_velocity_mps[i] = static_cast<float>(ref[i]);

@@ -8,6 +8,7 @@
 #include "control/controller.hpp"
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
+#include "estimator/guarded_predictor.hpp"
 #include "estimator/predictor.hpp"
 #include "hal/arm_joints.hpp"
 #include "hal/clock.hpp"
@@ -61,6 +62,8 @@ class ControlTick final : public Periodic {
   // Optional wiring (set-up only).
   void set_telemetry(TelemetryLogger* log) { log_ = log; }
   void set_reference(const ReferenceVelocity* ref) { reference_ = ref; }
+  // The run-time guard inside (or under) `predictor`, whose state goes into the telemetry row.
+  void set_guard(const est::GuardedPredictor* guard) { guard_ = guard; }
   void set_watchdog_flag(const std::atomic<bool>* tripped) { watchdog_tripped_ = tripped; }
 
   // Any thread, async-signal-safe (SIGINT/SIGTERM): safe stop on the next tick.
@@ -98,6 +101,7 @@ class ControlTick final : public Periodic {
   TickSettings settings_;
   TelemetryLogger* log_ = nullptr;
   const ReferenceVelocity* reference_ = nullptr;
+  const est::GuardedPredictor* guard_ = nullptr;
   const std::atomic<bool>* watchdog_tripped_ = nullptr;
   std::atomic<bool> stop_requested_{false};
   std::atomic<std::uint8_t> pub_state_{0};

@@ -19,7 +19,7 @@ struct GuardConfig {
   // the fallback fires when sum(guarded - (1 + margin) * const_vel) since the last time the
   // guard was no worse exceeds alarm_budget_s seconds of constant velocity's mean error.
   double margin = 0.03;
-  double alarm_budget_s = 0.05;
+  double alarm_budget_s = 0.2;
   // Pure constant velocity until this much of the stream has been scored since reset().
   double min_evidence_s = 1.0;
 };

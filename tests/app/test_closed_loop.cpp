@@ -147,7 +147,7 @@ Logged run_logged(std::uint64_t seed, const std::string& name) {
     std::string kept;
     for (char ch : line) {
       if (ch == ',') ++commas;
-      if (commas < 31) kept += ch;  // columns after fault_count are timing
+      if (commas < 33) kept += ch;  // columns after fault_count are timing
     }
     filtered += kept + "\n";
   }

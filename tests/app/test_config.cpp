@@ -261,3 +261,52 @@ TEST(Config, HilPushCrossFieldChecks) {
                                  "t.yaml")
                   .ok());
 }
+
+TEST(Config, GuardIsOnByDefaultAndInEveryShippedConfig) {
+  EXPECT_TRUE(load_config_string("backend: sim\n", "t.yaml").config.model.guard.enabled);
+  for (const char* path : {"config/sim.yaml", "config/vcan.yaml", "tests/fuzz/seeds/config/sim.yaml",
+                           "tests/fuzz/seeds/config/vcan.yaml"}) {
+    const auto r = load_config_file(path);
+    for (const auto& e : r.errors) ADD_FAILURE() << e;
+    EXPECT_TRUE(r.config.model.guard.enabled) << path;
+    EXPECT_EQ(tandem::est::validate(r.config.model.guard), "") << path;
+  }
+}
+
+TEST(Config, GuardValuesAreRead) {
+  const auto r = load_config_string(
+      "model:\n  guard:\n    enabled: false\n    time_constant_s: 3.5\n    margin: 0.05\n"
+      "    alarm_budget_s: 0.1\n    min_evidence_s: 0.5\n",
+      "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  const tandem::est::GuardConfig& g = r.config.model.guard;
+  EXPECT_FALSE(g.enabled);
+  EXPECT_DOUBLE_EQ(g.time_constant_s, 3.5);
+  EXPECT_DOUBLE_EQ(g.margin, 0.05);
+  EXPECT_DOUBLE_EQ(g.alarm_budget_s, 0.1);
+  EXPECT_DOUBLE_EQ(g.min_evidence_s, 0.5);
+}
+
+TEST(Config, GuardKeysAreValidated) {
+  const std::string m = "model:\n  guard:\n";
+  std::string e = only_error(m + "    enabled: yes please\n");
+  EXPECT_NE(e.find("t.yaml:3: 'model.guard.enabled': expected true or false"), std::string::npos) << e;
+  e = only_error(m + "    time_constant_s: 0\n");
+  EXPECT_NE(e.find("t.yaml:3: 'model.guard.time_constant_s': expected a number in [0.05, 600], got \"0\""),
+            std::string::npos)
+      << e;
+  e = only_error(m + "    margin: 1.5\n");
+  EXPECT_NE(e.find("'model.guard.margin': expected a number in [0, 1], got \"1.5\""), std::string::npos) << e;
+  e = only_error(m + "    alarm_budget_s: .nan\n");
+  EXPECT_NE(e.find("'model.guard.alarm_budget_s': expected a number in [0, 10]"), std::string::npos) << e;
+  e = only_error(m + "    min_evidence_s: -1\n");
+  EXPECT_NE(e.find("'model.guard.min_evidence_s': expected a number in [0, 600], got \"-1\""), std::string::npos)
+      << e;
+  e = only_error(m + "    tau: 2\n");
+  EXPECT_NE(e.find("t.yaml:3: unknown key 'model.guard.tau' (expected one of: enabled, time_constant_s, margin, "
+                   "alarm_budget_s, min_evidence_s)"),
+            std::string::npos)
+      << e;
+  e = only_error("model:\n  guard: on\n");
+  EXPECT_NE(e.find("'model.guard': expected a mapping"), std::string::npos) << e;
+}

@@ -31,6 +31,12 @@ sim:
 model:
   path: ""                   # "" = built-in reference model until config/models/default.tdm ships
   predictor: float           # float | fixed | constant_velocity | poly8
+  guard:                     # run-time guard: the prediction is never much worse than constant velocity
+    enabled: true            # (estimator/guarded_predictor.hpp; not applied to constant_velocity)
+    time_constant_s: 2.0     # memory of the online scores that set the per-step blend weights
+    margin: 0.03             # fall back to constant velocity once the blend's squared error exceeds
+    alarm_budget_s: 0.2      # (1 + margin) x constant velocity's by this many seconds of its error
+    min_evidence_s: 1.0      # constant velocity until this much has been scored since a reset
 
 robot:
   wheel_radius_m: 0.0762
