@@ -327,6 +327,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
       g.number("time_constant_s", gc.time_constant_s, 0.05, 600.0);
       g.number("margin", gc.margin, 0.0, 1.0);
       g.number("alarm_budget_s", gc.alarm_budget_s, 0.0, 10.0);
+      g.number("min_gain", gc.min_gain, 0.0, 1.0);
       g.number("min_evidence_s", gc.min_evidence_s, 0.0, 600.0);
       g.finish();
     }

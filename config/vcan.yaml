@@ -51,6 +51,7 @@ model:
     time_constant_s: 2.0     # memory of the online scores that set the per-step blend weights
     margin: 0.03             # fall back to constant velocity once the blend's squared error exceeds
     alarm_budget_s: 0.2      # (1 + margin) x constant velocity's by this many seconds of its error
+    min_gain: 0.05           # blend only while its recent record (each moment alike) beats constant velocity by 5 %
     min_evidence_s: 1.0      # constant velocity until this much has been scored since a reset
 
 robot:

@@ -10,6 +10,8 @@ namespace tandem::est {
 namespace {
 
 constexpr std::size_t kSteps = static_cast<std::size_t>(kHorizon);
+// A push of a sudden burst counts for at most this many pushes of typical error (see push()).
+constexpr double kMaxPushWeight = 10.0;
 
 std::string out_of_range(const char* field, const char* want, double got) {
   std::ostringstream s;
@@ -27,6 +29,7 @@ std::string validate(const GuardConfig& c) {
   if (!(c.margin >= 0.0 && c.margin <= 1.0)) return out_of_range("margin", "a number in [0, 1]", c.margin);
   if (!(c.alarm_budget_s >= 0.0 && c.alarm_budget_s <= 10.0))
     return out_of_range("alarm_budget_s", "a number in [0, 10]", c.alarm_budget_s);
+  if (!(c.min_gain >= 0.0 && c.min_gain <= 1.0)) return out_of_range("min_gain", "a number in [0, 1]", c.min_gain);
   if (!(c.min_evidence_s >= 0.0 && c.min_evidence_s <= 600.0))
     return out_of_range("min_evidence_s", "a number in [0, 600]", c.min_evidence_s);
   return "";
@@ -47,6 +50,7 @@ void GuardedPredictor::reset() {
   last_ = Sample{};
   pushes_ = 0;
   fallback_ = false;
+  gate_ = false;
   state_.mean_weight = 0;
   state_.fallback = false;
   state_.recent_net_mse = state_.recent_const_vel_mse = state_.recent_guarded_mse = 0;
@@ -71,6 +75,7 @@ void GuardedPredictor::push(const Sample& x) {
 
   double s_net = 0, s_held = 0, s_blend = 0, s_out = 0;
   std::uint64_t items = 0;
+  std::array<double, kHorizon> cross_now{}, net_sq_now{};
   for (std::uint64_t k = 1; k <= kSteps && k < pushes_; ++k) {
     const Pending& e = (*pending_)[(pushes_ - k) % kSteps];
     if (e.made_at != pushes_ - k || static_cast<std::uint64_t>(e.rows) < k) continue;
@@ -88,8 +93,8 @@ void GuardedPredictor::push(const Sample& x) {
       net_se += (dy - dn) * (dy - dn);
       blend_se += (dy - w * dn) * (dy - w * dn);
     }
-    stats_.cross[h] += cross;
-    stats_.net_sq[h] += net_sq;
+    cross_now[h] = cross;
+    net_sq_now[h] = net_sq;
     s_net += net_se;
     s_held += held_se;
     s_blend += blend_se;
@@ -99,12 +104,30 @@ void GuardedPredictor::push(const Sample& x) {
   if (items == 0) return;
 
   Stats& s = stats_;
+  const double held_before = s.held, net_before = s.net, pushes_before = s.pushes;
   s.net = d * s.net + s_net;
   s.held = d * s.held + s_held;
   s.blend = d * s.blend + s_blend;
   s.out = d * s.out + s_out;
   s.pushes = d * s.pushes + 1.0;
   s.items = d * s.items + static_cast<double>(items);
+  // The weights' statistics and the gate's record count each push by 1 / the recent error level
+  // (both predictors' mean per push before this one), and no push for more than kMaxPushWeight
+  // typical ones: a weighted least squares in which a second of slow motion counts as much as a
+  // second of fast motion. Unweighted, a sudden burst of fast motion (100x the squared errors)
+  // rewrites w and the record within a few pushes from the burst's first instants, just when they
+  // say least about its rest (panda-comanip r6: 1.39x constant velocity unweighted).
+  const double level = (held_before + net_before) / std::max(pushes_before, 1e-300);
+  const double here = s_held + s_net;
+  double inv_level = level > 0.0 ? 1.0 / level : 0.0;
+  if (here > 0.0 && (level <= 0.0 || here * inv_level > kMaxPushWeight)) inv_level = kMaxPushWeight / here;
+  for (std::size_t i = 0; i < kSteps; ++i) {
+    s.cross[i] += cross_now[i] * inv_level;
+    s.net_sq[i] += net_sq_now[i] * inv_level;
+  }
+  s.blend_level = d * s.blend_level + s_blend * inv_level;
+  s.held_level = d * s.held_level + s_held * inv_level;
+  gate_ = s.blend_level < (1.0 - config_.min_gain) * s.held_level;
   ++s.scored_pushes;
   // The CUSUM follows the blend, not the output, so it keeps measuring during a fallback and
   // the fallback ends only once the blend has paid back its whole excess.
@@ -131,7 +154,8 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
   Pending& e = (*pending_)[pushes_ % kSteps];
   e.made_at = pushes_;
   e.rows = rows;
-  e.fallback = fallback_;
+  const bool off = fallback_ || !gate_;
+  e.fallback = off;
   for (std::size_t c = 0; c < 3; ++c) e.held[c] = last_[c];
   double weight_sum = 0;
   for (int h = 0; h < steps; ++h) {
@@ -142,7 +166,7 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
       for (std::size_t c = 0; c < 3; ++c) e.net[i][c] = row[c];
       e.w[i] = w;
     }
-    const float use = fallback_ ? 0.0f : w;
+    const float use = off ? 0.0f : w;
     if (h < rows) weight_sum += static_cast<double>(use);
     for (std::size_t c = 0; c < 3; ++c) row[c] = last_[c] + use * (row[c] - last_[c]);
     for (std::size_t c = 3; c < static_cast<std::size_t>(kChannels); ++c) row[c] = use * row[c];

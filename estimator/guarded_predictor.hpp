@@ -20,6 +20,9 @@ struct GuardConfig {
   // guard was no worse exceeds alarm_budget_s seconds of constant velocity's mean error.
   double margin = 0.03;
   double alarm_budget_s = 0.2;
+  // The blend is used only while its recent record, each moment counted alike (squared errors
+  // divided by their recent level), beats constant velocity's by this fraction.
+  double min_gain = 0.05;
   // Pure constant velocity until this much of the stream has been scored since reset().
   double min_evidence_s = 1.0;
 };
@@ -30,7 +33,7 @@ std::string validate(const GuardConfig& c);
 // run totals count from construction (reset() does not clear them).
 struct GuardState {
   float mean_weight = 0;   // of the last predict(): 0 = constant velocity, 1 = the network
-  bool fallback = false;   // the hard fallback is on (weights forced to 0)
+  bool fallback = false;   // the hard fallback is on (weights forced to 0; a closed gate shows as weight 0)
   // Recent mean squared velocity error per scored step, (m/s)^2, over h = 1..kHorizon.
   double recent_net_mse = 0, recent_const_vel_mse = 0, recent_guarded_mse = 0;
   // Run totals: sums of squared velocity error over every scored (prediction, step) pair.
@@ -43,13 +46,19 @@ struct GuardState {
 // Never lets the output be much worse than constant velocity (the newest sample held). Wraps a
 // predictor (the network) and scores both online: each push x is the truth for step k of the
 // prediction made k pushes ago (k = 1..kHorizon), so nothing is scored that the robot would not
-// know by then. Per step h the output is c + w_h (n_h - c), w_h in [0, 1] the least-squares
-// optimum E[(y-c)(n-c)] / E[(n-c)^2] of the recent past (w = 0 can only lose to it in
-// expectation). Because the past does not always predict the future (the network can turn bad
-// between one second and the next), a CUSUM of the blend's excess over (1 + margin) times
-// constant velocity's error triggers a hard fallback (all w = 0) once the excess passes the
-// budget; the blend keeps being scored in the shadow and takes over again when its CUSUM has
-// returned to zero, i.e. when it has earned back every bit it lost (the hysteresis).
+// know by then. Per step h the blend is c + w_h (n_h - c), w_h in [0, 1] the least-squares
+// optimum E[(y-c)(n-c)] / E[(n-c)^2] of the recent past, each push weighted by 1 / the recent
+// error level so that a burst of fast motion does not rewrite w from its first instants. Two
+// switches put out pure constant velocity instead (the blend keeps being scored in the shadow):
+// - the gate: the blend's recent record, also level-weighted, must beat constant velocity's by
+//   min_gain (on the real recordings, where the network is 1.6-4x worse than constant velocity,
+//   a blend that was right in the past still lost in the next burst; the gate keeps w = 0 unless
+//   the network has been useful for a while);
+// - the hard fallback: a CUSUM of the blend's excess over (1 + margin) times constant velocity's
+//   squared error (raw, the evaluation's metric) fires once the excess passes alarm_budget_s
+//   seconds of constant velocity's mean error: the answer to a network that turns bad suddenly,
+//   faster than any mean with a memory of the good past. It ends when the CUSUM is back at zero,
+//   i.e. when the blend has earned back what it lost (the hysteresis).
 // Acceleration rows are blended with the same w_h against constant velocity's zero
 // acceleration, so they stay the derivative of the blended velocity. Steps past kHorizon (the
 // evaluator asks for 100) use w of step kHorizon. A non-finite network row is passed on as it is
@@ -86,6 +95,7 @@ class GuardedPredictor final : public Predictor {
     std::array<double, kHorizon> cross{}, net_sq{};  // per step, decayed
     // Per push sums of squared error (network, held, blend, output), pushes and items, decayed.
     double net = 0, held = 0, blend = 0, out = 0, pushes = 0, items = 0;
+    double blend_level = 0, held_level = 0;  // blend's and held's, divided by the recent level
     double cusum = 0;
     std::uint64_t scored_pushes = 0;
   };
@@ -100,6 +110,7 @@ class GuardedPredictor final : public Predictor {
   Sample last_{};
   std::uint64_t pushes_ = 0;
   bool fallback_ = false;
+  bool gate_ = false;  // the blend's level-weighted record beats constant velocity by min_gain
   GuardState state_;
 };
 

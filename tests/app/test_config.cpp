@@ -276,7 +276,7 @@ TEST(Config, GuardIsOnByDefaultAndInEveryShippedConfig) {
 TEST(Config, GuardValuesAreRead) {
   const auto r = load_config_string(
       "model:\n  guard:\n    enabled: false\n    time_constant_s: 3.5\n    margin: 0.05\n"
-      "    alarm_budget_s: 0.1\n    min_evidence_s: 0.5\n",
+      "    alarm_budget_s: 0.1\n    min_gain: 0.2\n    min_evidence_s: 0.5\n",
       "t.yaml");
   ASSERT_TRUE(r.ok()) << r.errors[0];
   const tandem::est::GuardConfig& g = r.config.model.guard;
@@ -284,6 +284,7 @@ TEST(Config, GuardValuesAreRead) {
   EXPECT_DOUBLE_EQ(g.time_constant_s, 3.5);
   EXPECT_DOUBLE_EQ(g.margin, 0.05);
   EXPECT_DOUBLE_EQ(g.alarm_budget_s, 0.1);
+  EXPECT_DOUBLE_EQ(g.min_gain, 0.2);
   EXPECT_DOUBLE_EQ(g.min_evidence_s, 0.5);
 }
 
@@ -302,9 +303,11 @@ TEST(Config, GuardKeysAreValidated) {
   e = only_error(m + "    min_evidence_s: -1\n");
   EXPECT_NE(e.find("'model.guard.min_evidence_s': expected a number in [0, 600], got \"-1\""), std::string::npos)
       << e;
+  e = only_error(m + "    min_gain: 2\n");
+  EXPECT_NE(e.find("'model.guard.min_gain': expected a number in [0, 1], got \"2\""), std::string::npos) << e;
   e = only_error(m + "    tau: 2\n");
   EXPECT_NE(e.find("t.yaml:3: unknown key 'model.guard.tau' (expected one of: enabled, time_constant_s, margin, "
-                   "alarm_budget_s, min_evidence_s)"),
+                   "alarm_budget_s, min_gain, min_evidence_s)"),
             std::string::npos)
       << e;
   e = only_error("model:\n  guard: on\n");

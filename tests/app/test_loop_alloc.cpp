@@ -59,6 +59,8 @@ long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::
   c.telemetry.log_path = "/tmp/tandem_app_alloc_" + std::to_string(getpid()) + ".csv";
   auto sys = make_system(c);
   if (!sys) return -1;
+  // config/sim.yaml ships with the run-time guard on, so the counted ticks include it.
+  EXPECT_STREQ(sys->predictor()->name(), "guarded");
   Window w(*sys, leak_at, ticks);
   sys->set_hook(&w);
   tandem::testing::reset_allocations();

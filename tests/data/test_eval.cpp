@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,9 @@
 #include <sstream>
 
 #include "data/support_tmpdir.hpp"
+#include "estimator/baselines.hpp"
+#include "estimator/guarded_predictor.hpp"
+#include "estimator/iterated_predictor.hpp"
 #include "estimator/reference_model.hpp"
 #include "tools/data/synth.hpp"
 
@@ -192,6 +196,57 @@ TEST_F(Eval, WholeModeAndThreadCountDoNotChangeNumbers) {
                                  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
                                  return all;
                                }(), est::kMaxHorizon, o.stride).size());
+}
+
+// The runtime row is whatever the factory builds, streamed as the tick streams it: a constant
+// velocity there must reproduce the const_vel row exactly, and the fixed rows do not change.
+TEST_F(Eval, RuntimeRowIsTheFactorysPredictorAndLeavesTheOtherRowsAlone) {
+  EvalOptions o;
+  o.stride = 120;
+  o.whole = true;
+  const EvalResult plain = evaluate(*ds_, *model_, o);
+  o.runtime = [] { return std::make_shared<est::ConstVelPredictor>(); };
+  const EvalResult with = evaluate(*ds_, *model_, o);
+  ASSERT_FALSE(plain.sets[0].runtime_mse.has_value());
+  for (std::size_t i = 0; i < with.sets.size(); ++i) {
+    ASSERT_TRUE(with.sets[i].runtime_mse.has_value());
+    EXPECT_EQ(with.sets[i].mse, plain.sets[i].mse);
+    EXPECT_EQ(*with.sets[i].runtime_mse, with.sets[i].mse[3]);
+  }
+  const std::string json = results_json(with);
+  EXPECT_NE(json.find("\"runtime\": {\"mse\": ["), std::string::npos);
+  EXPECT_EQ(results_json(plain).find("runtime"), std::string::npos);
+  ASSERT_EQ(curves(with.sets[0]).size(), 5u);
+  EXPECT_STREQ(curves(with.sets[0]).back().first, kRuntimeName);
+}
+
+// A guarded network, streamed every sample: deterministic across thread counts, and its mean
+// over h 1..50 within a few per cent of the better of constant velocity and the network.
+TEST_F(Eval, GuardedRuntimeRowIsDeterministicAndNoWorseThanConstantVelocity) {
+  EvalOptions o;
+  o.stride = 120;
+  o.whole = true;
+  o.threads = 1;
+  const est::ModelFile model = *model_;
+  o.runtime = [model] {
+    return std::make_shared<est::GuardedPredictor>(std::make_unique<est::FloatIteratedPredictor>(model.weights),
+                                                   est::GuardConfig{});
+  };
+  // A network rollout after every sample is ~10x the other rows' work: four trials are enough.
+  Dataset few = *ds_;
+  few.trials.resize(std::min<std::size_t>(few.trials.size(), 4));
+  const EvalResult a = evaluate(few, *model_, o);
+  o.threads = 2;
+  const EvalResult b = evaluate(few, *model_, o);
+  EXPECT_EQ(results_json(a), results_json(b));
+  for (const SetResult& s : a.sets) {
+    double rt = 0, cv = 0;
+    for (std::size_t h = 0; h < static_cast<std::size_t>(est::kHorizon); ++h) {
+      rt += (*s.runtime_mse)[h];
+      cv += s.mse[3][h];
+    }
+    EXPECT_LE(rt, 1.03 * cv) << s.name;
+  }
 }
 
 TEST_F(Eval, TraceStartsAPredictionEverySecond) {

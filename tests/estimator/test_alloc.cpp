@@ -10,6 +10,7 @@
 
 #include "estimator/baselines.hpp"
 #include "estimator/denormals.hpp"
+#include "estimator/guarded_predictor.hpp"
 #include "estimator/iterated_predictor.hpp"
 #include "estimator/mlp_fixed.hpp"
 #include "estimator/random_mlp.hpp"
@@ -100,6 +101,15 @@ TEST(NoAllocation, Poly8Predictor) {
 TEST(NoAllocation, ConstVelPredictor) {
   auto p = std::make_unique<ConstVelPredictor>();
   expect_no_allocation(*p, false);
+}
+
+// The run-time guard around a float MLP: scoring, blending and its pending ring are allocated in
+// the constructor.
+TEST(NoAllocation, GuardedPredictor) {
+  auto p = std::make_unique<GuardedPredictor>(
+      std::make_unique<FloatIteratedPredictor>(testing::random_mlp(3, Activation::tanh, 1.0)), GuardConfig{});
+  expect_no_allocation(*p, true);
+  EXPECT_GT(p->state().scored_steps, 0u);
 }
 
 // e1's integer predictor (estimator/mlp_fixed.hpp), both modes, on a reference model.

@@ -18,47 +18,68 @@
 namespace tandem::data {
 namespace {
 
-using Curves = std::array<std::array<double, est::kMaxHorizon>, kPredictors>;
+using Curve = std::array<double, est::kMaxHorizon>;
+using Curves = std::array<Curve, kPredictors>;
 
-// One thread's set of runtime predictors, in kPredictorNames order.
+// One thread's set of runtime predictors, in kPredictorNames order, and the optional
+// firmware-built one.
 struct Bank {
-  Bank(const est::ModelFile& model, const est::FixedMlp& fixed)
-      : mlp_float(model.weights), mlp_fixed(fixed) {}
+  Bank(const est::ModelFile& model, const est::FixedMlp& fixed, const RuntimeFactory& make_runtime)
+      : mlp_float(model.weights), mlp_fixed(fixed), runtime(make_runtime ? make_runtime() : nullptr) {}
   est::FloatIteratedPredictor mlp_float;
   est::FixedIteratedPredictor mlp_fixed;
   est::Poly8Predictor poly8;
   est::ConstVelPredictor const_vel;
+  std::shared_ptr<est::Predictor> runtime;
   std::array<est::Predictor*, kPredictors> all() {
     return {&mlp_float, &mlp_fixed, &poly8, &const_vel};
   }
 };
 
+// Adds the squared velocity error of `out` against the targets after sample k to `curve`.
+void add_errors(const est::Prediction& out, const std::vector<est::Sample>& targets, std::size_t k, Curve& curve) {
+  for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
+    const est::Sample& t = targets[k + 1 + h];
+    double e2 = 0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      const double e = static_cast<double>(out[h][c]) - static_cast<double>(t[c]);
+      e2 += e * e;
+    }
+    curve[h] += e2;
+  }
+}
+
 // Streams `inputs` through every predictor and scores each stride-th full window against the
-// clean `targets` that follow it. Returns the number of windows scored.
+// clean `targets` that follow it. The runtime predictor also predicts (unscored, kHorizon) after
+// every other sample, as the tick does. Returns the number of windows scored.
 std::size_t score_trial(Bank& bank, const std::vector<est::Sample>& inputs,
-                        const std::vector<est::Sample>& targets, int stride, Curves& sum) {
+                        const std::vector<est::Sample>& targets, int stride, Curves& sum, Curve& runtime_sum) {
   auto preds = bank.all();
   for (est::Predictor* p : preds) p->reset();
+  est::Predictor* runtime = bank.runtime.get();
+  if (runtime != nullptr) runtime->reset();
   est::Prediction out{};
   std::size_t windows = 0;
   const std::size_t n = inputs.size();
   for (std::size_t k = 0; k < n; ++k) {
     for (est::Predictor* p : preds) p->push(inputs[k]);
+    if (runtime != nullptr) runtime->push(inputs[k]);
     if (k + 1 < static_cast<std::size_t>(est::kWindow)) continue;
+    if (runtime != nullptr && !runtime->ready())
+      throw DataError(std::string("runtime predictor ") + runtime->name() + ": not ready after a full window");
     const std::size_t start = k + 1 - est::kWindow;
-    if (start % static_cast<std::size_t>(stride) != 0 || k + est::kMaxHorizon >= n) continue;
+    if (start % static_cast<std::size_t>(stride) != 0 || k + est::kMaxHorizon >= n) {
+      if (runtime != nullptr) runtime->predict(est::kHorizon, out);
+      continue;
+    }
     ++windows;
     for (std::size_t p = 0; p < preds.size(); ++p) {
       preds[p]->predict(est::kMaxHorizon, out);
-      for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
-        const est::Sample& t = targets[k + 1 + h];
-        double e2 = 0;
-        for (std::size_t c = 0; c < 3; ++c) {
-          const double e = static_cast<double>(out[h][c]) - static_cast<double>(t[c]);
-          e2 += e * e;
-        }
-        sum[p][h] += e2;
-      }
+      add_errors(out, targets, k, sum[p]);
+    }
+    if (runtime != nullptr) {
+      runtime->predict(est::kMaxHorizon, out);
+      add_errors(out, targets, k, runtime_sum);
     }
   }
   return windows;
@@ -78,19 +99,22 @@ SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector
                    bool noisy, const est::ModelFile& model, const est::FixedMlp& fixed,
                    const EvalOptions& o, const EvalProgress& progress) {
   std::vector<Curves> per_trial(trials.size());
+  std::vector<Curve> per_trial_runtime(trials.size());
   std::vector<std::size_t> per_windows(trials.size(), 0);
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done_windows{0};
   const std::size_t total = count_windows(ds, trials, o.stride);
   std::mutex progress_mutex;
   auto worker = [&] {
-    auto bank = std::make_unique<Bank>(model, fixed);
+    auto bank = std::make_unique<Bank>(model, fixed, o.runtime);
     for (std::size_t j = next++; j < trials.size(); j = next++) {
       const TrialSamples& t = ds.trials[trials[j]];
       per_trial[j] = Curves{};
+      per_trial_runtime[j] = Curve{};
       const std::uint64_t seed = sim::Rng::mix(o.noise_seed, trials[j]);
-      per_windows[j] = noisy ? score_trial(*bank, noisy_samples(t, o.noise_m, seed), t.samples, o.stride, per_trial[j])
-                             : score_trial(*bank, t.samples, t.samples, o.stride, per_trial[j]);
+      per_windows[j] = noisy ? score_trial(*bank, noisy_samples(t, o.noise_m, seed), t.samples, o.stride, per_trial[j],
+                                           per_trial_runtime[j])
+                             : score_trial(*bank, t.samples, t.samples, o.stride, per_trial[j], per_trial_runtime[j]);
       const std::size_t d = done_windows += per_windows[j];
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -106,15 +130,21 @@ SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector
   // Merge in trial order so the result does not depend on thread scheduling.
   SetResult r;
   r.name = name;
+  Curve runtime{};
   for (std::size_t j = 0; j < trials.size(); ++j) {
     r.windows += per_windows[j];
-    for (std::size_t p = 0; p < kPredictors; ++p) {
-      for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) r.mse[p][h] += per_trial[j][p][h];
+    for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
+      for (std::size_t p = 0; p < kPredictors; ++p) r.mse[p][h] += per_trial[j][p][h];
+      runtime[h] += per_trial_runtime[j][h];
     }
   }
   const double denom = 3.0 * static_cast<double>(std::max<std::size_t>(r.windows, 1));
   for (auto& curve : r.mse) {
     for (double& v : curve) v /= denom;
+  }
+  if (o.runtime) {
+    for (double& v : runtime) v /= denom;
+    r.runtime_mse = runtime;
   }
   return r;
 }
@@ -136,6 +166,13 @@ void write_file(const std::string& path, const std::string& text) {
 }
 
 }  // namespace
+
+std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> curves(const SetResult& s) {
+  std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> rows;
+  for (std::size_t p = 0; p < kPredictors; ++p) rows.emplace_back(kPredictorNames[p], &s.mse[p]);
+  if (s.runtime_mse) rows.emplace_back(kRuntimeName, &*s.runtime_mse);
+  return rows;
+}
 
 EvalResult evaluate(const Dataset& ds, const est::ModelFile& model, const EvalOptions& o,
                     const EvalProgress& progress) {
@@ -167,11 +204,12 @@ std::string results_json(const EvalResult& r) {
   s << "{";
   for (std::size_t i = 0; i < r.sets.size(); ++i) {
     s << (i ? ",\n " : "\n ") << '"' << r.sets[i].name << "\": {";
-    for (std::size_t p = 0; p < kPredictors; ++p) {
-      s << (p ? ",\n  " : "\n  ") << '"' << kPredictorNames[p] << "\": {\"mse\": [";
-      for (std::size_t h = 0; h < r.sets[i].mse[p].size(); ++h) {
+    const auto rows = curves(r.sets[i]);
+    for (std::size_t p = 0; p < rows.size(); ++p) {
+      s << (p ? ",\n  " : "\n  ") << '"' << rows[p].first << "\": {\"mse\": [";
+      for (std::size_t h = 0; h < rows[p].second->size(); ++h) {
         char num[32];
-        const double v = r.sets[i].mse[p][h];
+        const double v = (*rows[p].second)[h];
         // JSON has no NaN/Infinity: a diverged predictor is reported as a huge finite number.
         std::snprintf(num, sizeof num, "%.9g", std::isfinite(v) ? v : 1e300);
         s << (h ? ", " : "") << num;
@@ -210,12 +248,13 @@ std::string write_outputs(const std::string& out_dir, const EvalResult& r, const
   write_file(dir + "results.json", results_json(r));
   for (const SetResult& s : r.sets) {
     std::ostringstream c;
+    const auto rows = curves(s);
     c << "horizon";
-    for (const char* n : kPredictorNames) c << ',' << n;
+    for (const auto& row : rows) c << ',' << row.first;
     c << '\n';
     for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
       c << h + 1;
-      for (std::size_t p = 0; p < kPredictors; ++p) c << ',' << s.mse[p][h];
+      for (const auto& row : rows) c << ',' << (*row.second)[h];
       c << '\n';
     }
     write_file(dir + "mse_" + s.name + ".csv", c.str());
@@ -250,7 +289,7 @@ std::string write_outputs(const std::string& out_dir, const EvalResult& r, const
        "set grid\nset multiplot layout 1,"
     << r.sets.size() << '\n';
   for (const SetResult& s : r.sets) {
-    g << "set title '" << s.name << " (" << s.windows << " windows)'\nplot for [c=2:5] "
+    g << "set title '" << s.name << " (" << s.windows << " windows)'\nplot for [c=2:" << curves(s).size() + 1 << "] "
       << shell_quote(dir + "mse_" + s.name + ".csv") << " using 1:c with lines lw 2\n";
   }
   g << "unset multiplot\n";

@@ -8,10 +8,14 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "estimator/model_file.hpp"
+#include "estimator/predictor.hpp"
 #include "tools/data/dataset.hpp"
 
 namespace tandem::data {
@@ -19,6 +23,13 @@ namespace tandem::data {
 inline constexpr int kPredictors = 4;
 inline constexpr std::array<const char*, kPredictors> kPredictorNames = {"mlp_float", "mlp_fixed",
                                                                          "poly8", "const_vel"};
+// The optional row for the predictor exactly as the firmware builds it from a config (with its
+// run-time guard): it is asked for a kHorizon prediction after every sample, as the tick does,
+// and for kMaxHorizon on the scored windows, so whatever it learns online it learns from the
+// same stream the robot would give it.
+inline constexpr const char* kRuntimeName = "runtime";
+// Called once per worker thread; must be safe to call concurrently.
+using RuntimeFactory = std::function<std::shared_ptr<est::Predictor>()>;
 
 struct EvalOptions {
   int stride = 10;             // score every stride-th window (1 = every window)
@@ -28,6 +39,7 @@ struct EvalOptions {
   std::uint64_t noise_seed = 1;
   std::uint64_t split_seed = 1;  // must match `tandem-lab train --split-seed`
   bool whole = false;            // one set "all" (+ "all_noise") instead of train/val/val_noise
+  RuntimeFactory runtime;        // empty = no runtime row
 };
 
 struct SetResult {
@@ -35,6 +47,7 @@ struct SetResult {
   std::size_t windows = 0;
   // mse[p][h-1]: mean over windows and the three velocity channels, (m/s)^2.
   std::array<std::array<double, est::kMaxHorizon>, kPredictors> mse{};
+  std::optional<std::array<double, est::kMaxHorizon>> runtime_mse;  // with EvalOptions::runtime
 };
 
 struct EvalResult {
@@ -45,11 +58,15 @@ struct EvalResult {
 // (set name, windows done, windows total) after each trial.
 using EvalProgress = std::function<void(const std::string&, std::size_t, std::size_t)>;
 
+// Every evaluated row of a set, in output order: kPredictorNames, then kRuntimeName if present.
+std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> curves(const SetResult& s);
+
 // Throws DataError when the model cannot drive a predictor.
 EvalResult evaluate(const Dataset& dataset, const est::ModelFile& model, const EvalOptions& options,
                     const EvalProgress& progress = {});
 
-// {"<set>": {"<predictor>": {"mse": [100 numbers]}}}, sets and predictors in a fixed order.
+// {"<set>": {"<predictor>": {"mse": [100 numbers]}}}, sets and predictors in a fixed order
+// (kPredictorNames, then "runtime" when evaluated).
 std::string results_json(const EvalResult& result);
 
 // A 50-step float-MLP prediction started every `every_s` seconds along one trial.

@@ -1,10 +1,17 @@
 // tandem-lab eval: the runtime predictors (float MLP with reuse, fixed-point MLP, poly-8,
-// constant velocity) on every stride-th window of the train and validation dyads (or of all
-// trials with --whole), clean and with encoder/odometry-level noise; results.json, CSVs, plots.
+// constant velocity) and the predictor the firmware builds from a config (with its run-time
+// guard) on every stride-th window of the train and validation dyads (or of all trials with
+// --whole), clean and with encoder/odometry-level noise; results.json, CSVs, plots.
+// The `runtime` row is built by the firmware's own config loader and predictor factory
+// (tandem_app), not by a copy of them here, so it cannot drift from what `tandem run` executes;
+// tools/data stays free of the app (and of yaml) and only takes a factory.
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <set>
 
+#include "app/config.hpp"
+#include "app/predictor_factory.hpp"
 #include "tools/data/args.hpp"
 #include "tools/data/eval.hpp"
 #include "tools/lab/lab.hpp"
@@ -15,6 +22,10 @@ namespace {
 constexpr const char* kUsage =
     "usage: tandem-lab eval --data DIR --model MODEL --out OUTDIR [--whole] [--stride 10]\n"
     "                       [--threads 2] [--noise-mm 1.0] [--split-seed 1] [--noise-seed 1]\n"
+    "                       [--config config/sim.yaml | --no-runtime]\n"
+    "  --config FILE the 'runtime' row: the predictor exactly as the firmware builds it from FILE\n"
+    "                (its model.path, model.predictor and model.guard; asked for a 50-step\n"
+    "                prediction after every sample, as the tick does). --no-runtime: omit it\n"
     "  --whole       evaluate all trials of DIR as one set 'all' (data from elsewhere)\n"
     "  --stride N    score every N-th window (1 = all windows; 10 = every 50 ms)\n"
     "  --noise-mm S  std of white noise added per axis to the handle position before the\n"
@@ -44,8 +55,8 @@ const data::TrialSamples& pick_trace(const data::Dataset& ds, const data::EvalRe
 
 int run_eval(int argc, char** argv) {
   data::Args args(argc, argv,
-                  {"data", "model", "out", "stride", "threads", "noise-mm", "split-seed", "noise-seed"},
-                  {"whole"});
+                  {"data", "model", "out", "stride", "threads", "noise-mm", "split-seed", "noise-seed", "config"},
+                  {"whole", "no-runtime"});
   if (args.help()) {
     std::fputs(kUsage, stdout);
     return 0;
@@ -69,6 +80,33 @@ int run_eval(int argc, char** argv) {
     std::fprintf(stderr, "tandem-lab eval: %s\n", loaded.error.c_str());
     return 1;
   }
+  if (!args.has("no-runtime")) {
+    const std::string path = args.has("config") ? args.text("config") : std::string("config/sim.yaml");
+    const app::ConfigResult cfg = app::load_config_file(path);
+    if (!cfg.ok()) {
+      for (const auto& e : cfg.errors) std::fprintf(stderr, "tandem-lab eval: %s\n", e.c_str());
+      return 1;
+    }
+    app::PredictorBundle probe;
+    std::string error;
+    if (!app::make_predictor(cfg.config.model, probe, error)) {
+      std::fprintf(stderr, "tandem-lab eval: %s: %s\n", path.c_str(), error.c_str());
+      return 1;
+    }
+    std::fprintf(stderr, "eval: runtime = %s %s from %s\n", app::to_string(cfg.config.model.predictor),
+                 probe.model_description.c_str(), path.c_str());
+    if (cfg.config.model.path != args.text("model"))
+      std::fprintf(stderr, "eval: note: the runtime row uses %s's model (%s), not --model\n", path.c_str(),
+                   cfg.config.model.path.empty() ? "built-in reference" : cfg.config.model.path.c_str());
+    const app::ModelConfig model = cfg.config.model;
+    o.runtime = [model]() -> std::shared_ptr<est::Predictor> {
+      auto bundle = std::make_shared<app::PredictorBundle>();
+      std::string e;
+      // Already built once above from the same file: a failure now is the file changing under us.
+      if (!app::make_predictor(model, *bundle, e)) throw data::DataError("runtime predictor: " + e);
+      return std::shared_ptr<est::Predictor>(bundle, bundle->predictor.get());
+    };
+  }
   const auto t0 = std::chrono::steady_clock::now();
   try {
     const data::Dataset ds = data::load_dataset(args.text("data"));
@@ -85,12 +123,14 @@ int run_eval(int argc, char** argv) {
     const std::string note =
         data::write_outputs(args.text("out"), r, data::trace_predictions(pick_trace(ds, r), *loaded.model));
     if (!note.empty()) std::fprintf(stderr, "eval: %s\n", note.c_str());
-    std::printf("%-10s %-10s %9s %12s %12s %12s\n", "set", "predictor", "windows", "mse@h10", "mse@h50",
+    std::printf("%-10s %-10s %9s %12s %12s %12s", "set", "predictor", "windows", "mse@h10", "mse@h50",
                 "mean1-50");
+    std::printf(" %9s\n", "x_cv1-50");
     for (const auto& s : r.sets) {
-      for (std::size_t p = 0; p < data::kPredictors; ++p) {
-        std::printf("%-10s %-10s %9zu %12.6g %12.6g %12.6g\n", s.name.c_str(), data::kPredictorNames[p], s.windows,
-                    s.mse[p][9], s.mse[p][49], mean(s.mse[p], 1, 50));
+      const double cv = mean(s.mse[3], 1, 50);
+      for (const auto& [name, curve] : data::curves(s)) {
+        std::printf("%-10s %-10s %9zu %12.6g %12.6g %12.6g %9.4f\n", s.name.c_str(), name, s.windows, (*curve)[9],
+                    (*curve)[49], mean(*curve, 1, 50), mean(*curve, 1, 50) / cv);
       }
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
