@@ -85,7 +85,10 @@ case $case_name in
     rows=$(( $(wc -l <"$tmp/log.csv") - 1 ))
     json_check "$tmp/s.json" "s['log_rows'] == $rows and $rows == s['ticks']"
     # The last logged row shows the completed stop: state safe_stop (3), wheels commanded 0.
-    tail -1 "$tmp/log.csv" | awk -F, '{ exit !($29 == 3 && $21 == 0 && $22 == 0) }' \
+    # Columns by name: the log gains columns (guard_weight, guard_fallback) now and then.
+    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next } { last = $0 }
+             END { split(last, f, ","); exit !(f[col["safety_state"]] == 3 && f[col["wheel_fl_radps"]] == 0 &&
+                                               f[col["wheel_fr_radps"]] == 0) }' "$tmp/log.csv" \
       || fail "last row is not a completed stop: $(tail -1 "$tmp/log.csv")" ;;
   realtime)
     # Real time on a shared machine: latencies are whatever the machine gives. The run must
