@@ -126,6 +126,7 @@ RunSummary System::summary() const {
     const double preds = static_cast<double>(std::max<std::uint64_t>(gs.predictions, 1));
     const double steps = 3.0 * static_cast<double>(std::max<std::uint64_t>(gs.scored_steps, 1));
     s.guard.fallback_fraction = static_cast<double>(gs.fallback_predictions) / preds;
+    s.guard.const_vel_fraction = static_cast<double>(gs.held_predictions) / preds;
     s.guard.mean_weight = gs.weight_sum / preds;
     s.guard.net_mse_mps2 = gs.total_net_se / steps;
     s.guard.const_vel_mse_mps2 = gs.total_const_vel_se / steps;

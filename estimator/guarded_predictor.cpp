@@ -174,6 +174,7 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
   state_.mean_weight = static_cast<float>(weight_sum / rows);
   ++state_.predictions;
   if (fallback_) ++state_.fallback_predictions;
+  if (weight_sum == 0.0) ++state_.held_predictions;
   state_.weight_sum += static_cast<double>(state_.mean_weight);
 }
 

@@ -40,6 +40,7 @@ struct GuardState {
   double total_net_se = 0, total_const_vel_se = 0, total_guarded_se = 0;
   std::uint64_t scored_steps = 0;
   std::uint64_t predictions = 0, fallback_predictions = 0;
+  std::uint64_t held_predictions = 0;  // pure constant velocity (fallback, closed gate, no evidence yet)
   double weight_sum = 0;   // sum of mean_weight over predictions
 };
 

@@ -220,6 +220,8 @@ TEST(GuardedPredictor, FallbackFlagAndStateAreReported) {
   EXPECT_EQ(s.predictions, 3000u - kWindow + 1);
   EXPECT_GT(s.scored_steps, 0u);
   EXPECT_LT(s.weight_sum / static_cast<double>(s.predictions), 0.01);
+  EXPECT_GE(s.held_predictions, s.fallback_predictions);
+  EXPECT_GT(s.held_predictions, s.predictions * 9 / 10);
 }
 
 TEST(GuardedPredictor, StartsAsConstantVelocityAndAfterResetAgain) {
