@@ -2,13 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 
 #include "data/support_tmpdir.hpp"
+#include "estimator/baselines.hpp"
+#include "estimator/guarded_predictor.hpp"
+#include "estimator/iterated_predictor.hpp"
 #include "estimator/reference_model.hpp"
 #include "tools/data/synth.hpp"
 
@@ -213,6 +218,64 @@ TEST_F(Eval, TestDyadsAreScoredAsTheirOwnSets) {
   EXPECT_EQ(r.sets[3].windows, index_windows(ds, {ds.trials.size() - 1}, est::kMaxHorizon, o.stride).size());
   // The train and validation sets do not change when a test dyad is added.
   EXPECT_EQ(r.sets[0].windows, evaluate(*ds_, *model_, o).sets[0].windows);
+}
+
+// The runtime row is whatever the factory builds, streamed as the tick streams it: a constant
+// velocity there must reproduce the const_vel row exactly, and the fixed rows do not change.
+TEST_F(Eval, RuntimeRowIsTheFactorysPredictorAndLeavesTheOtherRowsAlone) {
+  EvalOptions o;
+  o.stride = 120;
+  o.whole = true;
+  const EvalResult plain = evaluate(*ds_, *model_, o);
+  o.runtime = [] { return std::make_shared<est::ConstVelPredictor>(); };
+  const EvalResult with = evaluate(*ds_, *model_, o);
+  ASSERT_FALSE(plain.sets[0].runtime_mse.has_value());
+  for (std::size_t i = 0; i < with.sets.size(); ++i) {
+    ASSERT_TRUE(with.sets[i].runtime_mse.has_value());
+    EXPECT_EQ(with.sets[i].mse, plain.sets[i].mse);
+    EXPECT_EQ(*with.sets[i].runtime_mse, with.sets[i].mse[3]);
+  }
+  const std::string json = results_json(with);
+  EXPECT_NE(json.find("\"runtime\": {\"mse\": ["), std::string::npos);
+  EXPECT_EQ(results_json(plain).find("runtime"), std::string::npos);
+  ASSERT_EQ(curves(with.sets[0]).size(), 5u);
+  EXPECT_STREQ(curves(with.sets[0]).back().first, kRuntimeName);
+}
+
+// A guarded (untrained reference) network, streamed every sample: deterministic across thread
+// counts, its mean over h 1..50 close to constant velocity's and far below the network's.
+TEST_F(Eval, GuardedRuntimeRowIsDeterministicAndNoWorseThanConstantVelocity) {
+  EvalOptions o;
+  o.stride = 120;
+  o.whole = true;
+  o.threads = 1;
+  const est::ModelFile model = *model_;
+  o.runtime = [model] {
+    return std::make_shared<est::GuardedPredictor>(std::make_unique<est::FloatIteratedPredictor>(model.weights),
+                                                   est::GuardConfig{});
+  };
+  // A network rollout after every sample is ~10x the other rows' work: four trials are enough.
+  Dataset few = *ds_;
+  few.trials.resize(std::min<std::size_t>(few.trials.size(), 4));
+  const EvalResult a = evaluate(few, *model_, o);
+  o.threads = 2;
+  const EvalResult b = evaluate(few, *model_, o);
+  EXPECT_EQ(results_json(a), results_json(b));
+  for (const SetResult& s : a.sets) {
+    double rt = 0, cv = 0, net = 0;
+    for (std::size_t h = 0; h < static_cast<std::size_t>(est::kHorizon); ++h) {
+      rt += (*s.runtime_mse)[h];
+      cv += s.mse[3][h];
+      net += s.mse[0][h];
+    }
+    std::printf("  %s: runtime %.4f, mlp_float %.4f x const_vel (h 1..50)\n", s.name.c_str(), rt / cv, net / cv);
+    // Measured 1.051 (clean) and 1.033 (noisy) against 2.5-3.1 for the network: four short
+    // trials, each from a reset, where the network's loss comes in bursts the guard can only
+    // answer after they began. Not the "few per cent" of the long-run promise; see the guard's
+    // own tests for the sliding-window bounds.
+    EXPECT_LE(rt, 1.06 * cv) << s.name;
+    EXPECT_LT(rt, 0.5 * net) << s.name;
+  }
 }
 
 TEST_F(Eval, TraceStartsAPredictionEverySecond) {
