@@ -269,12 +269,14 @@ TEST_F(Eval, GuardedRuntimeRowIsDeterministicAndNoWorseThanConstantVelocity) {
       net += s.mse[0][h];
     }
     std::printf("  %s: runtime %.4f, mlp_float %.4f x const_vel (h 1..50)\n", s.name.c_str(), rt / cv, net / cv);
-    // Measured 1.051 (clean) and 1.033 (noisy) against 2.5-3.1 for the network: four short
-    // trials, each from a reset, where the network's loss comes in bursts the guard can only
-    // answer after they began. Not the "few per cent" of the long-run promise; see the guard's
-    // own tests for the sliding-window bounds.
+    // Measured 1.036 (clean) and 1.004 (noisy) against 1.74-2.13 for the network on motion model
+    // v5 (v4: 1.051 / 1.033 against 2.5-3.1): four short trials, each from a reset, where the
+    // network's loss comes in bursts the guard can only answer after they began. Not the "few
+    // per cent" of the long-run promise; see the guard's own tests for the sliding-window
+    // bounds. The second bound says the guard removes most of the network's excess (v5: 95 %),
+    // whatever the untrained network's own ratio on the fixture's data.
     EXPECT_LE(rt, 1.06 * cv) << s.name;
-    EXPECT_LT(rt, 0.5 * net) << s.name;
+    EXPECT_LT(rt - cv, 0.25 * (net - cv)) << s.name;
   }
 }
 
