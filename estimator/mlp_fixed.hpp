@@ -1,10 +1,12 @@
 #pragma once
 // Integer-only MLP (900 -> 100 -> 100 -> 100 -> 6) and its iterated predictor. The number
-// format is described in quant.hpp: int16 activations and weights, int32 accumulators that
-// provably cannot overflow, requantization by a 31-bit multiplier and a rounding shift, tanh
-// by a 1025-entry Q15 table with linear interpolation. Because integer sums are exact, the
-// iterated predictor can carry layer 0's contribution of measured samples from tick to tick
-// and still produce bit for bit the plain rollout.
+// format is described in quant.hpp: int16 window and weights, int32 layer-0 sums that provably
+// cannot overflow, int32 hidden activations with int64 sums after, requantization by a 31-bit
+// multiplier (layer 0) or a rounding shift (after), tanh by a 1025-entry Q15 table with
+// linear interpolation. Because integer sums are exact, the iterated predictor can carry layer
+// 0's contribution of measured samples from tick to tick and still produce bit for bit the
+// plain rollout. Every clamp is counted (SaturationCounts), so a log shows when a motion left
+// the fixed-point range.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -15,9 +17,24 @@
 
 namespace tandem::est {
 
-// ~240 KB: place it in static storage (or allocate it once at start-up), never on the stack.
-// Kernels use AVX2 (pmaddwd) when compiled for it and portable loops otherwise; both give the
-// same bits.
+// How often each stage clamped a value since the predictor's reset(): window samples whose
+// z-score was outside +-input range (per channel), hidden relu activations at the int32 limit
+// (tanh layers clamp their table input at +-8 where tanh already rounds to +-1 in Q15: not
+// counted), predicted samples at the int16 output limit. All zero within the calibrated range.
+struct SaturationCounts {
+  std::uint64_t input = 0;
+  std::array<std::uint64_t, kHiddenLayers> hidden{};
+  std::uint64_t output = 0;
+  std::uint64_t total() const {
+    std::uint64_t t = input + output;
+    for (std::uint64_t h : hidden) t += h;
+    return t;
+  }
+};
+
+// ~100 KB: place it in static storage (or allocate it once at start-up), never on the stack.
+// Layer 0's kernel uses AVX2 (pmaddwd) when compiled for it and a portable loop otherwise;
+// both give the same bits. Layers 1-3 are portable int64 loops the compiler vectorizes.
 class FixedMlp {
  public:
   // Layer-0 sums are padded to a multiple of 8 outputs so the SIMD kernel needs no tail;
@@ -34,44 +51,41 @@ class FixedMlp {
   bool initialized() const { return initialized_; }
   Activation activation() const { return activation_; }
 
-  // SI sample -> int16 z-scores (saturating at +-kInputQMax; NaN becomes 0, i.e. the mean).
-  void quantize_sample(const Sample& x, std::int16_t* q) const;
+  // SI sample -> int16 z-scores (saturating at +-kInputQMax, counted in sat->input when sat
+  // is set; NaN becomes 0, i.e. the mean).
+  void quantize_sample(const Sample& x, std::int16_t* q, SaturationCounts* sat = nullptr) const;
   Sample dequantize_sample(const std::int16_t* q) const;
 
   // acc[0..kAccLen) += (layer-0 block of window `position`) * q[0..kChannels); the padding
   // outputs stay 0.
   void accumulate_position(int position, const std::int16_t* q, std::int32_t* acc) const;
-  // From layer 0's bias-free sum over all positions to the int16 output sample.
-  void finish(const std::int32_t* acc, std::int16_t* out) const;
-  // The same two without SIMD: what non-AVX2 targets run; tests check both agree bit for bit.
+  // From layer 0's bias-free sum over all positions to the int16 output sample; clamps are
+  // counted in *sat when set.
+  void finish(const std::int32_t* acc, std::int16_t* out, SaturationCounts* sat = nullptr) const;
+  // accumulate_position() without SIMD: what non-AVX2 targets run; tests check both agree.
   void accumulate_position_portable(int position, const std::int16_t* q, std::int32_t* acc) const;
-  void finish_portable(const std::int32_t* acc, std::int16_t* out) const;
   // Plain forward pass of a whole int16 window (kInputs, position-major).
-  void forward(const std::int16_t* window, std::int16_t* out) const;
+  void forward(const std::int16_t* window, std::int16_t* out, SaturationCounts* sat = nullptr) const;
 
   // The activation table on its own (Q3.20 in, saturating at +-kTanhInMax; Q15 out).
   std::int16_t tanh_q15(std::int32_t q20) const;
 
  private:
-  // Requantization of 8 rows, round(acc * multiplier / 2^shift), stored in the lane order of
-  // the AVX2 code (even rows, odd rows). The product (|p| < 2^62) is offset by 2^62 so that a
-  // logical shift (all AVX2 has for 64-bit lanes) gives the floor: ((p + 2^62 + 2^(s-1)) >> s)
-  // - 2^(62-s). Padding rows have multiplier 0 and produce 0.
-  struct Requant8 {
-    std::array<std::int32_t, 8> multiplier{};  // in [2^30, 2^31)
-    std::array<std::int64_t, 8> add{};         // [even rows | odd rows]: 2^62 + 2^(s-1)
-    std::array<std::int64_t, 8> shift{};       // 1..62
-    std::array<std::int64_t, 8> unbias{};      // 2^62 >> s
-    void set(int row, double multiplier_real);
-    std::int64_t apply(int row, std::int32_t acc) const;
+  // Layer 0's requantization, round(acc * multiplier / 2^shift) (round half up): the int64
+  // product (|p| < 2^62) plus the rounding constant never overflows.
+  struct Requant {
+    std::int32_t multiplier = 0;  // in [2^30, 2^31); 0 for padding rows
+    int shift = 1;                // 1..62
+    void set(double multiplier_real);
+    std::int64_t apply(std::int32_t acc) const {
+      const std::int64_t p = static_cast<std::int64_t>(acc) * multiplier;
+      return (p + (std::int64_t{1} << (shift - 1))) >> shift;
+    }
   };
-  enum class Act : std::uint8_t { relu, tanh, output };
   template <bool kSimd>
   void accumulate_impl(int position, const std::int16_t* q, std::int32_t* acc) const;
-  template <bool kSimd>
-  void finish_impl(const std::int32_t* acc, std::int16_t* out) const;
-  template <bool kSimd>
-  void activate8(Act act, const std::int32_t* sum, const Requant8& r, std::int16_t* out) const;
+  // Clamp and activate one hidden value (the requantized sum) of layer l.
+  std::int32_t activate(std::int64_t v, int layer, SaturationCounts* sat) const;
 
   bool initialized_ = false;
   Activation activation_ = Activation::relu;
@@ -82,15 +96,15 @@ class FixedMlp {
   // broadcast pair of inputs is one multiply-add of int16 pairs into int32 (x86 pmaddwd).
   static constexpr int kPairs = kChannels / 2;
   std::array<std::int16_t, kWindow * kPairs * kAccLen * 2> w0_{};
-  // Layers 1-3 in blocks of 8 outputs: [o/8][i/2][o%8][i%2], so 8 outputs times one
-  // broadcast input pair is again one pmaddwd, with no horizontal sums.
-  static constexpr int kBlockLen = (kHidden / 2) * 16;  // one block of 8 outputs
-  std::array<std::array<std::int16_t, kAccLen / 8 * kBlockLen>, kHiddenLayers - 1> wh_{};
-  std::array<std::int16_t, kBlockLen> w_out_{};  // 6 outputs padded to one block
-  std::array<std::array<std::int32_t, kAccLen>, kHiddenLayers> b_hidden_{};
-  std::array<std::int32_t, 8> b_out_{};
-  std::array<std::array<Requant8, kAccLen / 8>, kHiddenLayers> rq_hidden_{};
-  Requant8 rq_out_{};
+  std::array<std::int32_t, kAccLen> b0_{};
+  std::array<Requant, kHidden> rq0_{};
+  // Layers 1-2 and the output layer, row-major [o][i], int64 biases and right shifts.
+  std::array<std::array<std::int16_t, kHidden * kHidden>, kHiddenLayers - 1> wh_{};
+  std::array<std::array<std::int64_t, kHidden>, kHiddenLayers - 1> bh_{};
+  std::array<std::array<std::uint8_t, kHidden>, kHiddenLayers - 1> shift_h_{};
+  std::array<std::int16_t, kChannels * kHidden> w_out_{};
+  std::array<std::int64_t, kChannels> b_out_{};
+  std::array<std::uint8_t, kChannels> shift_out_{};
   std::array<std::int16_t, kTanhTableSize> tanh_table_{};
 };
 
@@ -112,6 +126,8 @@ class FixedIteratedPredictor final : public Predictor {
 
   // The int16 rollout of the last predict() (step j at [j * kChannels]); for tests.
   const std::int16_t* rollout_q() const { return &roll_[kInputs]; }
+  // Clamps since reset(): what the app logs to see a motion leave the fixed-point range.
+  const SaturationCounts& saturation() const { return sat_; }
 
  private:
   const FixedMlp& net_;
@@ -123,6 +139,7 @@ class FixedIteratedPredictor final : public Predictor {
   // W_{t - a} x(t); slot `head_` holds the sum of the current full window.
   std::array<std::int32_t, kWindow * FixedMlp::kAccLen> partial_{};
   std::array<std::int16_t, kInputs + kMaxHorizon * kChannels> roll_{};
+  SaturationCounts sat_{};
 };
 
 }  // namespace tandem::est

@@ -146,7 +146,12 @@ std::vector<std::uint8_t> serialize_model(const ModelFile& m) {
   return std::move(out.bytes);
 }
 
-ModelLoad parse_model(std::span<const std::uint8_t> bytes, std::string_view name) {
+namespace {
+
+// `requant`: also accept version 1 and return the file unchecked by check_quant(), with the
+// calibration peaks its quant fields record (see load_model_requantized()).
+ModelLoad parse_impl(std::span<const std::uint8_t> bytes, std::string_view name, bool requant,
+                     CalibrationPeaks* peaks) {
   const std::string prefix = std::string(name) + ": ";
   const auto fail = [&](const std::string& what) { return ModelLoad{std::nullopt, prefix + what}; };
   const std::size_t n = bytes.size();
@@ -163,7 +168,12 @@ ModelLoad parse_model(std::span<const std::uint8_t> bytes, std::string_view name
                 " (not a tandem model file)");
   }
   if (n < 8) return truncated("version", 4);
-  if (r.u32_at(4) != kModelVersion)
+  const std::uint32_t version = r.u32_at(4);
+  if (version == 1 && !requant)
+    return fail("field 'version': expected " + std::to_string(kModelVersion) +
+                ", got 1 (int16 hidden activations, which saturate on real motion; re-quantize "
+                "the float weights with `tandem-lab requant`)");
+  if (version != kModelVersion && !(requant && version == 1))
     return fail("field 'version': expected " + std::to_string(kModelVersion) + ", got " +
                 std::to_string(r.u32_at(4)));
   if (n < 12) return truncated("file_size", 8);
@@ -214,23 +224,66 @@ ModelLoad parse_model(std::span<const std::uint8_t> bytes, std::string_view name
     for (float& v : m.weights.b[l]) v = r.f32();
     for (float& v : m.quant.weight_scale[l]) v = r.f32();
   }
+  if (requant) {
+    // The calibration pass's peaks, undoing the headroom each version put on them.
+    const bool v1 = version == 1;
+    const double z = static_cast<double>(m.quant.input_scale) *
+                     (v1 ? 8191.0 / 1.25 : static_cast<double>(kInputQMax) / kInputHeadroom);
+    peaks->z_peak = z;
+    peaks->layer_peak[kLayers - 1] = z;
+    for (int l = 0; l < kHiddenLayers; ++l)
+      peaks->layer_peak[l] = static_cast<double>(m.quant.hidden_scale[l]) *
+                             (v1 ? 32767.0 / 2.0 : static_cast<double>(kHiddenQMax) / kHiddenHeadroom);
+    m.quant = quantize_from_peaks(m.weights, *peaks);
+  }
   if (std::string err = validate_model(m); !err.empty()) return fail(err);
   return ModelLoad{std::move(m), {}};
 }
 
-ModelLoad load_model(const std::string& path) {
+}  // namespace
+
+ModelLoad parse_model(std::span<const std::uint8_t> bytes, std::string_view name) {
+  return parse_impl(bytes, name, false, nullptr);
+}
+
+namespace {
+std::optional<std::vector<std::uint8_t>> read_bytes(const std::string& path, std::string& error) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) return ModelLoad{std::nullopt, path + ": cannot open: " + std::strerror(errno)};
+  if (!f) {
+    error = path + ": cannot open: " + std::strerror(errno);
+    return std::nullopt;
+  }
   f.seekg(0, std::ios::end);
   const std::streamoff len = f.tellg();
-  if (len < 0 || static_cast<std::size_t>(len) > kMaxReadBytes)
-    return ModelLoad{std::nullopt, path + ": field 'file_size': file has " + std::to_string(len) +
-                                       " bytes, a model has " + std::to_string(model_file_size())};
+  if (len < 0 || static_cast<std::size_t>(len) > kMaxReadBytes) {
+    error = path + ": field 'file_size': file has " + std::to_string(len) + " bytes, a model has " +
+            std::to_string(model_file_size());
+    return std::nullopt;
+  }
   f.seekg(0);
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(len));
   f.read(reinterpret_cast<char*>(bytes.data()), len);
-  if (!f) return ModelLoad{std::nullopt, path + ": read error after " + std::to_string(f.gcount()) + " bytes"};
-  return parse_model(bytes, path);
+  if (!f) {
+    error = path + ": read error after " + std::to_string(f.gcount()) + " bytes";
+    return std::nullopt;
+  }
+  return bytes;
+}
+}  // namespace
+
+ModelLoad load_model(const std::string& path) {
+  std::string error;
+  const auto bytes = read_bytes(path, error);
+  if (!bytes) return ModelLoad{std::nullopt, error};
+  return parse_model(*bytes, path);
+}
+
+ModelLoad load_model_requantized(const std::string& path, CalibrationPeaks* peaks) {
+  std::string error;
+  const auto bytes = read_bytes(path, error);
+  if (!bytes) return ModelLoad{std::nullopt, error};
+  CalibrationPeaks local;
+  return parse_impl(*bytes, path, true, peaks != nullptr ? peaks : &local);
 }
 
 std::string save_model(const std::string& path, const ModelFile& m) {

@@ -15,7 +15,9 @@
 
 namespace tandem::est {
 
-inline constexpr std::uint32_t kModelVersion = 1;
+// 2: int32 hidden activations, int16 input range kInputQMax, power-of-two shifts after layer 0
+// (quant.hpp). Version 1 files are rejected with a message naming the conversion.
+inline constexpr std::uint32_t kModelVersion = 2;
 inline constexpr char kModelMagic[4] = {'T', 'D', 'M', 'M'};
 
 struct ModelFile {
@@ -32,12 +34,16 @@ struct ModelLoad {
 // IEEE 802.3 CRC-32 (zlib's crc32()).
 std::uint32_t crc32(std::span<const std::uint8_t> bytes);
 
-// Byte count of a version-1 file of the paper's shape.
+// Byte count of a version-2 file (the same layout as version 1) of the paper's shape.
 std::size_t model_file_size();
 
 // `name` only labels error messages.
 ModelLoad parse_model(std::span<const std::uint8_t> bytes, std::string_view name);
 ModelLoad load_model(const std::string& path);
+// A version-1 or -2 file with its fixed-point part re-derived by quantize_from_peaks() from
+// the calibration peaks its quant fields record (the float part unchanged, bit for bit);
+// `peaks` (optional) receives them. Tooling (tandem-lab requant), not the runtime loader.
+ModelLoad load_model_requantized(const std::string& path, CalibrationPeaks* peaks = nullptr);
 
 // "" when every value load_model() would check is acceptable, else "field '...': ...".
 std::string validate_model(const ModelFile& m);

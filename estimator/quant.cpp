@@ -41,23 +41,44 @@ double multiplier(const MlpWeights& w, const QuantParams& q, int l, int o) {
          layer_requant_scale(q, w.activation, l);
 }
 
-// Smallest per-row scale that keeps the worst-case accumulator inside int32 (see quant.hpp),
-// never finer than what int16 storage can hold.
-float row_scale(const MlpWeights& w, const QuantParams& q, int l, int o) {
+double row_peak(const MlpWeights& w, int l, int o) {
   const int in = kSizes[l];
   const float* row = &w.w[l][static_cast<std::size_t>(o) * in];
-  double l1 = 0.0, peak = 0.0;
-  for (int i = 0; i < in; ++i) {
-    l1 += std::fabs(static_cast<double>(row[i]));
-    peak = std::max(peak, std::fabs(static_cast<double>(row[i])));
-  }
+  double peak = 0.0;
+  for (int i = 0; i < in; ++i) peak = std::max(peak, std::fabs(static_cast<double>(row[i])));
+  return peak;
+}
+
+// Layer 0: the smallest per-row scale that keeps the worst-case accumulator inside int32 (see
+// quant.hpp), never finer than what int16 storage can hold. Layers >= 1: the finest scale of
+// the form 2^-s * out_scale / in_scale that still holds the row's largest weight in int16.
+float row_scale(const MlpWeights& w, const QuantParams& q, int l, int o) {
+  const int in = kSizes[l];
   const double in_scale = layer_input_scale(q, l);
+  const double out_scale = layer_requant_scale(q, w.activation, l);
+  const double peak = row_peak(w, l, o);
+  if (l > 0) {
+    const double ratio = out_scale / in_scale;
+    const int s = peak == 0.0 ? 62 : std::clamp(static_cast<int>(std::floor(std::log2(kQMax * ratio / peak))), 0, 62);
+    return static_cast<float>(std::ldexp(ratio, -s));
+  }
+  const float* row = &w.w[l][static_cast<std::size_t>(o) * in];
+  double l1 = 0.0;
+  for (int i = 0; i < in; ++i) l1 += std::fabs(static_cast<double>(row[i]));
   const double bias = std::fabs(static_cast<double>(w.b[l][o]));
-  if (l1 == 0.0 && bias == 0.0) return static_cast<float>(layer_requant_scale(q, w.activation, l) / in_scale);
-  const double xmax = layer_input_qmax(l);
+  if (l1 == 0.0 && bias == 0.0) return static_cast<float>(out_scale / in_scale);
+  const double xmax = static_cast<double>(layer_input_qmax(l));
   // Rounding may add half an LSB per weight and to the bias: reserve that slack up front.
   const double budget = static_cast<double>(kAccMax) - 0.5 * in * xmax - 1.0;
   return static_cast<float>(std::max(peak / kQMax, (l1 * xmax + bias / in_scale) / budget));
+}
+
+// The scale a row's weights are quantized with: the stored one for layer 0, the exact power of
+// two it stands for after (the stored float only carries the shift).
+double effective_weight_scale(const MlpWeights& w, const QuantParams& q, int l, int o) {
+  if (l == 0) return static_cast<double>(q.weight_scale[l][o]);
+  const int s = row_shift(w, q, l, o);
+  return std::ldexp(layer_requant_scale(q, w.activation, l) / layer_input_scale(q, l), -std::max(s, 0));
 }
 
 }  // namespace
@@ -73,7 +94,18 @@ double layer_input_scale(const QuantParams& q, int layer) {
   return static_cast<double>(layer == 0 ? q.input_scale : q.hidden_scale[layer - 1]);
 }
 
-int layer_input_qmax(int layer) { return layer == 0 ? kInputQMax : kQMax; }
+std::int64_t layer_input_qmax(int layer) { return layer == 0 ? kInputQMax : kHiddenQMax; }
+
+int row_shift(const MlpWeights& w, const QuantParams& q, int layer, int row) {
+  const double r = layer_input_scale(q, layer) * static_cast<double>(q.weight_scale[layer][row]) /
+                   layer_requant_scale(q, w.activation, layer);
+  if (!(r > 0.0) || !std::isfinite(r)) return -1;
+  const double s = -std::log2(r);
+  const double k = std::round(s);
+  // The stored float is the exact power of two rounded to 24 bits: allow that, nothing more.
+  if (std::fabs(s - k) > 1e-6 || k < 0.0 || k > 62.0) return -1;
+  return static_cast<int>(k);
+}
 
 double layer_requant_scale(const QuantParams& q, Activation act, int layer) {
   if (layer == kLayers - 1) return static_cast<double>(q.input_scale);
@@ -83,16 +115,16 @@ double layer_requant_scale(const QuantParams& q, Activation act, int layer) {
 
 std::int16_t weight_q(const MlpWeights& w, const QuantParams& q, int layer, int index) {
   const int o = index / kSizes[layer];
-  const double v = static_cast<double>(w.w[layer][index]) /
-                   static_cast<double>(q.weight_scale[layer][o]);
+  const double v = static_cast<double>(w.w[layer][index]) / effective_weight_scale(w, q, layer, o);
   return static_cast<std::int16_t>(round_saturate(v, kQMax));
 }
 
 std::int64_t bias_q(const MlpWeights& w, const QuantParams& q, int layer, int row) {
-  const double acc_scale =
-      layer_input_scale(q, layer) * static_cast<double>(q.weight_scale[layer][row]);
-  // 2^40 is far outside int32 yet safe to sum in int64: check_quant() reports it as overflow.
-  return round_saturate(static_cast<double>(w.b[layer][row]) / acc_scale, std::int64_t{1} << 40);
+  const double acc_scale = layer_input_scale(q, layer) * effective_weight_scale(w, q, layer, row);
+  // Layer 0: 2^40 is far outside int32 yet safe to sum in int64, check_quant() reports it as
+  // overflow. Layers >= 1 accumulate in int64: 2^60 leaves room for 100 * 2^46 of products.
+  return round_saturate(static_cast<double>(w.b[layer][row]) / acc_scale,
+                        std::int64_t{1} << (layer == 0 ? 40 : 60));
 }
 
 std::int64_t accumulator_bound(const MlpWeights& w, const QuantParams& q, int layer, int row) {
@@ -103,7 +135,7 @@ std::int64_t accumulator_bound(const MlpWeights& w, const QuantParams& q, int la
     l1 += v < 0 ? -v : v;
   }
   const std::int64_t b = bias_q(w, q, layer, row);
-  return l1 * layer_input_qmax(layer) + (b < 0 ? -b : b);
+  return l1 * layer_input_qmax(layer) + (b < 0 ? -b : b);  // < 100 * 2^15 * 2^31 + 2^60
 }
 
 std::string check_quant(const MlpWeights& w, const QuantParams& q) {
@@ -135,6 +167,12 @@ std::string check_quant(const MlpWeights& w, const QuantParams& q) {
       const std::string name = layer_field(l, "weight_scale[") + std::to_string(o) + "]";
       const float s = q.weight_scale[l][o];
       if (!finite_positive(s)) return field(name, "expected a finite value > 0, got " + num(s));
+      if (l > 0) {
+        if (row_shift(w, q, l, o) < 0)
+          return field(name, "expected 2^-s * out_scale / in_scale with s in 0..62 (format v2 "
+                             "requantizes layers >= 1 by a shift), got " + num(s));
+        continue;
+      }
       const std::int64_t bound = accumulator_bound(w, q, l, o);
       if (bound > kAccMax)
         return field(name, "too small: worst-case int32 accumulator " + std::to_string(bound) +
@@ -146,14 +184,13 @@ std::string check_quant(const MlpWeights& w, const QuantParams& q) {
   return {};
 }
 
-QuantParams quantize(const MlpWeights& w, std::span<const float> calibration_si) {
+CalibrationPeaks calibrate(const MlpWeights& w, std::span<const float> calibration_si) {
   std::vector<float> fallback;
   if (calibration_si.size() < static_cast<std::size_t>(kInputs)) {
     fallback = reference_windows(kDefaultCalibrationSeed, kDefaultCalibrationWindows, w.scaler);
     calibration_si = fallback;
   }
-  LayerPeaks peaks{};
-  double z_peak = 0.0;
+  CalibrationPeaks p;
   std::vector<float> zf(kInputs);
   std::vector<double> z(kInputs), rollout(static_cast<std::size_t>(kHorizon) * kChannels);
   const std::size_t windows = calibration_si.size() / kInputs;
@@ -163,32 +200,40 @@ QuantParams quantize(const MlpWeights& w, std::span<const float> calibration_si)
     normalize_rows(w.scaler, zf.data(), kWindow);
     for (int i = 0; i < kInputs; ++i) {
       z[i] = static_cast<double>(zf[i]);
-      if (std::isfinite(z[i])) z_peak = std::max(z_peak, std::fabs(z[i]));
+      if (std::isfinite(z[i])) p.z_peak = std::max(p.z_peak, std::fabs(z[i]));
     }
-    rollout_reference(w, z.data(), kHorizon, rollout.data(), &peaks);
+    rollout_reference(w, z.data(), kHorizon, rollout.data(), &p.layer_peak);
   }
-  // Headroom: 25 % on the window range (at least +-8 sigma), 2x on hidden relu ranges, since a
-  // deployed model sees motions the calibration set did not contain.
+  return p;
+}
+
+QuantParams quantize_from_peaks(const MlpWeights& w, const CalibrationPeaks& peaks) {
   QuantParams q;
-  const double z_range = std::max({8.0, 1.25 * z_peak, 1.25 * peaks[kLayers - 1]});
+  const double z_range = std::max({kMinInputRangeZ, kInputHeadroom * peaks.z_peak,
+                                   kInputHeadroom * peaks.layer_peak[kLayers - 1]});
   q.input_scale = static_cast<float>(z_range / kInputQMax);
   for (int l = 0; l < kHiddenLayers; ++l)
     q.hidden_scale[l] = w.activation == Activation::tanh
                             ? kTanhOutScale
-                            : static_cast<float>(std::max(2.0 * peaks[l], 1e-6) / kQMax);
+                            : static_cast<float>(std::max(kHiddenHeadroom * peaks.layer_peak[l], 1e-6) /
+                                                 static_cast<double>(kHiddenQMax));
   for (int l = 0; l < kLayers; ++l) {
     q.weight_scale[l].assign(static_cast<std::size_t>(kSizes[l + 1]), 1.0f);
     for (int o = 0; o < kSizes[l + 1]; ++o) {
       float s = row_scale(w, q, l, o);
       q.weight_scale[l][o] = s;
       // The estimate above is conservative; this only guards against float rounding of s.
-      for (int k = 0; k < 64 && accumulator_bound(w, q, l, o) > kAccMax; ++k) {
+      for (int k = 0; l == 0 && k < 64 && accumulator_bound(w, q, l, o) > kAccMax; ++k) {
         s *= 1.0001f;
         q.weight_scale[l][o] = s;
       }
     }
   }
   return q;
+}
+
+QuantParams quantize(const MlpWeights& w, std::span<const float> calibration_si) {
+  return quantize_from_peaks(w, calibrate(w, calibration_si));
 }
 
 }  // namespace tandem::est

@@ -58,15 +58,22 @@ TEST(Quantizer, UsesTheInt32BudgetWithoutOverflow) {
     for (int l = 0; l < MlpWeights::kLayers; ++l)
       for (int o = 0; o < kSizes[l + 1]; ++o) {
         const std::int64_t bound = accumulator_bound(m.weights, m.quant, l, o);
-        ASSERT_LE(bound, kInt32Max) << l << "," << o;
-        // No precision thrown away: each row's scale is limited either by the int32 budget
-        // (nearly used up) or by int16 storage (its largest weight at full scale); all-zero
-        // rows (silent units) have nothing to lose.
         int peak = 0;
         for (int i = 0; i < kSizes[l]; ++i)
           peak = std::max(peak, std::abs(static_cast<int>(weight_q(m.weights, m.quant, l, o * kSizes[l] + i))));
-        EXPECT_TRUE(bound == 0 || static_cast<double>(bound) > 0.97 * kInt32Max || peak >= kQMax - 1)
-            << "layer " << l << " row " << o << ": bound " << bound << ", peak " << peak;
+        if (l == 0) {
+          ASSERT_LE(bound, kInt32Max) << l << "," << o;
+          // No precision thrown away: each row's scale is limited either by the int32 budget
+          // (nearly used up) or by int16 storage (its largest weight at full scale); all-zero
+          // rows (silent units) have nothing to lose.
+          EXPECT_TRUE(bound == 0 || static_cast<double>(bound) > 0.97 * kInt32Max || peak >= kQMax - 1)
+              << "layer " << l << " row " << o << ": bound " << bound << ", peak " << peak;
+        } else {
+          // int64 sums; the power-of-two scale gives up at most one bit of int16 storage.
+          ASSERT_LT(bound, std::int64_t{1} << 62) << l << "," << o;
+          ASSERT_GE(row_shift(m.weights, m.quant, l, o), 0) << l << "," << o;
+          EXPECT_TRUE(peak == 0 || (peak > kQMax / 2 && peak <= kQMax)) << "layer " << l << " row " << o << ": peak " << peak;
+        }
       }
   }
   // No calibration data: falls back to synthetic windows and still yields valid parameters.
@@ -95,9 +102,13 @@ TEST(FixedMlp, InitRejectsInvalidModelsNamingTheField) {
   EXPECT_EQ(n.init(bad), "field 'layer[1].weight[0][5]': non-finite value");
   EXPECT_FALSE(n.initialized());
   bad = model(Activation::relu);
-  bad.quant.weight_scale[2][50] *= 1e-3f;  // row 50 is a random row: its L1 norm overflows
-  const std::string err = n.init(bad);
-  EXPECT_EQ(err.rfind("field 'layer[2].weight_scale[50]': too small", 0), 0u) << err;
+  bad.quant.weight_scale[0][50] *= 1e-3f;  // row 50 is a random row: its L1 norm overflows
+  std::string err = n.init(bad);
+  EXPECT_EQ(err.rfind("field 'layer[0].weight_scale[50]': too small", 0), 0u) << err;
+  bad = model(Activation::relu);
+  bad.quant.weight_scale[2][50] *= 1.5f;  // no longer a power-of-two shift
+  err = n.init(bad);
+  EXPECT_EQ(err.rfind("field 'layer[2].weight_scale[50]': expected 2^-s", 0), 0u) << err;
   EXPECT_EQ(n.init(model(Activation::relu)), "");
   EXPECT_TRUE(n.initialized());
 }
@@ -111,7 +122,9 @@ TEST(FixedMlp, QuantizeSampleSaturatesAndMapsNaNToTheMean) {
   x[2] = -1e30f;
   x[3] = s.mean[3] + s.std[3];
   std::int16_t q[kChannels];
-  n.quantize_sample(x, q);
+  SaturationCounts sat;
+  n.quantize_sample(x, q, &sat);
+  EXPECT_EQ(sat.input, 2u);  // the two +-1e30, not the NaN
   EXPECT_EQ(q[0], 0);
   EXPECT_EQ(q[1], kInputQMax);
   EXPECT_EQ(q[2], -kInputQMax);
@@ -119,8 +132,7 @@ TEST(FixedMlp, QuantizeSampleSaturatesAndMapsNaNToTheMean) {
   EXPECT_NEAR(n.dequantize_sample(q)[3], x[3], 2e-3f * s.std[3]);
 }
 
-// The AVX2 kernels and the portable loops (what aarch64 runs) must agree bit for bit, also at
-// the extremes of the accumulator range where the requantization offset trick matters.
+// The AVX2 kernel and the portable loop (what aarch64 runs) must agree bit for bit.
 TEST(FixedMlp, SimdAndPortableKernelsAgree) {
   std::mt19937_64 gen(99);
   for (Activation a : {Activation::relu, Activation::tanh}) {
@@ -144,10 +156,6 @@ TEST(FixedMlp, SimdAndPortableKernelsAgree) {
         n.accumulate_position_portable(position, q, acc2.data());
         ASSERT_EQ(acc, acc2) << trial;
       }
-      std::int16_t y1[kChannels], y2[kChannels];
-      n.finish(acc.data(), y1);
-      n.finish_portable(acc.data(), y2);
-      ASSERT_EQ(std::memcmp(y1, y2, sizeof y1), 0) << "trial " << trial;
     }
   }
 }
@@ -188,65 +196,158 @@ TEST(FixedMlp, OneStepErrorAgainstDoubleIsSmall) {
   }
 }
 
-// The 50-step iterated rollout, fixed vs double, and both against the true continuation.
+struct RolloutStats {
+  double rel1 = 0, rel50 = 0, rel_all = 0;  // relative rms error fixed vs double
+  double mse_float = 0, mse_fixed = 0;      // against the true continuation [z^2]
+  double disc = 0;                          // sum of (fixed - double)^2 [z^2]
+  SaturationCounts sat;                     // summed over all runs
+};
+
+// The 50-step iterated rollout, fixed vs double, and both against the true continuation, on
+// `kCount` reference runs passed through `warp` (SI samples, in place) first.
+template <class Warp>
+RolloutStats rollout_vs_double(Activation a, std::uint64_t seed, Warp warp) {
+  const ModelFile& m = model(a);
+  FixedIteratedPredictor p(net(a));
+  constexpr int kCount = 100, kLen = kWindow + kHorizon;
+  std::vector<float> runs = reference_windows(seed, kCount, m.weights.scaler, kLen);
+  std::vector<double> e2(kHorizon, 0.0), r2(kHorizon, 0.0);
+  RolloutStats st;
+  Prediction out{};
+  for (int w = 0; w < kCount; ++w) {
+    float* si = &runs[static_cast<std::size_t>(w) * kLen * kChannels];
+    warp(si, kLen, m.weights.scaler);
+    const std::vector<double> z = to_z(m.weights.scaler, si, kLen);
+    std::vector<double> ref(kHorizon * kChannels);
+    rollout_reference(m.weights, z.data(), kHorizon, ref.data());
+    p.reset();
+    for (int k = 0; k < kWindow; ++k) {
+      Sample x;
+      std::memcpy(x.data(), si + k * kChannels, sizeof x);
+      p.push(x);
+    }
+    EXPECT_TRUE(p.ready());
+    p.predict(kHorizon, out);
+    const SaturationCounts& s = p.saturation();
+    st.sat.input += s.input;
+    st.sat.output += s.output;
+    for (int l = 0; l < kHiddenLayers; ++l) st.sat.hidden[l] += s.hidden[l];
+    for (int j = 0; j < kHorizon; ++j) {
+      const Sample zf = normalize(m.weights.scaler, out[j]);
+      for (int c = 0; c < kChannels; ++c) {
+        const double fl = ref[j * kChannels + c];
+        const double truth = z[(kWindow + j) * kChannels + c];
+        const double e = static_cast<double>(zf[c]) - fl;
+        e2[j] += e * e;
+        r2[j] += fl * fl;
+        st.disc += e * e;
+        st.mse_float += (fl - truth) * (fl - truth);
+        st.mse_fixed += (static_cast<double>(zf[c]) - truth) * (static_cast<double>(zf[c]) - truth);
+      }
+    }
+  }
+  double all_e = 0.0, all_r = 0.0;
+  for (int j = 0; j < kHorizon; ++j) {
+    all_e += e2[j];
+    all_r += r2[j];
+  }
+  st.rel_all = std::sqrt(all_e / all_r);
+  st.rel1 = std::sqrt(e2[0] / r2[0]);
+  st.rel50 = std::sqrt(e2[kHorizon - 1] / r2[kHorizon - 1]);
+  std::printf(
+      "%s 50-step rollout: relative rms error step 1 %.3g, step 50 %.3g, all %.3g; MSE vs truth "
+      "float %.4g fixed %.4g (ratio %.6f); E[(fixed-float)^2] = %.3g of float MSE; %llu clamps\n",
+      a == Activation::relu ? "relu" : "tanh", st.rel1, st.rel50, st.rel_all, st.mse_float, st.mse_fixed,
+      st.mse_fixed / st.mse_float, st.disc / st.mse_float, static_cast<unsigned long long>(st.sat.total()));
+  return st;
+}
+
+void no_warp(float*, int, const Scaler&) {}
+
 TEST(FixedIteratedPredictor, RolloutErrorAgainstDoubleIsSmall) {
   for (Activation a : {Activation::relu, Activation::tanh}) {
-    const ModelFile& m = model(a);
-    FixedIteratedPredictor p(net(a));
-    constexpr int kCount = 100, kLen = kWindow + kHorizon;
-    const std::vector<float> runs = reference_windows(78, kCount, m.weights.scaler, kLen);
-    std::vector<double> e2(kHorizon, 0.0), r2(kHorizon, 0.0);
-    double mse_float = 0.0, mse_fixed = 0.0, disc = 0.0, var = 0.0;
+    const RolloutStats st = rollout_vs_double(a, 78, no_warp);
+    // Rounding errors ride the persistence path and add up over the rollout.
+    EXPECT_LT(st.rel1, 1e-3);
+    EXPECT_LT(st.rel50, 2.5e-2);
+    EXPECT_LT(st.rel_all, 1e-2);
+    EXPECT_LT(std::fabs(st.mse_fixed / st.mse_float - 1.0), 0.02);  // the brief's criterion
+    EXPECT_LT(st.disc / st.mse_float, 1e-4);
+    EXPECT_EQ(st.sat.total(), 0u);
+  }
+}
+
+// Real motion leaves the training range (measured on a mocap recording: |z| 57 against a
+// calibration peak of 11, hidden activations 6x the calibrated peak) or barely moves (|z| <
+// 0.4). The fixed-point rollout must stay faithful to the float one on both, unclamped.
+TEST(FixedIteratedPredictor, FaithfulOutsideTheTrainingRange) {
+  const auto scaled = [](double gain) {
+    return [gain](float* si, int len, const Scaler& s) {
+      for (int k = 0; k < len * kChannels; ++k) {
+        const int c = k % kChannels;
+        si[k] = s.mean[c] + static_cast<float>(gain) * (si[k] - s.mean[c]);
+      }
+    };
+  };
+  // A step of 3 std in the velocities at window position 100, with the acceleration impulse a
+  // causal filter would show (40 std), on top of 4x scaled motion.
+  const auto step = [&](float* si, int len, const Scaler& s) {
+    scaled(4.0)(si, len, s);
+    for (int k = 100; k < len; ++k)
+      for (int c = 0; c < 3; ++c) {
+        si[k * kChannels + c] += 3.0f * s.std[c];
+        if (k < 104) si[k * kChannels + 3 + c] += 40.0f * s.std[3 + c];
+      }
+  };
+  for (Activation a : {Activation::relu, Activation::tanh}) {
+    for (int w = 0; w < 3; ++w) {
+      const RolloutStats st = w == 0   ? rollout_vs_double(a, 79, scaled(8.0))
+                              : w == 1 ? rollout_vs_double(a, 80, scaled(0.1))
+                                       : rollout_vs_double(a, 81, step);
+      EXPECT_LT(std::fabs(st.mse_fixed / st.mse_float - 1.0), 0.02) << w;
+      EXPECT_LT(st.disc / st.mse_float, 2e-3) << w;
+      EXPECT_LT(st.rel_all, 2e-2) << w;
+      EXPECT_EQ(st.sat.total(), 0u) << w;
+    }
+  }
+}
+
+// Forced clamps are counted where they happen and reset() clears them.
+TEST(FixedIteratedPredictor, SaturationIsCounted) {
+  const ModelFile& base = model(Activation::relu);
+  const CalibrationPeaks peaks = calibrate(base.weights);
+  // Hidden layer 1's range 1000x too small: its relu units clip on ordinary motion.
+  CalibrationPeaks tight = peaks;
+  tight.layer_peak[1] *= 1e-3;
+  ModelFile hidden{base.weights, quantize_from_peaks(base.weights, tight)};
+  // Output biases of 500 sigma: beyond any output range the calibration allows.
+  ModelFile output = base;
+  for (float& b : output.weights.b[MlpWeights::kLayers - 1]) b = 500.0f;
+  output.quant = quantize_from_peaks(output.weights, peaks);
+  static FixedMlp nets[2];
+  ASSERT_EQ(nets[0].init(hidden), "");
+  ASSERT_EQ(nets[1].init(output), "");
+  const std::vector<float> run = reference_windows(12, 1, base.weights.scaler, kWindow);
+  for (int k = 0; k < 2; ++k) {
+    FixedIteratedPredictor p(nets[k]);
+    Sample x;
+    for (int t = 0; t < kWindow; ++t) {
+      std::memcpy(x.data(), &run[static_cast<std::size_t>(t) * kChannels], sizeof x);
+      p.push(x);
+    }
+    EXPECT_EQ(p.saturation().input, 0u);
     Prediction out{};
-    for (int w = 0; w < kCount; ++w) {
-      const float* si = &runs[static_cast<std::size_t>(w) * kLen * kChannels];
-      const std::vector<double> z = to_z(m.weights.scaler, si, kLen);
-      std::vector<double> ref(kHorizon * kChannels);
-      rollout_reference(m.weights, z.data(), kHorizon, ref.data());
-      p.reset();
-      for (int k = 0; k < kWindow; ++k) {
-        Sample x;
-        std::memcpy(x.data(), si + k * kChannels, sizeof x);
-        p.push(x);
-      }
-      ASSERT_TRUE(p.ready());
-      p.predict(kHorizon, out);
-      for (int j = 0; j < kHorizon; ++j) {
-        const Sample zf = normalize(m.weights.scaler, out[j]);
-        for (int c = 0; c < kChannels; ++c) {
-          const double fl = ref[j * kChannels + c];
-          const double truth = z[(kWindow + j) * kChannels + c];
-          const double e = static_cast<double>(zf[c]) - fl;
-          e2[j] += e * e;
-          r2[j] += fl * fl;
-          disc += e * e;
-          mse_float += (fl - truth) * (fl - truth);
-          mse_fixed += (static_cast<double>(zf[c]) - truth) * (static_cast<double>(zf[c]) - truth);
-          var += truth * truth;
-        }
-      }
-    }
-    double all_e = 0.0, all_r = 0.0;
-    for (int j = 0; j < kHorizon; ++j) {
-      all_e += e2[j];
-      all_r += r2[j];
-    }
-    const double rel_all = std::sqrt(all_e / all_r);
-    const double rel1 = std::sqrt(e2[0] / r2[0]), rel50 = std::sqrt(e2[kHorizon - 1] / r2[kHorizon - 1]);
-    std::printf(
-        "%s 50-step rollout: relative rms error step 1 %.3g, step 50 %.3g, all %.3g; "
-        "MSE vs truth [z^2] float %.4g fixed %.4g (ratio %.6f); E[(fixed-float)^2] = %.3g of "
-        "float MSE, %.3g of signal power\n",
-        a == Activation::relu ? "relu" : "tanh", rel1, rel50, rel_all, mse_float / (kCount * kHorizon * kChannels), mse_fixed / (kCount * kHorizon * kChannels),
-        mse_fixed / mse_float, disc / mse_float, disc / var);
-    // Measured (x86-64, seeds 21/22/78): relu step 1 3.1e-4, step 50 3.1e-3, all 2.1e-3;
-    // tanh 3.9e-4, 1.1e-2, 4.1e-3; E[(fixed-float)^2] 4e-6 (relu) and 2e-6 (tanh) of the
-    // float MSE. Rounding errors ride the persistence path and add up over the rollout.
-    EXPECT_LT(rel1, 1e-3);
-    EXPECT_LT(rel50, 2.5e-2);
-    EXPECT_LT(rel_all, 1e-2);
-    EXPECT_LT(std::fabs(mse_fixed / mse_float - 1.0), 0.02);  // the brief's criterion
-    EXPECT_LT(disc / mse_float, 1e-4);
+    p.predict(kHorizon, out);
+    const SaturationCounts& s = p.saturation();
+    EXPECT_EQ(s.hidden[0], 0u) << k;
+    EXPECT_EQ(s.hidden[1] > 0, k == 0) << k;
+    EXPECT_EQ(s.hidden[2], 0u) << k;
+    EXPECT_EQ(s.output, k == 1 ? static_cast<std::uint64_t>(kHorizon) * kChannels : 0u) << k;
+    x[0] = 1e30f;
+    p.push(x);
+    EXPECT_EQ(p.saturation().input, 1u);
+    p.reset();
+    EXPECT_EQ(p.saturation().total(), 0u);
   }
 }
 

@@ -100,7 +100,7 @@ TEST(ModelFile, LayoutMatchesTheDocument) {
   ASSERT_EQ(b.size(), model_file_size());
   EXPECT_EQ(b.size(), layer_offset(MlpWeights::kLayers) + 4);
   EXPECT_EQ(std::string(b.begin(), b.begin() + 4), "TDMM");
-  EXPECT_EQ(get_u32(b, kOffVersion), 1u);
+  EXPECT_EQ(get_u32(b, kOffVersion), 2u);
   EXPECT_EQ(get_u32(b, kOffFileSize), b.size());
   EXPECT_EQ(get_u32(b, kOffLayerCount), 4u);
   for (int l = 0; l <= 4; ++l) EXPECT_EQ(get_u32(b, kOffLayerSize0 + 4 * l), static_cast<std::uint32_t>(MlpWeights::kSizes[l]));
@@ -193,7 +193,10 @@ TEST(ModelFile, EachCorruptedFieldIsNamed) {
   const std::vector<Corruption> cases = {
       {"magic", kOffMagic, false, 0, 0x4D4D4458u, false,
        "field 'magic': expected \"TDMM\" (54 44 4d 4d), got 58 44 4d 4d"},
-      {"version", kOffVersion, false, 0, 2u, false, "field 'version': expected 1, got 2"},
+      {"version", kOffVersion, false, 0, 3u, false, "field 'version': expected 2, got 3"},
+      {"version 1", kOffVersion, false, 0, 1u, true,
+       "field 'version': expected 2, got 1 (int16 hidden activations, which saturate on real "
+       "motion; re-quantize the float weights with `tandem-lab requant`)"},
       {"layer_count", kOffLayerCount, false, 0, 5u, false, "field 'layer_count': expected 4, got 5"},
       {"layer shape", kOffLayerSize0 + 8, false, 0, 101u, false,
        "field 'layer_size[2]': expected 100 (network 900-100-100-100-6), got 101"},
@@ -218,6 +221,8 @@ TEST(ModelFile, EachCorruptedFieldIsNamed) {
        "field 'layer[1].weight_scale[3]': expected a finite value > 0"},
       {"weight_scale overflow", weight_scale_offset(0, 40), true, 1e-9f, 0, true,
        "field 'layer[0].weight_scale[40]': too small: worst-case int32 accumulator"},
+      {"weight_scale not a shift", weight_scale_offset(2, 7), true, 3e-3f, 0, true,
+       "field 'layer[2].weight_scale[7]': expected 2^-s * out_scale / in_scale with s in 0..62"},
   };
   for (const Corruption& c : cases) run(relu_model(), c);
   run(tanh_model(), {"tanh hidden scale", kOffHiddenScale, true, 0.001f, 0, true,
@@ -237,6 +242,34 @@ TEST(ModelFile, RandomByteFlipsNeverLoad) {
     ASSERT_FALSE(r) << "flip at " << at;
     ASSERT_NE(r.error.find("field '"), std::string::npos) << r.error;
   }
+}
+
+// A version-1 file (same layout) is refused by the runtime loader but re-quantizes: the float
+// part stays bit for bit, the fixed-point part becomes a valid version 2. A version-2 file
+// re-quantizes to its own scales.
+TEST(ModelFile, RequantizeAcceptsVersion1AndKeepsTheFloats) {
+  const ModelFile m = relu_model();
+  std::vector<std::uint8_t> b = serialize_model(m);
+  const std::string v2 = testing::TempDir() + "/requant_v2.tdm", v1 = testing::TempDir() + "/requant_v1.tdm";
+  std::ofstream(v2, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  put_u32(b, kOffVersion, 1u);
+  fix_crc(b);
+  std::ofstream(v1, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  EXPECT_NE(load_model(v1).error.find("expected 2, got 1"), std::string::npos);
+  const ModelLoad same = load_model_requantized(v2);
+  ASSERT_TRUE(same) << same.error;
+  EXPECT_EQ(serialize_model(*same.model), serialize_model(m));
+  CalibrationPeaks p;
+  const ModelLoad r = load_model_requantized(v1, &p);
+  ASSERT_TRUE(r) << r.error;
+  EXPECT_EQ(validate_model(*r.model), "");
+  for (int l = 0; l < MlpWeights::kLayers; ++l) {
+    EXPECT_EQ(r.model->weights.w[l], m.weights.w[l]);
+    EXPECT_EQ(r.model->weights.b[l], m.weights.b[l]);
+  }
+  // Read as version 1, the v2 scales stand for peaks 2^15 / 256 / 2 times smaller (hidden).
+  EXPECT_GT(p.layer_peak[0], 0.0);
+  EXPECT_LT(r.model->quant.hidden_scale[0], m.quant.hidden_scale[0]);
 }
 
 TEST(ModelFile, MissingFileNamesThePath) {
