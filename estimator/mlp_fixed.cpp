@@ -21,16 +21,76 @@ constexpr auto kSizes = MlpWeights::kSizes;
 __m256i load256(const void* p) { return _mm256_loadu_si256(static_cast<const __m256i*>(p)); }
 #endif
 
-// out[o] = bias[o] + sum_i w[o][i] x[i] in int64: |w x| < 2^46, 100 terms plus a bias below
-// 2^60 cannot overflow. The widening multiply-add is what NEON (smlal) and SSE4 vectorize.
-void matvec64(const std::int16_t* w, const std::int64_t* bias, int rows, const std::int32_t* x,
-              std::int64_t* out) {
-  for (int o = 0; o < rows; ++o) {
-    const std::int16_t* row = w + static_cast<std::ptrdiff_t>(o) * kHidden;
-    std::int64_t acc = 0;
-    for (int i = 0; i < kHidden; ++i) acc += static_cast<std::int64_t>(row[i]) * x[i];
-    out[o] = acc + bias[o];
+// out[o] = sum_i w[o][i] x[i] for `blocks` blocks of 8 outputs over kHidden int16 inputs,
+// weights in the [o/8][i/2][o%8][i%2] layout. Partial sums cannot overflow in any order:
+// check_quant() bounds sum |w| * 2^15 for every row.
+void matvec_portable(const std::int16_t* w, int blocks, const std::int16_t* x, std::int32_t* out) {
+  constexpr int kPairsIn = kHidden / 2;
+  for (int b = 0; b < blocks; ++b) {
+    const std::int16_t* wb = w + static_cast<std::ptrdiff_t>(b) * kPairsIn * 16;
+    // The 8 outputs innermost: what the compiler turns into NEON / SSE multiply-adds.
+    std::int32_t acc[8] = {};
+    for (int p = 0; p < kPairsIn; ++p) {
+      const std::int32_t x0 = x[2 * p], x1 = x[2 * p + 1];
+      const std::int16_t* wp = wb + 16 * p;
+      for (int j = 0; j < 8; ++j) acc[j] += wp[2 * j] * x0 + wp[2 * j + 1] * x1;
+    }
+    std::memcpy(out + 8 * b, acc, sizeof acc);
   }
+}
+
+#if defined(__AVX2__)
+// Up to 4 blocks share each broadcast input pair: one load + one pmaddwd + one add per 16
+// multiply-adds.
+template <int G>
+void matvec_group(const std::int16_t* w, int b0, const std::int16_t* x, std::int32_t* out) {
+  constexpr int kPairsIn = kHidden / 2;
+  __m256i acc[G];
+  for (int g = 0; g < G; ++g) acc[g] = _mm256_setzero_si256();
+  for (int p = 0; p < kPairsIn; ++p) {
+    std::int32_t xp;
+    std::memcpy(&xp, x + 2 * p, sizeof xp);
+    const __m256i xv = _mm256_set1_epi32(xp);
+    for (int g = 0; g < G; ++g)
+      acc[g] = _mm256_add_epi32(
+          acc[g], _mm256_madd_epi16(load256(w + (static_cast<std::ptrdiff_t>(b0 + g) * kPairsIn + p) * 16), xv));
+  }
+  for (int g = 0; g < G; ++g) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 8 * (b0 + g)), acc[g]);
+}
+#endif
+
+void matvec(const std::int16_t* w, int blocks, const std::int16_t* x, std::int32_t* out, bool portable) {
+#if defined(__AVX2__)
+  if (portable) return matvec_portable(w, blocks, x, out);
+  int b = 0;
+  for (; b + 4 <= blocks; b += 4) matvec_group<4>(w, b, x, out);
+  for (; b < blocks; ++b) matvec_group<1>(w, b, x, out);
+#else
+  (void)portable;
+  matvec_portable(w, blocks, x, out);
+#endif
+}
+
+// out[o] = bias[o] + sum_i w[o][i] h[i] exactly, for int32 h split as h = hi * 2^15 + lo
+// (|hi| <= 2^15, 0 <= lo < 2^15): two int16 passes with int32 sums, joined in int64.
+template <int kBlocks>
+void matvec_wide(const std::int16_t* w, const std::int64_t* bias, const std::int32_t* h, std::int64_t* out,
+                 bool portable) {
+  std::array<std::int16_t, kHidden> hi, lo;
+  for (int i = 0; i < kHidden; ++i) {
+    hi[i] = static_cast<std::int16_t>(h[i] >> 15);
+    lo[i] = static_cast<std::int16_t>(h[i] & 0x7fff);
+  }
+  std::array<std::int32_t, kBlocks * 8> s_hi, s_lo;
+  matvec(w, kBlocks, hi.data(), s_hi.data(), portable);
+  matvec(w, kBlocks, lo.data(), s_lo.data(), portable);
+  for (int o = 0; o < kBlocks * 8; ++o)
+    out[o] = static_cast<std::int64_t>(s_hi[o]) * 32768 + s_lo[o] + bias[o];
+}
+
+std::size_t block_index(int o, int i) {
+  return ((static_cast<std::size_t>(o / 8) * (kHidden / 2) + static_cast<std::size_t>(i / 2)) * 8 +
+          static_cast<std::size_t>(o % 8)) * 2 + static_cast<std::size_t>(i % 2);
 }
 
 // round(v / 2^s), half up; s = 0 leaves v.
@@ -50,6 +110,10 @@ std::string FixedMlp::init(const ModelFile& m) {
   input_scale_ = q.input_scale;
   w0_.fill(0);
   b0_.fill(0);
+  for (auto& wl : wh_) wl.fill(0);
+  for (auto& bl : bh_) bl.fill(0);
+  w_out_.fill(0);
+  b_out_.fill(0);
 
   for (int l = 0; l < kLayers; ++l) {
     const int in = kSizes[l], out = kSizes[l + 1];
@@ -72,9 +136,9 @@ std::string FixedMlp::init(const ModelFile& m) {
           const int pos = i / kChannels, c = i % kChannels;
           w0_[((static_cast<std::size_t>(pos) * kPairs + c / 2) * kAccLen + o) * 2 + c % 2] = v;
         } else if (l + 1 < kLayers) {
-          wh_[l - 1][static_cast<std::size_t>(o) * in + i] = v;
+          wh_[l - 1][block_index(o, i)] = v;
         } else {
-          w_out_[static_cast<std::size_t>(o) * in + i] = v;
+          w_out_[block_index(o, i)] = v;
         }
       }
     }
@@ -111,14 +175,15 @@ Sample FixedMlp::dequantize_sample(const std::int16_t* q) const {
 
 void FixedMlp::Requant::set(double multiplier_real) {
   int e = 0;
-  const double f = std::frexp(multiplier_real, &e);
-  std::int64_t m = std::llround(std::ldexp(f, 31));
-  if (m == (std::int64_t{1} << 31)) {
+  // The sum arrives with kCarryFracBits more fractional bits (carried predictions).
+  const double f = std::frexp(std::ldexp(multiplier_real, -kCarryFracBits), &e);
+  std::int64_t m = std::llround(std::ldexp(f, kMultiplierBits));
+  if (m == (std::int64_t{1} << kMultiplierBits)) {
     m >>= 1;
     ++e;
   }
   multiplier = static_cast<std::int32_t>(m);
-  shift = 31 - e;
+  shift = kMultiplierBits - e;
 }
 
 template <bool kSimd>
@@ -179,31 +244,56 @@ std::int32_t FixedMlp::activate(std::int64_t v, int layer, SaturationCounts* sat
   return static_cast<std::int32_t>(v);
 }
 
-void FixedMlp::finish(const std::int32_t* acc, std::int16_t* out, SaturationCounts* sat) const {
-  std::array<std::int32_t, kHidden> h, h2;
-  std::array<std::int64_t, kHidden> sum;
-  for (int o = 0; o < kHidden; ++o) {
-    // acc + bias stays within int32 by check_quant()'s worst-case bound: add in int64 anyway.
-    const std::int64_t a = static_cast<std::int64_t>(acc[o]) + b0_[o];
-    h[o] = activate(rq0_[o].apply(static_cast<std::int32_t>(a)), 0, sat);
-  }
-  for (int l = 1; l < kHiddenLayers; ++l) {
-    matvec64(wh_[l - 1].data(), bh_[l - 1].data(), kHidden, h.data(), sum.data());
-    for (int o = 0; o < kHidden; ++o) h2[o] = activate(shift_round(sum[o], shift_h_[l - 1][o]), l, sat);
-    h = h2;
-  }
-  matvec64(w_out_.data(), b_out_.data(), kChannels, h.data(), sum.data());
+void FixedMlp::accumulate_wide(int position, const std::int32_t* x, std::int32_t* acc,
+                               std::int32_t* acc_lo) const {
+  std::int16_t hi[kChannels], lo[kChannels];
   for (int c = 0; c < kChannels; ++c) {
-    const std::int64_t v = shift_round(sum[c], shift_out_[c]);
-    if (sat != nullptr && (v > kInputQMax || v < -kInputQMax)) ++sat->output;
-    out[c] = static_cast<std::int16_t>(std::clamp<std::int64_t>(v, -kInputQMax, kInputQMax));
+    hi[c] = static_cast<std::int16_t>(x[c] >> kCarryFracBits);
+    lo[c] = static_cast<std::int16_t>(x[c] & ((1 << kCarryFracBits) - 1));
+  }
+  if (portable_) {
+    accumulate_impl<false>(position, hi, acc);
+    accumulate_impl<false>(position, lo, acc_lo);
+  } else {
+    accumulate_position(position, hi, acc);
+    accumulate_position(position, lo, acc_lo);
   }
 }
 
-void FixedMlp::forward(const std::int16_t* window, std::int16_t* out, SaturationCounts* sat) const {
-  std::array<std::int32_t, kAccLen> acc{};
-  for (int k = 0; k < kWindow; ++k) accumulate_position(k, window + k * kChannels, acc.data());
-  finish(acc.data(), out, sat);
+void FixedMlp::finish(const std::int32_t* acc, const std::int32_t* acc_lo, std::int32_t* out,
+                      SaturationCounts* sat) const {
+  constexpr int kBlocks = kAccLen / 8;
+  std::array<std::int32_t, kAccLen> h{};
+  std::array<std::int64_t, kAccLen> sum;
+  for (int o = 0; o < kHidden; ++o) {
+    // |acc + bias| < 2^31 by check_quant()'s worst-case bound; acc_lo < 2^25 (see quant.hpp).
+    const std::int64_t a = (static_cast<std::int64_t>(acc[o]) + b0_[o]) * (std::int64_t{1} << kCarryFracBits) + acc_lo[o];
+    h[o] = activate(rq0_[o].apply(a), 0, sat);
+  }
+  for (int l = 1; l < kHiddenLayers; ++l) {
+    matvec_wide<kBlocks>(wh_[l - 1].data(), bh_[l - 1].data(), h.data(), sum.data(), portable_);
+    for (int o = 0; o < kHidden; ++o) h[o] = activate(shift_round(sum[o], shift_h_[l - 1][o]), l, sat);
+  }
+  matvec_wide<1>(w_out_.data(), b_out_.data(), h.data(), sum.data(), portable_);
+  constexpr std::int64_t kOutMax = std::int64_t{kInputQMax} << kCarryFracBits;
+  for (int c = 0; c < kChannels; ++c) {
+    const std::int64_t v = shift_round(sum[c], shift_out_[c] - kCarryFracBits);
+    if (sat != nullptr && (v > kOutMax || v < -kOutMax)) ++sat->output;
+    out[c] = static_cast<std::int32_t>(std::clamp(v, -kOutMax, kOutMax));
+  }
+}
+
+void FixedMlp::forward(const std::int32_t* window, std::int32_t* out, SaturationCounts* sat) const {
+  std::array<std::int32_t, kAccLen> acc{}, acc_lo{};
+  for (int k = 0; k < kWindow; ++k) accumulate_wide(k, window + k * kChannels, acc.data(), acc_lo.data());
+  finish(acc.data(), acc_lo.data(), out, sat);
+}
+
+Sample FixedMlp::dequantize_wide(const std::int32_t* q) const {
+  Sample z;
+  const float lsb = std::ldexp(input_scale_, -kCarryFracBits);
+  for (int c = 0; c < kChannels; ++c) z[c] = static_cast<float>(q[c]) * lsb;
+  return denormalize(scaler_, z);
 }
 
 FixedIteratedPredictor::FixedIteratedPredictor(const FixedMlp& net, Mode mode)
@@ -243,24 +333,25 @@ void FixedIteratedPredictor::push(const Sample& x) {
 
 void FixedIteratedPredictor::predict(int horizon, Prediction& out) {
   horizon = clamp_horizon(horizon);
-  std::int16_t* predicted = &roll_[kInputs];
+  std::int32_t* predicted = &roll_[kInputs];
   if (mode_ == Mode::plain) {
-    std::memcpy(roll_.data(), &ring_[static_cast<std::size_t>(head_) * kChannels],
-                sizeof(std::int16_t) * kInputs);
+    const std::int16_t* window = &ring_[static_cast<std::size_t>(head_) * kChannels];
+    for (int i = 0; i < kInputs; ++i) roll_[i] = std::int32_t{window[i]} * (1 << kCarryFracBits);
     for (int j = 0; j < horizon; ++j)
       net_.forward(&roll_[static_cast<std::size_t>(j) * kChannels], predicted + j * kChannels, &sat_);
   } else {
-    std::array<std::int32_t, FixedMlp::kAccLen> acc;
+    std::array<std::int32_t, FixedMlp::kAccLen> acc, acc_lo;
     for (int j = 0; j < horizon; ++j) {
       const int s = (head_ + j) % kWindow;
       std::memcpy(acc.data(), &partial_[static_cast<std::size_t>(s) * FixedMlp::kAccLen], sizeof acc);
+      acc_lo.fill(0);
       // Predicted sample k sits at window position kWindow - j + k during step j.
       for (int k = 0; k < j; ++k)
-        net_.accumulate_position(kWindow - j + k, predicted + k * kChannels, acc.data());
-      net_.finish(acc.data(), predicted + j * kChannels, &sat_);
+        net_.accumulate_wide(kWindow - j + k, predicted + k * kChannels, acc.data(), acc_lo.data());
+      net_.finish(acc.data(), acc_lo.data(), predicted + j * kChannels, &sat_);
     }
   }
-  for (int j = 0; j < horizon; ++j) out[j] = net_.dequantize_sample(predicted + j * kChannels);
+  for (int j = 0; j < horizon; ++j) out[j] = net_.dequantize_wide(predicted + j * kChannels);
 }
 
 }  // namespace tandem::est

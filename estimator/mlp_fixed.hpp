@@ -41,6 +41,10 @@ class FixedMlp {
   // callers' accumulators for accumulate_position() / finish() hold kAccLen int32.
   static constexpr int kAccLen = 104;
   static constexpr int kTanhStepBits = 7;  // table step 2^-7: interpolation error < 0.2 LSB
+  // Predicted samples are carried with kCarryFracBits (quant.hpp) fraction bits: their
+  // rounding, fed back 50 times, dominated the error on small real motion (measured: 0.7 % of
+  // the float MSE on a recording with |z| < 0.4, against 0.05 % for the measured window's).
+  static constexpr int kMultiplierBits = 23;  // layer 0: |sum * 2^8| < 2^39, product < 2^62
   static constexpr std::int32_t kTanhInMax = (8 << kTanhInFracBits) - 1;
   static constexpr int kTanhTableSize = (8 << kTanhStepBits) + 1;
 
@@ -59,13 +63,21 @@ class FixedMlp {
   // acc[0..kAccLen) += (layer-0 block of window `position`) * q[0..kChannels); the padding
   // outputs stay 0.
   void accumulate_position(int position, const std::int16_t* q, std::int32_t* acc) const;
-  // From layer 0's bias-free sum over all positions to the int16 output sample; clamps are
+  // A wide sample (int16 value * 2^kCarryFracBits + fraction, |x| <= kInputQMax * 2^8) at
+  // window `position`: the integer part into acc, the fraction into acc_lo.
+  void accumulate_wide(int position, const std::int32_t* x, std::int32_t* acc, std::int32_t* acc_lo) const;
+  // From layer 0's bias-free sums over all positions to the wide output sample; clamps are
   // counted in *sat when set.
-  void finish(const std::int32_t* acc, std::int16_t* out, SaturationCounts* sat = nullptr) const;
+  void finish(const std::int32_t* acc, const std::int32_t* acc_lo, std::int32_t* out,
+              SaturationCounts* sat = nullptr) const;
   // accumulate_position() without SIMD: what non-AVX2 targets run; tests check both agree.
   void accumulate_position_portable(int position, const std::int16_t* q, std::int32_t* acc) const;
-  // Plain forward pass of a whole int16 window (kInputs, position-major).
-  void forward(const std::int16_t* window, std::int16_t* out, SaturationCounts* sat = nullptr) const;
+  // Tests: run finish(), forward() and accumulate_wide() on the portable kernels (what
+  // non-AVX2 targets run) to check they give the same bits as the AVX2 ones.
+  void use_portable_kernels(bool on) { portable_ = on; }
+  // Plain forward pass of a whole wide window (kInputs, position-major).
+  void forward(const std::int32_t* window, std::int32_t* out, SaturationCounts* sat = nullptr) const;
+  Sample dequantize_wide(const std::int32_t* q) const;
 
   // The activation table on its own (Q3.20 in, saturating at +-kTanhInMax; Q15 out).
   std::int16_t tanh_q15(std::int32_t q20) const;
@@ -74,10 +86,10 @@ class FixedMlp {
   // Layer 0's requantization, round(acc * multiplier / 2^shift) (round half up): the int64
   // product (|p| < 2^62) plus the rounding constant never overflows.
   struct Requant {
-    std::int32_t multiplier = 0;  // in [2^30, 2^31); 0 for padding rows
+    std::int32_t multiplier = 0;  // in [2^22, 2^23); 0 for padding rows
     int shift = 1;                // 1..62
-    void set(double multiplier_real);
-    std::int64_t apply(std::int32_t acc) const {
+    void set(double multiplier_real);  // the real multiplier of the int16-unit sum
+    std::int64_t apply(std::int64_t acc) const {
       const std::int64_t p = static_cast<std::int64_t>(acc) * multiplier;
       return (p + (std::int64_t{1} << (shift - 1))) >> shift;
     }
@@ -88,6 +100,7 @@ class FixedMlp {
   std::int32_t activate(std::int64_t v, int layer, SaturationCounts* sat) const;
 
   bool initialized_ = false;
+  bool portable_ = false;
   Activation activation_ = Activation::relu;
   Scaler scaler_{};
   float input_scale_ = 1.0f;
@@ -98,12 +111,14 @@ class FixedMlp {
   std::array<std::int16_t, kWindow * kPairs * kAccLen * 2> w0_{};
   std::array<std::int32_t, kAccLen> b0_{};
   std::array<Requant, kHidden> rq0_{};
-  // Layers 1-2 and the output layer, row-major [o][i], int64 biases and right shifts.
-  std::array<std::array<std::int16_t, kHidden * kHidden>, kHiddenLayers - 1> wh_{};
-  std::array<std::array<std::int64_t, kHidden>, kHiddenLayers - 1> bh_{};
+  // Layers 1-2 and the output layer in blocks of 8 outputs, [o/8][i/2][o%8][i%2], so 8
+  // outputs times one broadcast input pair is one pmaddwd; int64 biases and right shifts.
+  static constexpr int kBlockLen = (kHidden / 2) * 16;
+  std::array<std::array<std::int16_t, kAccLen / 8 * kBlockLen>, kHiddenLayers - 1> wh_{};
+  std::array<std::array<std::int64_t, kAccLen>, kHiddenLayers - 1> bh_{};
   std::array<std::array<std::uint8_t, kHidden>, kHiddenLayers - 1> shift_h_{};
-  std::array<std::int16_t, kChannels * kHidden> w_out_{};
-  std::array<std::int64_t, kChannels> b_out_{};
+  std::array<std::int16_t, kBlockLen> w_out_{};
+  std::array<std::int64_t, 8> b_out_{};
   std::array<std::uint8_t, kChannels> shift_out_{};
   std::array<std::int16_t, kTanhTableSize> tanh_table_{};
 };
@@ -124,8 +139,8 @@ class FixedIteratedPredictor final : public Predictor {
   bool ready() const override { return count_ == kWindow; }
   void predict(int horizon, Prediction& out) override;
 
-  // The int16 rollout of the last predict() (step j at [j * kChannels]); for tests.
-  const std::int16_t* rollout_q() const { return &roll_[kInputs]; }
+  // The wide rollout of the last predict() (step j at [j * kChannels]); for tests.
+  const std::int32_t* rollout_q() const { return &roll_[kInputs]; }
   // Clamps since reset(): what the app logs to see a motion leave the fixed-point range.
   const SaturationCounts& saturation() const { return sat_; }
 
@@ -138,7 +153,7 @@ class FixedIteratedPredictor final : public Predictor {
   // partial_[s] = sum over the measured samples since start time a (a mod kWindow == s) of
   // W_{t - a} x(t); slot `head_` holds the sum of the current full window.
   std::array<std::int32_t, kWindow * FixedMlp::kAccLen> partial_{};
-  std::array<std::int16_t, kInputs + kMaxHorizon * kChannels> roll_{};
+  std::array<std::int32_t, kInputs + kMaxHorizon * kChannels> roll_{};  // wide samples
   SaturationCounts sat_{};
 };
 

@@ -57,19 +57,21 @@ float row_scale(const MlpWeights& w, const QuantParams& q, int l, int o) {
   const double in_scale = layer_input_scale(q, l);
   const double out_scale = layer_requant_scale(q, w.activation, l);
   const double peak = row_peak(w, l, o);
-  if (l > 0) {
-    const double ratio = out_scale / in_scale;
-    const int s = peak == 0.0 ? 62 : std::clamp(static_cast<int>(std::floor(std::log2(kQMax * ratio / peak))), 0, 62);
-    return static_cast<float>(std::ldexp(ratio, -s));
-  }
   const float* row = &w.w[l][static_cast<std::size_t>(o) * in];
   double l1 = 0.0;
   for (int i = 0; i < in; ++i) l1 += std::fabs(static_cast<double>(row[i]));
+  const double xmax = static_cast<double>(layer_input_qmax(l));
+  // Rounding may add half an LSB per weight (and to the bias): reserve that slack up front.
+  const double budget = static_cast<double>(kAccMax) - 0.5 * in * xmax - 1.0;
+  if (l > 0) {
+    const double ratio = out_scale / in_scale;
+    const double room = std::min(peak == 0.0 ? 1e300 : kQMax * ratio / peak,
+                                 l1 == 0.0 ? 1e300 : budget * ratio / (l1 * xmax));
+    const int s = std::clamp(static_cast<int>(std::floor(std::log2(room))), 0, 62);
+    return static_cast<float>(std::ldexp(ratio, -s));
+  }
   const double bias = std::fabs(static_cast<double>(w.b[l][o]));
   if (l1 == 0.0 && bias == 0.0) return static_cast<float>(out_scale / in_scale);
-  const double xmax = static_cast<double>(layer_input_qmax(l));
-  // Rounding may add half an LSB per weight and to the bias: reserve that slack up front.
-  const double budget = static_cast<double>(kAccMax) - 0.5 * in * xmax - 1.0;
   return static_cast<float>(std::max(peak / kQMax, (l1 * xmax + bias / in_scale) / budget));
 }
 
@@ -94,7 +96,7 @@ double layer_input_scale(const QuantParams& q, int layer) {
   return static_cast<double>(layer == 0 ? q.input_scale : q.hidden_scale[layer - 1]);
 }
 
-std::int64_t layer_input_qmax(int layer) { return layer == 0 ? kInputQMax : kHiddenQMax; }
+std::int64_t layer_input_qmax(int layer) { return layer == 0 ? kInputQMax : 32768; }
 
 int row_shift(const MlpWeights& w, const QuantParams& q, int layer, int row) {
   const double r = layer_input_scale(q, layer) * static_cast<double>(q.weight_scale[layer][row]) /
@@ -135,7 +137,8 @@ std::int64_t accumulator_bound(const MlpWeights& w, const QuantParams& q, int la
     l1 += v < 0 ? -v : v;
   }
   const std::int64_t b = bias_q(w, q, layer, row);
-  return l1 * layer_input_qmax(layer) + (b < 0 ? -b : b);  // < 100 * 2^15 * 2^31 + 2^60
+  // Layers >= 1 add the bias in int64 after joining the two int16 halves' sums.
+  return l1 * layer_input_qmax(layer) + (layer > 0 ? 0 : b < 0 ? -b : b);
 }
 
 std::string check_quant(const MlpWeights& w, const QuantParams& q) {
@@ -168,15 +171,18 @@ std::string check_quant(const MlpWeights& w, const QuantParams& q) {
       const float s = q.weight_scale[l][o];
       if (!finite_positive(s)) return field(name, "expected a finite value > 0, got " + num(s));
       if (l > 0) {
-        if (row_shift(w, q, l, o) < 0)
-          return field(name, "expected 2^-s * out_scale / in_scale with s in 0..62 (format v2 "
-                             "requantizes layers >= 1 by a shift), got " + num(s));
-        continue;
+        const int min_shift = l == kLayers - 1 ? kCarryFracBits : 0;
+        const int shift = row_shift(w, q, l, o);
+        if (shift < min_shift)
+          return field(name, "expected 2^-s * out_scale / in_scale with s in " +
+                                 std::to_string(min_shift) + "..62 (format v2 requantizes layers "
+                                 ">= 1 by a shift), got " + num(s));
       }
       const std::int64_t bound = accumulator_bound(w, q, l, o);
       if (bound > kAccMax)
         return field(name, "too small: worst-case int32 accumulator " + std::to_string(bound) +
                                " exceeds " + std::to_string(kAccMax));
+      if (l > 0) continue;
       const double m = multiplier(w, q, l, o);
       if (!(m >= kMinMultiplier && m < kMaxMultiplier))
         return field(name, "requantization multiplier " + num(m) + " outside [2^-31, 2^30)");
@@ -223,8 +229,8 @@ QuantParams quantize_from_peaks(const MlpWeights& w, const CalibrationPeaks& pea
       float s = row_scale(w, q, l, o);
       q.weight_scale[l][o] = s;
       // The estimate above is conservative; this only guards against float rounding of s.
-      for (int k = 0; l == 0 && k < 64 && accumulator_bound(w, q, l, o) > kAccMax; ++k) {
-        s *= 1.0001f;
+      for (int k = 0; k < 64 && accumulator_bound(w, q, l, o) > kAccMax; ++k) {
+        s *= l == 0 ? 1.0001f : 2.0f;  // layers >= 1: the next power of two
         q.weight_scale[l][o] = s;
       }
     }

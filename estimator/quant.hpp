@@ -10,10 +10,13 @@
 //   - hidden layers: int32 activations (relu: hidden_scale from a calibration pass with
 //     kHiddenHeadroom, so both tiny and out-of-distribution motion keep ~2^-23 relative
 //     resolution; tanh: Q15 in an int32, the tanh LUT input a Q3.20);
-//   - layers 1-3: int16 weights, int64 accumulators (100 * 2^15 * 2^31 < 2^53: no overflow),
-//     and per-row weight scales that make the requantization a pure rounding right shift:
-//     in_scale * weight_scale / out_scale = 2^-shift exactly (checked at load);
-//   - layer 0 requantization: int64 product with a 31-bit multiplier and a rounding shift.
+//   - layers 1-3: int16 weights; an activation h (|h| < 2^30) enters as h = hi * 2^15 + lo,
+//     two int16 halves with an int32 sum each (worst case sum_i |w_q| * 2^15 fits an int32),
+//     joined with the bias in int64; per-row weight scales make the requantization a pure
+//     rounding right shift: in_scale * weight_scale / out_scale = 2^-shift exactly (checked
+//     at load; the output layer's shift is at least kCarryFracBits);
+//   - layer 0 requantization: the sum with kCarryFracBits extra fraction bits (< 2^39) times
+//     a 23-bit multiplier (< 2^62) and a rounding shift.
 // Every clamp (input, hidden, output) is a saturation the runtime counts (SaturationCounts).
 #include <array>
 #include <cstdint>
@@ -27,7 +30,8 @@ namespace tandem::est {
 
 inline constexpr int kQMax = 32767;       // weights: |q| <= kQMax
 inline constexpr int kInputQMax = 32767;  // window and output samples: |q| <= kInputQMax
-inline constexpr std::int64_t kHiddenQMax = 2147483647;  // int32 hidden activations
+inline constexpr std::int64_t kHiddenQMax = (std::int64_t{1} << 30) - 1;  // int32 hidden activations
+inline constexpr int kCarryFracBits = 8;  // fraction bits of carried predictions (mlp_fixed.hpp)
 inline constexpr double kMinInputRangeZ = 96.0;  // input / output range at least +-96 sigma
 inline constexpr double kInputHeadroom = 4.0;    // ... and at least 4x the calibration peak
 inline constexpr double kHiddenHeadroom = 256.0;  // relu range: 256x the calibration peak
@@ -46,7 +50,7 @@ std::int64_t round_saturate(double v, std::int64_t qmax);
 
 // The value per LSB of layer l's int16 input.
 double layer_input_scale(const QuantParams& q, int layer);
-// The largest |q| of layer l's input.
+// The largest |q| of layer l's input (for layers >= 1: of one int16 half).
 std::int64_t layer_input_qmax(int layer);
 // The scale of the value the requantization of layer l produces: for tanh hidden layers the
 // LUT input (2^-kTanhInFracBits), for relu hidden layers hidden_scale[l], for the output layer

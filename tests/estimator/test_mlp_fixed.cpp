@@ -69,10 +69,12 @@ TEST(Quantizer, UsesTheInt32BudgetWithoutOverflow) {
           EXPECT_TRUE(bound == 0 || static_cast<double>(bound) > 0.97 * kInt32Max || peak >= kQMax - 1)
               << "layer " << l << " row " << o << ": bound " << bound << ", peak " << peak;
         } else {
-          // int64 sums; the power-of-two scale gives up at most one bit of int16 storage.
-          ASSERT_LT(bound, std::int64_t{1} << 62) << l << "," << o;
-          ASSERT_GE(row_shift(m.weights, m.quant, l, o), 0) << l << "," << o;
-          EXPECT_TRUE(peak == 0 || (peak > kQMax / 2 && peak <= kQMax)) << "layer " << l << " row " << o << ": peak " << peak;
+          // Each int16 half's sum fits an int32; the power-of-two scale gives up at most one
+          // bit: half the budget or half of int16 storage is used.
+          ASSERT_LE(bound, kInt32Max) << l << "," << o;
+          ASSERT_GE(row_shift(m.weights, m.quant, l, o), l == MlpWeights::kLayers - 1 ? kCarryFracBits : 0);
+          EXPECT_TRUE(peak == 0 || peak > kQMax / 2 || static_cast<double>(bound) > 0.48 * kInt32Max)
+              << "layer " << l << " row " << o << ": bound " << bound << ", peak " << peak;
         }
       }
   }
@@ -135,8 +137,11 @@ TEST(FixedMlp, QuantizeSampleSaturatesAndMapsNaNToTheMean) {
 // The AVX2 kernel and the portable loop (what aarch64 runs) must agree bit for bit.
 TEST(FixedMlp, SimdAndPortableKernelsAgree) {
   std::mt19937_64 gen(99);
+  static FixedMlp portable;
   for (Activation a : {Activation::relu, Activation::tanh}) {
     const FixedMlp& n = net(a);
+    ASSERT_EQ(portable.init(model(a)), "");
+    portable.use_portable_kernels(true);
     for (int trial = 0; trial < 2000; ++trial) {
       std::array<std::int32_t, FixedMlp::kAccLen> acc{};
       const int mode = trial % 4;
@@ -156,6 +161,13 @@ TEST(FixedMlp, SimdAndPortableKernelsAgree) {
         n.accumulate_position_portable(position, q, acc2.data());
         ASSERT_EQ(acc, acc2) << trial;
       }
+      // Layers 1-3 (pmaddwd on AVX2), from wide sums of every size up to the int32 bounds.
+      std::array<std::int32_t, FixedMlp::kAccLen> lo{};
+      for (int o = 0; o < kHidden; ++o) lo[o] = static_cast<std::int32_t>(gen() % (1u << 20));
+      std::int32_t y1[kChannels], y2[kChannels];
+      n.finish(acc.data(), lo.data(), y1);
+      portable.finish(acc.data(), lo.data(), y2);
+      ASSERT_EQ(std::memcmp(y1, y2, sizeof y1), 0) << "trial " << trial;
     }
   }
 }
@@ -179,10 +191,12 @@ TEST(FixedMlp, OneStepErrorAgainstDoubleIsSmall) {
         std::memcpy(x.data(), si + p * kChannels, sizeof x);
         n.quantize_sample(x, &q[static_cast<std::size_t>(p) * kChannels]);
       }
-      std::int16_t out[kChannels];
-      n.forward(q.data(), out);
+      std::array<std::int32_t, kInputs> wide{};
+      for (int i = 0; i < kInputs; ++i) wide[i] = q[i] * (1 << kCarryFracBits);
+      std::int32_t out[kChannels];
+      n.forward(wide.data(), out);
       for (int c = 0; c < kChannels; ++c) {
-        const double e = out[c] * static_cast<double>(m.quant.input_scale) - ref[c];
+        const double e = std::ldexp(out[c], -kCarryFracBits) * static_cast<double>(m.quant.input_scale) - ref[c];
         e2 += e * e;
         r2 += ref[c] * ref[c];
         worst = std::max(worst, std::fabs(e));
@@ -384,14 +398,14 @@ void expect_carry_equals_plain(const FixedMlp& n, const Scaler& s, std::uint64_t
     carry.predict(horizon, a);
     plain.predict(horizon, b);
     ASSERT_EQ(std::memcmp(carry.rollout_q(), plain.rollout_q(),
-                          sizeof(std::int16_t) * static_cast<std::size_t>(horizon) * kChannels),
+                          sizeof(std::int32_t) * static_cast<std::size_t>(horizon) * kChannels),
               0)
         << "tick " << t;
     for (int j = 0; j < horizon; ++j) ASSERT_EQ(a[j], b[j]) << "tick " << t << " step " << j;
     ++compared;
     // Guard against a vacuous comparison: the rollouts must vary and not sit at the rails.
-    const std::int16_t* r = carry.rollout_q();
-    if (r[0] != r[(horizon - 1) * kChannels] && std::abs(r[0]) < kInputQMax) ++moving;
+    const std::int32_t* r = carry.rollout_q();
+    if (r[0] != r[(horizon - 1) * kChannels] && std::abs(r[0]) < (kInputQMax << kCarryFracBits)) ++moving;
   }
   EXPECT_GE(longest, 1000);  // ready ticks in one run of carried state, never re-synchronised
   EXPECT_GE(compared, 2 * kDense + (longest - kDense) / 10 - 3);
