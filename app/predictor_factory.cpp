@@ -39,7 +39,9 @@ bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string&
       error = out.model_description + ": " + e;
       return false;
     }
-    out.predictor = std::make_unique<est::FixedIteratedPredictor>(*out.fixed_net);
+    auto fixed = std::make_unique<est::FixedIteratedPredictor>(*out.fixed_net);
+    out.fixed_saturation = &fixed->saturation();
+    out.predictor = std::move(fixed);
     return true;
   }
   try {

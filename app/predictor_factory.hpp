@@ -13,6 +13,8 @@ struct PredictorBundle {
   std::unique_ptr<est::FixedMlp> fixed_net;
   std::unique_ptr<est::Predictor> predictor;
   std::string model_description;  // "config/models/default.tdm" or "built-in reference model"
+  // Fixed-point predictor only (else null): its clamp counters since reset(), for the log.
+  const est::SaturationCounts* fixed_saturation = nullptr;
 };
 
 // Start-up only. model.path empty = the estimator's deterministic reference model (a stand-in

@@ -3,7 +3,7 @@
 // them from float weights. Scheme (symmetric, zero point 0 everywhere), model format v2:
 //   - window / output: int16 z-scores, q = round(z / input_scale), |q| <= kInputQMax, with a
 //     range of at least +-kMinInputRangeZ: real motion reaches z-scores far beyond the
-//     training set's (measured: |z| 57 on a mocap recording against +-14 in format v1);
+//     training set's (measured: |z| 73 on a mocap recording against +-14 in format v1);
 //   - layer 0: int16 weights with one scale per output row, chosen so that the worst case
 //     sum_i |w_q| * kInputQMax + |b_q| fits an int32: its sums are exact in any order and
 //     may be carried from tick to tick;
@@ -32,7 +32,7 @@ inline constexpr int kQMax = 32767;       // weights: |q| <= kQMax
 inline constexpr int kInputQMax = 32767;  // window and output samples: |q| <= kInputQMax
 inline constexpr std::int64_t kHiddenQMax = (std::int64_t{1} << 30) - 1;  // int32 hidden activations
 inline constexpr int kCarryFracBits = 8;  // fraction bits of carried predictions (mlp_fixed.hpp)
-inline constexpr double kMinInputRangeZ = 96.0;  // input / output range at least +-96 sigma
+inline constexpr double kMinInputRangeZ = 128.0;  // input / output range at least +-128 sigma
 inline constexpr double kInputHeadroom = 4.0;    // ... and at least 4x the calibration peak
 inline constexpr double kHiddenHeadroom = 256.0;  // relu range: 256x the calibration peak
 inline constexpr int kTanhInFracBits = 20;  // tanh LUT input: Q3.20 in an int32, |x| < 8
