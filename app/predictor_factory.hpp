@@ -16,6 +16,8 @@ struct PredictorBundle {
   std::string model_description;  // "config/models/default.tdm" or "built-in reference model"
   // The run-time guard `predictor` is (model.guard.enabled), else null; owned by `predictor`.
   const est::GuardedPredictor* guard = nullptr;
+  // Fixed-point predictor only (else null): its clamp counters since reset(), for the log.
+  const est::SaturationCounts* fixed_saturation = nullptr;
 };
 
 // Start-up only. model.path empty = the estimator's deterministic reference model (a stand-in

@@ -17,22 +17,20 @@ namespace {
 constexpr int kLayers = MlpWeights::kLayers;
 constexpr auto kSizes = MlpWeights::kSizes;
 
-std::int16_t saturate16(std::int64_t v, std::int64_t lo, std::int64_t hi) {
-  return static_cast<std::int16_t>(std::clamp(v, lo, hi));
-}
+#if defined(__AVX2__)
+__m256i load256(const void* p) { return _mm256_loadu_si256(static_cast<const __m256i*>(p)); }
+#endif
 
-// out[o] = bias[o] + sum_i w[o][i] x[i] for `blocks` blocks of 8 outputs over `in` inputs
-// (even), weights in the [o/8][i/2][o%8][i%2] layout. Partial sums cannot overflow in any
-// order: check_quant() bounds sum |w| * max|x| + |b| for every row.
-void matvec_portable(const std::int16_t* w, const std::int32_t* bias, int blocks, int in,
-                     const std::int16_t* x, std::int32_t* out) {
-  const int pairs = in / 2;
+// out[o] = sum_i w[o][i] x[i] for `blocks` blocks of 8 outputs over kHidden int16 inputs,
+// weights in the [o/8][i/2][o%8][i%2] layout. Partial sums cannot overflow in any order:
+// check_quant() bounds sum |w| * 2^15 for every row.
+void matvec_portable(const std::int16_t* w, int blocks, const std::int16_t* x, std::int32_t* out) {
+  constexpr int kPairsIn = kHidden / 2;
   for (int b = 0; b < blocks; ++b) {
-    const std::int16_t* wb = w + static_cast<std::ptrdiff_t>(b) * pairs * 16;
+    const std::int16_t* wb = w + static_cast<std::ptrdiff_t>(b) * kPairsIn * 16;
     // The 8 outputs innermost: what the compiler turns into NEON / SSE multiply-adds.
-    std::int32_t acc[8];
-    std::memcpy(acc, bias + 8 * b, sizeof acc);
-    for (int p = 0; p < pairs; ++p) {
+    std::int32_t acc[8] = {};
+    for (int p = 0; p < kPairsIn; ++p) {
       const std::int32_t x0 = x[2 * p], x1 = x[2 * p + 1];
       const std::int16_t* wp = wb + 16 * p;
       for (int j = 0; j < 8; ++j) acc[j] += wp[2 * j] * x0 + wp[2 * j + 1] * x1;
@@ -42,53 +40,62 @@ void matvec_portable(const std::int16_t* w, const std::int32_t* bias, int blocks
 }
 
 #if defined(__AVX2__)
-__m256i load256(const void* p) { return _mm256_loadu_si256(static_cast<const __m256i*>(p)); }
-
-// Up to 4 blocks share each broadcast input pair, so the loop is one load + one pmaddwd + one
-// add per 16 multiply-adds.
+// Up to 4 blocks share each broadcast input pair: one load + one pmaddwd + one add per 16
+// multiply-adds.
 template <int G>
-void matvec_group(const std::int16_t* w, const std::int32_t* bias, int b0, int pairs,
-                  const std::int16_t* x, std::int32_t* out) {
+void matvec_group(const std::int16_t* w, int b0, const std::int16_t* x, std::int32_t* out) {
+  constexpr int kPairsIn = kHidden / 2;
   __m256i acc[G];
-  for (int g = 0; g < G; ++g) acc[g] = load256(bias + 8 * (b0 + g));
-  for (int p = 0; p < pairs; ++p) {
+  for (int g = 0; g < G; ++g) acc[g] = _mm256_setzero_si256();
+  for (int p = 0; p < kPairsIn; ++p) {
     std::int32_t xp;
     std::memcpy(&xp, x + 2 * p, sizeof xp);
     const __m256i xv = _mm256_set1_epi32(xp);
     for (int g = 0; g < G; ++g)
       acc[g] = _mm256_add_epi32(
-          acc[g], _mm256_madd_epi16(load256(w + (static_cast<std::ptrdiff_t>(b0 + g) * pairs + p) * 16), xv));
+          acc[g], _mm256_madd_epi16(load256(w + (static_cast<std::ptrdiff_t>(b0 + g) * kPairsIn + p) * 16), xv));
   }
   for (int g = 0; g < G; ++g) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 8 * (b0 + g)), acc[g]);
 }
-
-void matvec_simd(const std::int16_t* w, const std::int32_t* bias, int blocks, int in,
-                 const std::int16_t* x, std::int32_t* out) {
-  int b = 0;
-  for (; b + 4 <= blocks; b += 4) matvec_group<4>(w, bias, b, in / 2, x, out);
-  for (; b < blocks; ++b) matvec_group<1>(w, bias, b, in / 2, x, out);
-}
-
-__m256i clamp64(__m256i v, __m256i lo, __m256i hi) {
-  v = _mm256_blendv_epi8(v, lo, _mm256_cmpgt_epi64(lo, v));
-  return _mm256_blendv_epi8(v, hi, _mm256_cmpgt_epi64(v, hi));
-}
 #endif
 
-template <bool kSimd>
-void matvec(const std::int16_t* w, const std::int32_t* bias, int blocks, int in,
-            const std::int16_t* x, std::int32_t* out) {
+void matvec(const std::int16_t* w, int blocks, const std::int16_t* x, std::int32_t* out, bool portable) {
 #if defined(__AVX2__)
-  if constexpr (kSimd) return matvec_simd(w, bias, blocks, in, x, out);
+  if (portable) return matvec_portable(w, blocks, x, out);
+  int b = 0;
+  for (; b + 4 <= blocks; b += 4) matvec_group<4>(w, b, x, out);
+  for (; b < blocks; ++b) matvec_group<1>(w, b, x, out);
+#else
+  (void)portable;
+  matvec_portable(w, blocks, x, out);
 #endif
-  matvec_portable(w, bias, blocks, in, x, out);
 }
 
-constexpr std::int64_t kOffset = std::int64_t{1} << 62;
+// out[o] = bias[o] + sum_i w[o][i] h[i] exactly, for int32 h split as h = hi * 2^15 + lo
+// (|hi| <= 2^15, 0 <= lo < 2^15): two int16 passes with int32 sums, joined in int64.
+template <int kBlocks>
+void matvec_wide(const std::int16_t* w, const std::int64_t* bias, const std::int32_t* h, std::int64_t* out,
+                 bool portable) {
+  std::array<std::int16_t, kHidden> hi, lo;
+  for (int i = 0; i < kHidden; ++i) {
+    hi[i] = static_cast<std::int16_t>(h[i] >> 15);
+    lo[i] = static_cast<std::int16_t>(h[i] & 0x7fff);
+  }
+  std::array<std::int32_t, kBlocks * 8> s_hi, s_lo;
+  matvec(w, kBlocks, hi.data(), s_hi.data(), portable);
+  matvec(w, kBlocks, lo.data(), s_lo.data(), portable);
+  for (int o = 0; o < kBlocks * 8; ++o)
+    out[o] = static_cast<std::int64_t>(s_hi[o]) * 32768 + s_lo[o] + bias[o];
+}
 
-std::size_t block_index(int o, int i, int in) {
-  return ((static_cast<std::size_t>(o / 8) * (in / 2) + static_cast<std::size_t>(i / 2)) * 8 +
+std::size_t block_index(int o, int i) {
+  return ((static_cast<std::size_t>(o / 8) * (kHidden / 2) + static_cast<std::size_t>(i / 2)) * 8 +
           static_cast<std::size_t>(o % 8)) * 2 + static_cast<std::size_t>(i % 2);
+}
+
+// round(v / 2^s), half up; s = 0 leaves v.
+std::int64_t shift_round(std::int64_t v, int s) {
+  return s == 0 ? v : (v + (std::int64_t{1} << (s - 1))) >> s;
 }
 
 }  // namespace
@@ -101,20 +108,27 @@ std::string FixedMlp::init(const ModelFile& m) {
   activation_ = w.activation;
   scaler_ = w.scaler;
   input_scale_ = q.input_scale;
+  w0_.fill(0);
+  b0_.fill(0);
+  for (auto& wl : wh_) wl.fill(0);
+  for (auto& bl : bh_) bl.fill(0);
+  w_out_.fill(0);
+  b_out_.fill(0);
 
   for (int l = 0; l < kLayers; ++l) {
     const int in = kSizes[l], out = kSizes[l + 1];
     for (int o = 0; o < out; ++o) {
-      // check_quant() guarantees the multiplier range and |bias| < 2^31.
-      const double mult = layer_input_scale(q, l) * static_cast<double>(q.weight_scale[l][o]) /
-                          layer_requant_scale(q, activation_, l);
-      const auto b = static_cast<std::int32_t>(bias_q(w, q, l, o));
-      if (l + 1 < kLayers) {
-        rq_hidden_[l][o / 8].set(o % 8, mult);
-        b_hidden_[l][o] = b;
+      // check_quant() guarantees the multiplier range, the shifts and the bias bounds.
+      if (l == 0) {
+        rq0_[o].set(layer_input_scale(q, 0) * static_cast<double>(q.weight_scale[0][o]) /
+                    layer_requant_scale(q, activation_, 0));
+        b0_[o] = static_cast<std::int32_t>(bias_q(w, q, 0, o));
+      } else if (l + 1 < kLayers) {
+        bh_[l - 1][o] = bias_q(w, q, l, o);
+        shift_h_[l - 1][o] = static_cast<std::uint8_t>(row_shift(w, q, l, o));
       } else {
-        rq_out_.set(o, mult);
-        b_out_[o] = b;
+        b_out_[o] = bias_q(w, q, l, o);
+        shift_out_[o] = static_cast<std::uint8_t>(row_shift(w, q, l, o));
       }
       for (int i = 0; i < in; ++i) {
         const std::int16_t v = weight_q(w, q, l, o * in + i);
@@ -122,27 +136,34 @@ std::string FixedMlp::init(const ModelFile& m) {
           const int pos = i / kChannels, c = i % kChannels;
           w0_[((static_cast<std::size_t>(pos) * kPairs + c / 2) * kAccLen + o) * 2 + c % 2] = v;
         } else if (l + 1 < kLayers) {
-          wh_[l - 1][block_index(o, i, in)] = v;
+          wh_[l - 1][block_index(o, i)] = v;
         } else {
-          w_out_[block_index(o, i, in)] = v;
+          w_out_[block_index(o, i)] = v;
         }
       }
     }
   }
   for (int k = 0; k < kTanhTableSize; ++k) {
     const double x = std::ldexp(static_cast<double>(k), -kTanhStepBits);
-    tanh_table_[k] = saturate16(std::llround(std::tanh(x) * 32768.0), 0, kQMax);
+    tanh_table_[k] = static_cast<std::int16_t>(std::clamp<long long>(std::llround(std::tanh(x) * 32768.0), 0, kQMax));
   }
   initialized_ = true;
   return {};
 }
 
-void FixedMlp::quantize_sample(const Sample& x, std::int16_t* q) const {
+void FixedMlp::quantize_sample(const Sample& x, std::int16_t* q, SaturationCounts* sat) const {
   const Sample z = normalize(scaler_, x);
   for (int c = 0; c < kChannels; ++c) {
     const float v = z[c] / input_scale_;
-    q[c] = std::isnan(v) ? std::int16_t{0}
-                         : static_cast<std::int16_t>(round_saturate(static_cast<double>(v), kInputQMax));
+    if (std::isnan(v)) {
+      q[c] = 0;
+      continue;
+    }
+    const std::int64_t r = round_saturate(static_cast<double>(v), kInputQMax);
+    if (sat != nullptr && (r == kInputQMax || r == -kInputQMax) &&
+        std::fabs(static_cast<double>(v)) > kInputQMax + 0.5)
+      ++sat->input;
+    q[c] = static_cast<std::int16_t>(r);
   }
 }
 
@@ -152,28 +173,17 @@ Sample FixedMlp::dequantize_sample(const std::int16_t* q) const {
   return denormalize(scaler_, z);
 }
 
-void FixedMlp::Requant8::set(int row, double multiplier_real) {
+void FixedMlp::Requant::set(double multiplier_real) {
   int e = 0;
-  const double f = std::frexp(multiplier_real, &e);
-  std::int64_t m = std::llround(std::ldexp(f, 31));
-  if (m == (std::int64_t{1} << 31)) {
+  // The sum arrives with kCarryFracBits more fractional bits (carried predictions).
+  const double f = std::frexp(std::ldexp(multiplier_real, -kCarryFracBits), &e);
+  std::int64_t m = std::llround(std::ldexp(f, kMultiplierBits));
+  if (m == (std::int64_t{1} << kMultiplierBits)) {
     m >>= 1;
     ++e;
   }
-  const int lane = (row % 2) * 4 + row / 2;
-  multiplier[row] = static_cast<std::int32_t>(m);
-  shift[lane] = 31 - e;
-  add[lane] = kOffset + (std::int64_t{1} << (shift[lane] - 1));
-  unbias[lane] = kOffset >> shift[lane];
-}
-
-std::int64_t FixedMlp::Requant8::apply(int row, std::int32_t acc) const {
-  const int lane = (row % 2) * 4 + row / 2;
-  if (shift[lane] == 0) return 0;  // padding row
-  const std::int64_t p = static_cast<std::int64_t>(acc) * multiplier[row];
-  // The true sum p + add lies in [0, 2^64): add as unsigned (wrapping) to get it exactly.
-  const std::uint64_t u = static_cast<std::uint64_t>(p) + static_cast<std::uint64_t>(add[lane]);
-  return static_cast<std::int64_t>(u >> shift[lane]) - unbias[lane];
+  multiplier = static_cast<std::int32_t>(m);
+  shift = kMultiplierBits - e;
 }
 
 template <bool kSimd>
@@ -221,74 +231,69 @@ std::int16_t FixedMlp::tanh_q15(std::int32_t q20) const {
   return static_cast<std::int16_t>(q20 < 0 ? -v : v);
 }
 
-template <bool kSimd>
-void FixedMlp::activate8(Act act, const std::int32_t* sum, const Requant8& r, std::int16_t* out) const {
-  const std::int64_t lo = act == Act::relu ? 0 : act == Act::tanh ? -kTanhInMax : -kInputQMax;
-  const std::int64_t hi = act == Act::relu ? kQMax : act == Act::tanh ? kTanhInMax : kInputQMax;
-#if defined(__AVX2__)
-  if constexpr (kSimd) {
-    const __m256i acc = load256(sum), m = load256(r.multiplier.data());
-    const __m256i lov = _mm256_set1_epi64x(lo), hiv = _mm256_set1_epi64x(hi);
-    const auto half = [&](__m256i p, int k) {  // k = 0: even rows, 4: odd rows
-      const __m256i u = _mm256_add_epi64(p, load256(&r.add[k]));
-      const __m256i v = _mm256_sub_epi64(_mm256_srlv_epi64(u, load256(&r.shift[k])), load256(&r.unbias[k]));
-      return clamp64(v, lov, hiv);
-    };
-    const __m256i even = half(_mm256_mul_epi32(acc, m), 0);
-    const __m256i odd = half(_mm256_mul_epi32(_mm256_srli_epi64(acc, 32), _mm256_srli_epi64(m, 32)), 4);
-    __m256i v = _mm256_blend_epi32(even, _mm256_slli_epi64(odd, 32), 0xAA);
-    if (act == Act::tanh) {
-      constexpr int kFracBits = kTanhInFracBits - kTanhStepBits;
-      const __m256i a = _mm256_abs_epi32(v);
-      // One 32-bit gather at byte offset 2 * idx yields table[idx] (low) and table[idx + 1].
-      const __m256i g = _mm256_i32gather_epi32(reinterpret_cast<const int*>(tanh_table_.data()),
-                                               _mm256_srli_epi32(a, kFracBits), 2);
-      const __m256i t0 = _mm256_srai_epi32(_mm256_slli_epi32(g, 16), 16);
-      const __m256i t1 = _mm256_srai_epi32(g, 16);
-      const __m256i frac = _mm256_and_si256(a, _mm256_set1_epi32((1 << kFracBits) - 1));
-      const __m256i step = _mm256_mullo_epi32(_mm256_sub_epi32(t1, t0), frac);
-      const __m256i y = _mm256_add_epi32(
-          t0, _mm256_srai_epi32(_mm256_add_epi32(step, _mm256_set1_epi32(1 << (kFracBits - 1))), kFracBits));
-      v = _mm256_sign_epi32(y, v);
-    }
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out),
-                     _mm_packs_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1)));
-    return;
+std::int32_t FixedMlp::activate(std::int64_t v, int layer, SaturationCounts* sat) const {
+  if (activation_ == Activation::tanh) {
+    const std::int64_t a = std::clamp<std::int64_t>(v, -kTanhInMax, kTanhInMax);
+    return tanh_q15(static_cast<std::int32_t>(a));
   }
-#endif
-  for (int j = 0; j < 8; ++j) {
-    const std::int64_t v = std::clamp(r.apply(j, sum[j]), lo, hi);
-    out[j] = act == Act::tanh ? tanh_q15(static_cast<std::int32_t>(v)) : static_cast<std::int16_t>(v);
+  if (v <= 0) return 0;
+  if (v > kHiddenQMax) {
+    if (sat != nullptr) ++sat->hidden[static_cast<std::size_t>(layer)];
+    return static_cast<std::int32_t>(kHiddenQMax);
+  }
+  return static_cast<std::int32_t>(v);
+}
+
+void FixedMlp::accumulate_wide(int position, const std::int32_t* x, std::int32_t* acc,
+                               std::int32_t* acc_lo) const {
+  std::int16_t hi[kChannels], lo[kChannels];
+  for (int c = 0; c < kChannels; ++c) {
+    hi[c] = static_cast<std::int16_t>(x[c] >> kCarryFracBits);
+    lo[c] = static_cast<std::int16_t>(x[c] & ((1 << kCarryFracBits) - 1));
+  }
+  if (portable_) {
+    accumulate_impl<false>(position, hi, acc);
+    accumulate_impl<false>(position, lo, acc_lo);
+  } else {
+    accumulate_position(position, hi, acc);
+    accumulate_position(position, lo, acc_lo);
   }
 }
 
-template <bool kSimd>
-void FixedMlp::finish_impl(const std::int32_t* acc, std::int16_t* out) const {
+void FixedMlp::finish(const std::int32_t* acc, const std::int32_t* acc_lo, std::int32_t* out,
+                      SaturationCounts* sat) const {
   constexpr int kBlocks = kAccLen / 8;
-  const Act act = activation_ == Activation::relu ? Act::relu : Act::tanh;
-  std::array<std::int16_t, kAccLen> h;
-  std::array<std::int32_t, kAccLen> sum;
-  for (int o = 0; o < kAccLen; ++o) sum[o] = acc[o] + b_hidden_[0][o];
-  for (int b = 0; b < kBlocks; ++b) activate8<kSimd>(act, &sum[8 * b], rq_hidden_[0][b], &h[8 * b]);
-  for (int l = 1; l < kHiddenLayers; ++l) {
-    matvec<kSimd>(wh_[l - 1].data(), b_hidden_[l].data(), kBlocks, kHidden, h.data(), sum.data());
-    for (int b = 0; b < kBlocks; ++b) activate8<kSimd>(act, &sum[8 * b], rq_hidden_[l][b], &h[8 * b]);
+  std::array<std::int32_t, kAccLen> h{};
+  std::array<std::int64_t, kAccLen> sum;
+  for (int o = 0; o < kHidden; ++o) {
+    // |acc + bias| < 2^31 by check_quant()'s worst-case bound; acc_lo < 2^25 (see quant.hpp).
+    const std::int64_t a = (static_cast<std::int64_t>(acc[o]) + b0_[o]) * (std::int64_t{1} << kCarryFracBits) + acc_lo[o];
+    h[o] = activate(rq0_[o].apply(a), 0, sat);
   }
-  matvec<kSimd>(w_out_.data(), b_out_.data(), 1, kHidden, h.data(), sum.data());
-  std::int16_t y[8];
-  activate8<kSimd>(Act::output, sum.data(), rq_out_, y);
-  std::memcpy(out, y, sizeof(std::int16_t) * kChannels);
+  for (int l = 1; l < kHiddenLayers; ++l) {
+    matvec_wide<kBlocks>(wh_[l - 1].data(), bh_[l - 1].data(), h.data(), sum.data(), portable_);
+    for (int o = 0; o < kHidden; ++o) h[o] = activate(shift_round(sum[o], shift_h_[l - 1][o]), l, sat);
+  }
+  matvec_wide<1>(w_out_.data(), b_out_.data(), h.data(), sum.data(), portable_);
+  constexpr std::int64_t kOutMax = std::int64_t{kInputQMax} << kCarryFracBits;
+  for (int c = 0; c < kChannels; ++c) {
+    const std::int64_t v = shift_round(sum[c], shift_out_[c] - kCarryFracBits);
+    if (sat != nullptr && (v > kOutMax || v < -kOutMax)) ++sat->output;
+    out[c] = static_cast<std::int32_t>(std::clamp(v, -kOutMax, kOutMax));
+  }
 }
 
-void FixedMlp::finish(const std::int32_t* acc, std::int16_t* out) const { finish_impl<true>(acc, out); }
-void FixedMlp::finish_portable(const std::int32_t* acc, std::int16_t* out) const {
-  finish_impl<false>(acc, out);
+void FixedMlp::forward(const std::int32_t* window, std::int32_t* out, SaturationCounts* sat) const {
+  std::array<std::int32_t, kAccLen> acc{}, acc_lo{};
+  for (int k = 0; k < kWindow; ++k) accumulate_wide(k, window + k * kChannels, acc.data(), acc_lo.data());
+  finish(acc.data(), acc_lo.data(), out, sat);
 }
 
-void FixedMlp::forward(const std::int16_t* window, std::int16_t* out) const {
-  std::array<std::int32_t, kAccLen> acc{};
-  for (int k = 0; k < kWindow; ++k) accumulate_position(k, window + k * kChannels, acc.data());
-  finish(acc.data(), out);
+Sample FixedMlp::dequantize_wide(const std::int32_t* q) const {
+  Sample z;
+  const float lsb = std::ldexp(input_scale_, -kCarryFracBits);
+  for (int c = 0; c < kChannels; ++c) z[c] = static_cast<float>(q[c]) * lsb;
+  return denormalize(scaler_, z);
 }
 
 FixedIteratedPredictor::FixedIteratedPredictor(const FixedMlp& net, Mode mode)
@@ -303,11 +308,12 @@ void FixedIteratedPredictor::reset() {
   count_ = 0;
   ring_.fill(0);
   partial_.fill(0);
+  sat_ = SaturationCounts{};
 }
 
 void FixedIteratedPredictor::push(const Sample& x) {
   std::int16_t q[kChannels];
-  net_.quantize_sample(x, q);
+  net_.quantize_sample(x, q, &sat_);
   const int slot = head_;  // slot of this sample == slot of the sum that starts with it
   std::memcpy(&ring_[static_cast<std::size_t>(slot) * kChannels], q, sizeof q);
   std::memcpy(&ring_[static_cast<std::size_t>(slot + kWindow) * kChannels], q, sizeof q);
@@ -327,24 +333,25 @@ void FixedIteratedPredictor::push(const Sample& x) {
 
 void FixedIteratedPredictor::predict(int horizon, Prediction& out) {
   horizon = clamp_horizon(horizon);
-  std::int16_t* predicted = &roll_[kInputs];
+  std::int32_t* predicted = &roll_[kInputs];
   if (mode_ == Mode::plain) {
-    std::memcpy(roll_.data(), &ring_[static_cast<std::size_t>(head_) * kChannels],
-                sizeof(std::int16_t) * kInputs);
+    const std::int16_t* window = &ring_[static_cast<std::size_t>(head_) * kChannels];
+    for (int i = 0; i < kInputs; ++i) roll_[i] = std::int32_t{window[i]} * (1 << kCarryFracBits);
     for (int j = 0; j < horizon; ++j)
-      net_.forward(&roll_[static_cast<std::size_t>(j) * kChannels], predicted + j * kChannels);
+      net_.forward(&roll_[static_cast<std::size_t>(j) * kChannels], predicted + j * kChannels, &sat_);
   } else {
-    std::array<std::int32_t, FixedMlp::kAccLen> acc;
+    std::array<std::int32_t, FixedMlp::kAccLen> acc, acc_lo;
     for (int j = 0; j < horizon; ++j) {
       const int s = (head_ + j) % kWindow;
       std::memcpy(acc.data(), &partial_[static_cast<std::size_t>(s) * FixedMlp::kAccLen], sizeof acc);
+      acc_lo.fill(0);
       // Predicted sample k sits at window position kWindow - j + k during step j.
       for (int k = 0; k < j; ++k)
-        net_.accumulate_position(kWindow - j + k, predicted + k * kChannels, acc.data());
-      net_.finish(acc.data(), predicted + j * kChannels);
+        net_.accumulate_wide(kWindow - j + k, predicted + k * kChannels, acc.data(), acc_lo.data());
+      net_.finish(acc.data(), acc_lo.data(), predicted + j * kChannels, &sat_);
     }
   }
-  for (int j = 0; j < horizon; ++j) out[j] = net_.dequantize_sample(predicted + j * kChannels);
+  for (int j = 0; j < horizon; ++j) out[j] = net_.dequantize_wide(predicted + j * kChannels);
 }
 
 }  // namespace tandem::est
