@@ -180,8 +180,14 @@ Dataset load_dataset(const std::string& dir, const PreprocessOptions& options) {
 }
 
 Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction) {
+  return split_by_dyad_excluding(dataset, seed, train_fraction, {});
+}
+
+Split split_by_dyad_excluding(const Dataset& dataset, std::uint64_t seed, double train_fraction,
+                              const std::vector<int>& excluded) {
   std::set<int> unique;
   for (const auto& t : dataset.trials) unique.insert(t.dyad);
+  for (int d : excluded) unique.erase(d);
   std::vector<int> dyads(unique.begin(), unique.end());
   sim::Rng rng(sim::Rng::mix(seed, 0x5B11'7000ULL));
   for (std::size_t i = dyads.size(); i > 1; --i) {
@@ -197,8 +203,12 @@ Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fra
   std::sort(s.train_dyads.begin(), s.train_dyads.end());
   std::sort(s.val_dyads.begin(), s.val_dyads.end());
   for (std::size_t i = 0; i < dataset.trials.size(); ++i) {
-    const bool train = std::binary_search(s.train_dyads.begin(), s.train_dyads.end(), dataset.trials[i].dyad);
-    (train ? s.train : s.val).push_back(i);
+    const int d = dataset.trials[i].dyad;
+    if (std::binary_search(s.train_dyads.begin(), s.train_dyads.end(), d)) {
+      s.train.push_back(i);
+    } else if (std::binary_search(s.val_dyads.begin(), s.val_dyads.end(), d)) {
+      s.val.push_back(i);
+    }
   }
   return s;
 }

@@ -86,6 +86,10 @@ struct Split {
 // Dyads (not trials) are shuffled by `seed`; round(train_fraction * dyads) go to train, at least
 // one to each side when there are two or more dyads.
 Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction = 0.75);
+// The same with the `excluded` dyads taken out before the shuffle: their trials are in neither
+// list (a held-out dyad for leave-one-out); with none excluded it is split_by_dyad.
+Split split_by_dyad_excluding(const Dataset& dataset, std::uint64_t seed, double train_fraction,
+                              const std::vector<int>& excluded);
 
 // Per-channel mean and standard deviation over every sample of the given trials (the training
 // dyads). A channel with (near) zero spread gets std = 1 so z-scores stay finite.

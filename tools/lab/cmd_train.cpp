@@ -8,12 +8,13 @@
 #include "tools/lab/lab.hpp"
 
 #ifdef TANDEM_HAVE_TORCH
+#include <filesystem>
 #include <fstream>
 
 #include "estimator/model_file.hpp"
 #include "estimator/quant.hpp"
-#include "hal/sim/rng.hpp"
 #include "tools/data/dataset.hpp"
+#include "tools/train/sources.hpp"
 #include "tools/train/trainer.hpp"
 #endif
 
@@ -21,7 +22,18 @@ namespace tandem::lab {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: tandem-lab train --data DIR --out MODEL [options]\n"
+    "usage: tandem-lab train --data DIR[:WEIGHT] [--data DIR[:WEIGHT] ...] --out MODEL [options]\n"
+    "  --data DIR[:WEIGHT]      a data set (tools/data/FORMAT.md), repeatable; WEIGHT (finite > 0,\n"
+    "                           default 1) is the source's share of the training windows sampled\n"
+    "                           per batch, of the linear start's least-squares fit and of the\n"
+    "                           validation metric's windows, whatever its number of windows:\n"
+    "                           --data synth:0.7 --data real/all:0.3. Each source is split into\n"
+    "                           train / validation by its own dyads (real data: by recording)\n"
+    "  --exclude-dyads LIST     (after a --data) those dyads of that source (e.g. 3 or 0,4) are\n"
+    "                           neither trained nor validated on: the leave-one-out hold-out\n"
+    "  --train-only             (after a --data) all of that source's dyads train, none validate\n"
+    "  --scaler weighted|first  z-score fitted on the training data weighted like the batches\n"
+    "                           (default) or on the first --data source's training dyads only\n"
     "  --method engel|rollout   engel: one-step then iterated stages (default); rollout: K-step loss\n"
     "  --seed N                 network init, batch sampling and the noisy copy (default 1)\n"
     "  --split-seed N           dyad split, must match eval's (default 1)\n"
@@ -50,7 +62,8 @@ constexpr const char* kUsage =
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
     "  --checkpoint FILE        write a checkpoint every minute and after every stage\n"
     "  --resume FILE            continue a checkpointed run (same method, activation, --init,\n"
-    "                           --freeze-linear, --input-noise-mm and --noisy-fraction)\n"
+    "                           --freeze-linear, --input-noise-mm, --noisy-fraction and the same\n"
+    "                           --data sources, weights, hold-outs, --scaler and --split-seed)\n"
     "  --from-best              with --resume: start from the checkpoint's best weights, at --lr\n"
     "  --history FILE           loss history CSV (batch,stage,train_loss,val_loss)\n"
     "  --quiet                  no progress line\n";
@@ -92,7 +105,9 @@ train::TrainOptions cli_defaults() {
 }
 
 struct Args {
-  std::string data, out, history;
+  std::vector<train::SourceSpec> sources;
+  train::ScalerFit scaler = train::ScalerFit::weighted;
+  std::string out, history;
   long split_seed = 1;
   train::TrainOptions opt = cli_defaults();
 };
@@ -113,6 +128,14 @@ int parse(int argc, char** argv, Args& a) {
       a.opt.resume_from_best = true;
       continue;
     }
+    if (std::strcmp(f, "--train-only") == 0) {
+      if (a.sources.empty()) {
+        std::fprintf(stderr, "tandem-lab train: --train-only applies to the --data before it; none given yet\n");
+        return 2;
+      }
+      a.sources.back().train_only = true;
+      continue;
+    }
     if (std::strcmp(f, "--help") == 0 || std::strcmp(f, "-h") == 0) {
       std::fputs(kUsage, stdout);
       std::exit(0);
@@ -124,8 +147,22 @@ int parse(int argc, char** argv, Args& a) {
     const char* v = argv[++i];
     long n = 0;
     bool ok = true;
+    std::string err;
     if (std::strcmp(f, "--data") == 0) {
-      a.data = v;
+      train::SourceSpec src;
+      ok = train::parse_source("--data", v, src, err);
+      if (ok) a.sources.push_back(src);
+    } else if (std::strcmp(f, "--exclude-dyads") == 0) {
+      if (a.sources.empty()) {
+        ok = false;
+        err = "--exclude-dyads applies to the --data before it; none given yet";
+      } else {
+        ok = train::parse_dyad_list(f, v, a.sources.back().exclude_dyads, err);
+      }
+    } else if (std::strcmp(f, "--scaler") == 0) {
+      if (std::strcmp(v, "weighted") == 0) a.scaler = train::ScalerFit::weighted;
+      else if (std::strcmp(v, "first") == 0) a.scaler = train::ScalerFit::first;
+      else ok = (err = std::string("--scaler expects weighted or first, got '") + v + "'", false);
     } else if (std::strcmp(f, "--out") == 0) {
       a.out = v;
     } else if (std::strcmp(f, "--history") == 0) {
@@ -199,9 +236,12 @@ int parse(int argc, char** argv, Args& a) {
       std::fprintf(stderr, "tandem-lab train: unknown option '%s'\n%s", f, kUsage);
       return 2;
     }
-    if (!ok) return 2;
+    if (!ok) {
+      if (!err.empty()) std::fprintf(stderr, "tandem-lab train: %s\n", err.c_str());
+      return 2;
+    }
   }
-  if (a.data.empty() || a.out.empty()) {
+  if (a.sources.empty() || a.out.empty()) {
     std::fprintf(stderr, "tandem-lab train: --data and --out are required\n%s", kUsage);
     return 2;
   }
@@ -239,24 +279,41 @@ int run_train(int argc, char** argv) {
   if (const int rc = parse(argc, argv, a); rc != 0) return rc;
   train::TrainData td;
   try {
-    const data::Dataset ds = data::load_dataset(a.data);
-    const data::Split split = data::split_by_dyad(ds, static_cast<std::uint64_t>(a.split_seed), 0.75);
-    td.train = data::sample_series(ds, split.train);
-    td.val = data::sample_series(ds, split.val);
-    td.scaler = data::fit_scaler(ds, split.train);
-    if (a.opt.input_noise_mm > 0.0) {
-      // One fixed noise realisation per trial (seeded by --seed and the trial), so runs repeat.
-      td.train_noisy.reserve(split.train.size());
-      for (std::size_t i : split.train) {
-        td.train_noisy.push_back(data::noisy_samples(ds.trials[i], 1e-3 * a.opt.input_noise_mm,
-                                                     sim::Rng::mix(a.opt.seed ^ 0x401'5E00ULL, i)));
+    for (std::size_t k = 0; k < a.sources.size(); ++k) {
+      const train::SourceSpec& src = a.sources[k];
+      if (!std::filesystem::is_directory(src.dir)) {
+        std::fprintf(stderr, "tandem-lab train: --data '%s': not a directory\n", src.dir.c_str());
+        return 2;
       }
+      const data::Dataset ds = data::load_dataset(src.dir);
+      train::SourceSplit split;
+      std::string err;
+      if (!train::split_source(ds, src, static_cast<std::uint64_t>(a.split_seed), 0.75, split, err)) {
+        std::fprintf(stderr, "tandem-lab train: %s\n", err.c_str());
+        return 2;
+      }
+      train::add_source(ds, split, static_cast<int>(k), a.opt.input_noise_mm, a.opt.seed, td);
+      std::fprintf(stderr,
+                   "tandem-lab train: %s (weight %g%s): %zu trials (%d bad dropped), %zu samples; "
+                   "%zu train dyads, %zu validation dyads, %zu excluded\n",
+                   src.dir.c_str(), src.weight, src.train_only ? ", train-only" : "", ds.trials.size(),
+                   ds.dropped_bad, ds.total_samples(), split.train_dyads.size(),
+                   split.val_dyads.size(), src.exclude_dyads.size());
     }
-    std::fprintf(stderr,
-                 "tandem-lab train: %s: %zu trials (%d bad dropped), %zu samples; %zu train dyads, "
-                 "%zu validation dyads\n",
-                 a.data.c_str(), ds.trials.size(), ds.dropped_bad, ds.total_samples(),
-                 split.train_dyads.size(), split.val_dyads.size());
+    train::set_shares(a.sources, td);
+    td.scaler = train::fit_weighted_scaler(td, a.scaler);
+    if (td.val.empty()) {
+      std::fprintf(stderr, "tandem-lab train: every --data source is --train-only or held out: "
+                           "nothing left to validate on\n");
+      return 2;
+    }
+    if (a.sources.size() == 1) {
+      // One source samples uniformly as before (the shipped model reproduces bit for bit).
+      td.source_share.clear();
+      td.train_source.clear();
+      td.val_source.clear();
+    }
+    a.opt.data_setup = train::describe_sources(a.sources, static_cast<std::uint64_t>(a.split_seed), a.scaler);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tandem-lab train: %s\n", e.what());
     return 1;

@@ -6,7 +6,20 @@ namespace tandem::train {
 namespace {
 
 // 2: adds 'setup' (start, frozen carriers, noise augmentation), checked on resume.
-constexpr std::int64_t kVersion = 2;
+// 3: adds 'data' (TrainOptions::data_setup: sources, weights, hold-outs, scaler), checked too.
+constexpr std::int64_t kVersion = 3;
+
+torch::Tensor string_tensor(const std::string& s) {
+  std::vector<std::int64_t> v(s.begin(), s.end());
+  return torch::tensor(v, torch::kInt64);
+}
+
+std::string tensor_string(const torch::Tensor& t) {
+  auto c = t.contiguous();
+  std::string s;
+  for (std::int64_t i = 0; i < c.numel(); ++i) s.push_back(static_cast<char>(c.data_ptr<std::int64_t>()[i]));
+  return s;
+}
 
 torch::Tensor vec_tensor(const std::vector<float>& v) {
   return torch::from_blob(const_cast<float*>(v.data()), {static_cast<std::int64_t>(v.size())},
@@ -35,6 +48,7 @@ bool save_checkpoint(const std::string& path, const TrainOptions& o, Net& net,
     ar.write("activation", torch::tensor({static_cast<std::int64_t>(o.activation)}));
     ar.write("setup", torch::tensor({static_cast<double>(o.init), o.freeze_linear ? 1.0 : 0.0,
                                      o.noisy_fraction, o.input_noise_mm}, torch::kFloat64));
+    ar.write("data", string_tensor(o.data_setup));
     ar.write("counters", torch::tensor({static_cast<std::int64_t>(st.stage),
                                         static_cast<std::int64_t>(st.stage_batches),
                                         static_cast<std::int64_t>(st.total_batches),
@@ -104,6 +118,12 @@ bool load_checkpoint(const std::string& path, const TrainOptions& o, Net& net,
         su[2] != o.noisy_fraction || su[3] != o.input_noise_mm) {
       error = path + ": field 'setup' (init, freeze-linear, noisy-fraction, input-noise-mm) "
               "differs from the options given (resume with the same ones)";
+      return false;
+    }
+    // The same network trained on other sources or weights is another experiment.
+    if (const std::string d = tensor_string(get("data")); d != o.data_setup) {
+      error = path + ": field 'data' (sources, weights, held-out dyads, scaler) differs: the "
+              "checkpoint has '" + d + "', the options give '" + o.data_setup + "'";
       return false;
     }
     torch::serialize::InputArchive net_ar, adam_ar;

@@ -7,7 +7,7 @@ namespace tandem::train {
 
 bool fit_linear_one_step(const std::vector<Series>& train, const std::vector<Series>& noisy,
                          const est::Scaler& scaler, int stride, double ridge, LinearOneStep& out,
-                         std::string& error) {
+                         std::string& error, const std::vector<double>& trial_weight) {
   constexpr int kC = est::kChannels, kW = est::kWindow, kF = est::kInputs + 1;
   if (stride < 1 || !(ridge > 0.0)) {
     error = "linear init: need stride >= 1 and ridge > 0";
@@ -15,6 +15,11 @@ bool fit_linear_one_step(const std::vector<Series>& train, const std::vector<Ser
   }
   if (!noisy.empty() && noisy.size() != train.size()) {
     error = "linear init: " + std::to_string(noisy.size()) + " noisy trials for " +
+            std::to_string(train.size()) + " training trials";
+    return false;
+  }
+  if (!trial_weight.empty() && trial_weight.size() != train.size()) {
+    error = "linear init: " + std::to_string(trial_weight.size()) + " trial weights for " +
             std::to_string(train.size()) + " training trials";
     return false;
   }
@@ -51,6 +56,12 @@ bool fit_linear_one_step(const std::vector<Series>& train, const std::vector<Ser
         x(kF - 1, n) = 1.0;
         // The residual over the newest input: ridge then shrinks towards persistence, not zero.
         for (int c = 0; c < kC; ++c) y(c, n) = z(target[s + kW], c) - z(in[s + kW - 1], c);
+        if (!trial_weight.empty()) {
+          // sqrt on both sides: x x^T and x y^T then carry the weight once.
+          const double r = std::sqrt(trial_weight[ti]);
+          x.col(n) *= r;
+          y.col(n) *= r;
+        }
         if (++n == kBlock) flush();
       }
     }
@@ -79,6 +90,27 @@ bool fit_linear_one_step(const std::vector<Series>& train, const std::vector<Ser
     out.b[static_cast<std::size_t>(c)] = static_cast<float>(coef(kF - 1, c));
   }
   return true;
+}
+
+std::vector<double> row_weights_by_share(const std::vector<Series>& train,
+                                         const std::vector<int>& trial_source,
+                                         const std::vector<double>& share, int stride) {
+  const auto rows_of = [stride](const Series& t) {
+    const auto w = static_cast<std::size_t>(est::kWindow);
+    return t.size() > w ? static_cast<double>((t.size() - w - 1) / static_cast<std::size_t>(stride) + 1) : 0.0;
+  };
+  std::vector<double> rows(share.size(), 0.0);
+  double total = 0.0;
+  for (std::size_t i = 0; i < train.size(); ++i) {
+    rows[static_cast<std::size_t>(trial_source[i])] += rows_of(train[i]);
+    total += rows_of(train[i]);
+  }
+  std::vector<double> out(train.size(), 0.0);
+  for (std::size_t i = 0; i < train.size(); ++i) {
+    const auto s = static_cast<std::size_t>(trial_source[i]);
+    out[i] = rows[s] > 0.0 ? share[s] * total / rows[s] : 0.0;
+  }
+  return out;
 }
 
 }  // namespace tandem::train

@@ -21,8 +21,16 @@ struct LinearOneStep {
 // Fits on every `stride`-th training window. When `noisy` is not empty (same trials, same
 // lengths), every window is used twice: once with measured inputs and once with the noisy ones,
 // targets always measured. `ridge` is relative to the mean diagonal of the normal matrix.
+// `trial_weight`, when not empty, weights every window of trial i by trial_weight[i] (weighted
+// least squares: several sources at their shares, see row_weights_by_share).
 bool fit_linear_one_step(const std::vector<Series>& train, const std::vector<Series>& noisy,
                          const est::Scaler& scaler, int stride, double ridge, LinearOneStep& out,
-                         std::string& error);
+                         std::string& error, const std::vector<double>& trial_weight = {});
+
+// Per-trial window weights so that source s's windows (every `stride`-th) together weigh
+// share[s] of the fit, normalised to a mean weight of 1 per window.
+std::vector<double> row_weights_by_share(const std::vector<Series>& train,
+                                         const std::vector<int>& trial_source,
+                                         const std::vector<double>& share, int stride);
 
 }  // namespace tandem::train

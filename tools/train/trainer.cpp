@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "tools/train/checkpoint.hpp"
+#include "tools/train/linear_init.hpp"
 #include "tools/train/net.hpp"
 #include "tools/train/windows.hpp"
 
@@ -162,14 +163,22 @@ class Run {
       return false;
     }
     if (!val_w_.build(data_.val, data_.scaler, future, "validation", error)) return false;
+    const bool multi = data_.source_share.size() > 1;
+    if (multi && (!train_w_.set_sources(data_.train_source, data_.source_share, true, "training", error) ||
+                  !val_w_.set_sources(data_.val_source, data_.source_share, false, "validation", error))) {
+      return false;
+    }
     metric_val_ = val_w_.fixed_starts(o_.eval_windows, o_.seed + 1);
     metric_train_ = train_w_.fixed_starts(o_.eval_windows, o_.seed + 2);
     net_ = Net(o_.activation);
     LinearOneStep linear;
     if (o_.init == Init::linear && o_.resume_path.empty()) {
       // The noisy copy enters the fit as a second pass over the same windows (share 1/2).
+      const std::vector<double> row_w =
+          multi ? row_weights_by_share(data_.train, data_.train_source, data_.source_share, o_.linear_stride)
+                : std::vector<double>{};
       if (!fit_linear_one_step(data_.train, data_.train_noisy, data_.scaler, o_.linear_stride,
-                               o_.linear_ridge, linear, error)) {
+                               o_.linear_ridge, linear, error, row_w)) {
         return false;
       }
     }

@@ -30,6 +30,11 @@ struct TrainData {
   // Empty, or the training trials as noisier sensors would see them (same trials, same
   // lengths; data::noisy_samples): noise augmentation, see TrainOptions::noisy_fraction.
   std::vector<Series> train_noisy;
+  // Several sources (tools/train/sources.hpp): the source of every train / val trial and each
+  // source's share of the sampled windows (and of the linear start's fit and the metric's
+  // windows), whatever its window count. Empty, or one source: uniform over all windows.
+  std::vector<int> train_source, val_source;
+  std::vector<double> source_share;
 };
 
 struct TrainOptions {
@@ -79,6 +84,9 @@ struct TrainOptions {
   int eval_windows = 512;          // fixed validation windows for the horizon-1..50 metric
   int eval_every_batches = 250;    // rollout: how often to run that metric
   bool progress = true;            // one updating progress line on stderr
+  // Identifies the training data (sources, weights, split, hold-outs, scaler); recorded in
+  // checkpoints, and a resume with a different one is refused.
+  std::string data_setup;
 };
 
 // Mean over horizons 1..kHorizon and over vx,vy,vz of the squared error in (m/s)^2, from the
