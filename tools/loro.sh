@@ -4,9 +4,12 @@
 # held-out recording alone with `tandem-lab eval --whole`, and write one table.
 #
 # usage: tools/loro.sh SYNTH_DIR REAL_ALL_DIR OUT_DIR [options]
-#   --variant mixed|real|synth  mixed: synthetic + the other real recordings (default);
+#   --variant mixed|real|synth|model  mixed: synthetic + the other real recordings (default);
 #                               real: the other real recordings only; synth: synthetic only
-#                               (one training, every recording evaluated with it)
+#                               (one training, every recording evaluated with it); model: no
+#                               training, every recording evaluated with --model FILE
+#   --model FILE                the model of --variant model (e.g. config/models/default.tdm)
+#   --table-only                no training or eval: rebuild the table from OUT_DIR's results
 #   --synth-weight W            share of the synthetic source (0.5)
 #   --real-weight W             share of the real source (0.5)
 #   --minutes M                 wall budget of one training, load excluded (3)
@@ -23,7 +26,7 @@ die() { echo "loro.sh: $*" >&2; exit 2; }
 [[ $# -ge 3 ]] || die "usage: tools/loro.sh SYNTH_DIR REAL_ALL_DIR OUT_DIR [options] (see the script's header)"
 SYNTH=$1 REAL=$2 OUT=$3
 shift 3
-VARIANT=mixed SW=0.5 RW=0.5 MIN=3 JOBS=2 STRIDE=10 REAL_TO="" EXTRA=""
+VARIANT=mixed SW=0.5 RW=0.5 MIN=3 JOBS=2 STRIDE=10 REAL_TO="" EXTRA="" MODEL="" TABLE_ONLY=0
 LAB=$(dirname "$0")/../build/release/bin/tandem-lab
 while [[ $# -gt 0 ]]; do
   case $1 in
@@ -35,13 +38,16 @@ while [[ $# -gt 0 ]]; do
     --stride) STRIDE=$2; shift 2 ;;
     --real-train-only) REAL_TO=--train-only; shift ;;
     --lab) LAB=$2; shift 2 ;;
+    --model) MODEL=$2; shift 2 ;;
+    --table-only) TABLE_ONLY=1; shift ;;
     --train-args) EXTRA=$2; shift 2 ;;
     *) die "unknown option '$1'" ;;
   esac
 done
-case $VARIANT in mixed|real|synth) ;; *) die "--variant expects mixed, real or synth, got '$VARIANT'" ;; esac
+case $VARIANT in mixed|real|synth|model) ;; *) die "--variant expects mixed, real, synth or model, got '$VARIANT'" ;; esac
+[[ $VARIANT != model || -f $MODEL ]] || die "--variant model needs --model FILE (got '$MODEL')"
 [[ -x $LAB ]] || die "--lab '$LAB': not an executable"
-[[ -f $SYNTH/manifest.csv ]] || [[ $VARIANT == real ]] || die "SYNTH_DIR '$SYNTH': no manifest.csv"
+[[ -f $SYNTH/manifest.csv ]] || [[ $VARIANT == real || $VARIANT == model ]] || die "SYNTH_DIR '$SYNTH': no manifest.csv"
 [[ -f $REAL/manifest.csv ]] || die "REAL_ALL_DIR '$REAL': no manifest.csv"
 SYNTH=$(realpath "$SYNTH") REAL=$(realpath "$REAL") LAB=$(realpath "$LAB")
 mkdir -p "$OUT/$VARIANT"
@@ -84,7 +90,11 @@ evaluate() {  # $1 = held-out dyad, $2 = model
 export -f one evaluate
 
 T0=$SECONDS
-if [[ $VARIANT == synth ]]; then
+if [[ $TABLE_ONLY == 1 ]]; then
+  :
+elif [[ $VARIANT == model ]]; then
+  for d in $DYADS; do echo "$d"; done | xargs -P "$JOBS" -I{} bash -c "evaluate {} '$(realpath "$MODEL")'"
+elif [[ $VARIANT == synth ]]; then
   one all
   for d in $DYADS; do echo "$d"; done | xargs -P "$JOBS" -I{} bash -c "evaluate {} '$OUT/synth/recall/model.tdm'"
 else
@@ -130,7 +140,7 @@ for d in dyads:
 keys = list(lines[0].keys())
 with open(f"{out}/loro_{variant}.csv", "w", newline="") as f:
     wr = csv.DictWriter(f, fieldnames=keys); wr.writeheader(); wr.writerows(lines)
-def fmt(v): return f"{v:.3f}" if isinstance(v, float) else str(v)
+def fmt(v): return (f"{v:.3g}" if v < 0.01 else f"{v:.3f}") if isinstance(v, float) else str(v)
 short = ["recording", "windows"] + [k for k in keys if k.startswith("mlp_float") or k.startswith("mlp_fixed_h1-50")
          or k.startswith("poly8_h1-50") or k.startswith("runtime_h1-50")] + ["const_vel_mse_h1-50", "train_s"]
 with open(f"{out}/loro_{variant}.md", "w") as f:
