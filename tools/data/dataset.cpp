@@ -195,6 +195,11 @@ Dataset load_dataset(const std::string& dir, const PreprocessOptions& options) {
 }
 
 Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fraction) {
+  return split_by_dyad_excluding(dataset, seed, train_fraction, {});
+}
+
+Split split_by_dyad_excluding(const Dataset& dataset, std::uint64_t seed, double train_fraction,
+                              const std::vector<int>& excluded) {
   std::set<int> unique, test;
   for (const auto& t : dataset.trials) (t.test ? test : unique).insert(t.dyad);
   for (int d : test) {
@@ -205,6 +210,7 @@ Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fra
       throw DataError(m.str());
     }
   }
+  for (int d : excluded) unique.erase(d);
   std::vector<int> dyads(unique.begin(), unique.end());
   sim::Rng rng(sim::Rng::mix(seed, 0x5B11'7000ULL));
   for (std::size_t i = dyads.size(); i > 1; --i) {
@@ -225,8 +231,12 @@ Split split_by_dyad(const Dataset& dataset, std::uint64_t seed, double train_fra
       s.test.push_back(i);
       continue;
     }
-    const bool train = std::binary_search(s.train_dyads.begin(), s.train_dyads.end(), dataset.trials[i].dyad);
-    (train ? s.train : s.val).push_back(i);
+    const int d = dataset.trials[i].dyad;
+    if (std::binary_search(s.train_dyads.begin(), s.train_dyads.end(), d)) {
+      s.train.push_back(i);
+    } else if (std::binary_search(s.val_dyads.begin(), s.val_dyads.end(), d)) {
+      s.val.push_back(i);
+    }
   }
   return s;
 }
