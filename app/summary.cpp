@@ -56,6 +56,13 @@ std::string guard(const RunSummary::Guard& g) {
          ", \"scored_steps\": " + std::to_string(g.scored_steps) + "}";
 }
 
+std::string saturation(const RunSummary::FixedSaturation& f) {
+  if (!f.fixed) return "null";
+  return "{\"input\": " + std::to_string(f.input) + ", \"hidden\": [" + std::to_string(f.hidden[0]) + ", " +
+         std::to_string(f.hidden[1]) + ", " + std::to_string(f.hidden[2]) + "], \"output\": " +
+         std::to_string(f.output) + "}";
+}
+
 }  // namespace
 
 std::string to_json(const RunSummary& s) {
@@ -80,6 +87,7 @@ std::string to_json(const RunSummary& s) {
     << "  \"prediction_mse_mps2\": " << num(s.prediction_mse_mps2) << ",\n"
     << "  \"predictions_scored\": " << s.predictions_scored << ",\n"
     << "  \"guard\": " << guard(s.guard) << ",\n"
+    << "  \"fixed_point_saturation\": " << saturation(s.fixed_saturation) << ",\n"
     << "  \"running_ticks\": " << s.running_ticks << ",\n"
     << "  \"intent_ticks\": " << s.intent_ticks << ",\n"
     << "  \"log_rows\": " << s.log_rows << ",\n"
@@ -111,6 +119,11 @@ std::string to_text(const RunSummary& s) {
     << " N, rms base velocity error " << num(s.rms_base_velocity_error_mps)
     << " m/s, prediction mse " << num(s.prediction_mse_mps2) << " (m/s)^2 over "
     << s.predictions_scored << " predictions\n";
+  if (s.fixed_saturation.fixed) {
+    const auto& f = s.fixed_saturation;
+    o << "  fixed-point clamps: input " << f.input << ", hidden " << f.hidden[0] << "/" << f.hidden[1] << "/"
+      << f.hidden[2] << ", output " << f.output << "\n";
+  }
   if (s.guard.enabled) {
     o << "  guard: fallback on " << num(100.0 * s.guard.fallback_fraction) << " %, constant velocity on "
       << num(100.0 * s.guard.const_vel_fraction) << " % of predicting ticks, mean weight "

@@ -1,4 +1,5 @@
 #pragma once
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -36,6 +37,13 @@ struct RunSummary {
     double net_mse_mps2 = 0, const_vel_mse_mps2 = 0, guarded_mse_mps2 = 0;
     std::uint64_t scored_steps = 0;
   } guard;
+  // Clamps of the fixed-point network (model.predictor fixed) since its last reset: inputs,
+  // hidden layers 1-3, outputs. Not zero means the run left the network's quantisation range.
+  struct FixedSaturation {
+    bool fixed = false;
+    std::uint64_t input = 0, output = 0;
+    std::array<std::uint64_t, 3> hidden{};
+  } fixed_saturation;
   std::uint64_t intent_ticks = 0;
   std::uint64_t running_ticks = 0;
   std::uint64_t log_rows = 0;

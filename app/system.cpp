@@ -133,6 +133,12 @@ RunSummary System::summary() const {
     s.guard.guarded_mse_mps2 = gs.total_guarded_se / steps;
     s.guard.scored_steps = gs.scored_steps;
   }
+  if (const est::SaturationCounts* f = predictor_.fixed_saturation) {
+    s.fixed_saturation.fixed = true;
+    s.fixed_saturation.input = f->input;
+    s.fixed_saturation.output = f->output;
+    for (std::size_t l = 0; l < s.fixed_saturation.hidden.size(); ++l) s.fixed_saturation.hidden[l] = f->hidden[l];
+  }
   s.intent_ticks = m.intent_ticks;
   s.running_ticks = m.running_ticks;
   s.log_rows = log_->written();

@@ -24,8 +24,9 @@ constexpr const char* kUsage =
     "                       [--threads 2] [--noise-mm 1.0] [--split-seed 1] [--noise-seed 1]\n"
     "                       [--config config/sim.yaml | --no-runtime]\n"
     "  --config FILE the 'runtime' row: the predictor exactly as the firmware builds it from FILE\n"
-    "                (its model.path, model.predictor and model.guard; asked for a 50-step\n"
-    "                prediction after every sample, as the tick does). --no-runtime: omit it\n"
+    "                with MODEL as its model.path (FILE's model.predictor and model.guard; asked\n"
+    "                for a 50-step prediction after every sample, as the tick does), so the row\n"
+    "                scores the evaluated model as the firmware would run it. --no-runtime: omit it\n"
     "  --whole       evaluate all trials of DIR as one set 'all' (data from elsewhere)\n"
     "  --stride N    score every N-th window (1 = all windows; 10 = every 50 ms)\n"
     "  --noise-mm S  std of white noise added per axis to the handle position before the\n"
@@ -82,7 +83,9 @@ int run_eval(int argc, char** argv) {
   }
   if (!args.has("no-runtime")) {
     const std::string path = args.has("config") ? args.text("config") : std::string("config/sim.yaml");
-    const app::ConfigResult cfg = app::load_config_file(path);
+    app::ConfigResult cfg = app::load_config_file(path);
+    // The evaluated model, run the way FILE runs its own (a leave-one-out model, a candidate).
+    if (cfg.ok()) cfg.config.model.path = args.text("model");
     if (!cfg.ok()) {
       for (const auto& e : cfg.errors) std::fprintf(stderr, "tandem-lab eval: %s\n", e.c_str());
       return 1;
@@ -95,9 +98,6 @@ int run_eval(int argc, char** argv) {
     }
     std::fprintf(stderr, "eval: runtime = %s %s from %s\n", app::to_string(cfg.config.model.predictor),
                  probe.model_description.c_str(), path.c_str());
-    if (cfg.config.model.path != args.text("model"))
-      std::fprintf(stderr, "eval: note: the runtime row uses %s's model (%s), not --model\n", path.c_str(),
-                   cfg.config.model.path.empty() ? "built-in reference" : cfg.config.model.path.c_str());
     const app::ModelConfig model = cfg.config.model;
     o.runtime = [model]() -> std::shared_ptr<est::Predictor> {
       auto bundle = std::make_shared<app::PredictorBundle>();
