@@ -218,6 +218,12 @@ TEST_F(Eval, TestDyadsAreScoredAsTheirOwnSets) {
   EXPECT_EQ(r.sets[3].windows, index_windows(ds, {ds.trials.size() - 1}, est::kMaxHorizon, o.stride).size());
   // The train and validation sets do not change when a test dyad is added.
   EXPECT_EQ(r.sets[0].windows, evaluate(*ds_, *model_, o).sets[0].windows);
+  // Only the asked-for sets, with the same numbers.
+  o.only_sets = {"test"};
+  const EvalResult only = evaluate(ds, *model_, o);
+  ASSERT_EQ(only.sets.size(), 1u);
+  EXPECT_EQ(only.sets[0].name, "test");
+  EXPECT_EQ(only.sets[0].mse, r.sets[3].mse);
 }
 
 // The runtime row is whatever the factory builds, streamed as the tick streams it: a constant

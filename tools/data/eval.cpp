@@ -1,5 +1,6 @@
 #include "tools/data/eval.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -183,23 +184,28 @@ EvalResult evaluate(const Dataset& ds, const est::ModelFile& model, const EvalOp
   opt.stride = std::max(1, o.stride);
   opt.threads = std::clamp(o.threads, 1, 64);
   EvalResult res;
+  const auto add = [&](const char* name, const std::vector<std::size_t>& trials, bool noisy) {
+    const auto& only = opt.only_sets;
+    if (only.empty() || std::find(only.begin(), only.end(), name) != only.end())
+      res.sets.push_back(eval_set(name, ds, trials, noisy, model, *fixed, opt, progress));
+  };
   if (opt.whole) {
     std::vector<std::size_t> all(ds.trials.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-    res.sets.push_back(eval_set("all", ds, all, false, model, *fixed, opt, progress));
-    res.sets.push_back(eval_set("all_noise", ds, all, true, model, *fixed, opt, progress));
+    add("all", all, false);
+    add("all_noise", all, true);
     return res;
   }
   const Split split = split_by_dyad(ds, opt.split_seed, 0.75);
   res.train_dyads = split.train_dyads;
   res.val_dyads = split.val_dyads;
-  res.sets.push_back(eval_set("train", ds, split.train, false, model, *fixed, opt, progress));
-  res.sets.push_back(eval_set("val", ds, split.val, false, model, *fixed, opt, progress));
-  res.sets.push_back(eval_set("val_noise", ds, split.val, true, model, *fixed, opt, progress));
+  add("train", split.train, false);
+  add("val", split.val, false);
+  add("val_noise", split.val, true);
   if (!split.test.empty()) {
     res.test_dyads = split.test_dyads;
-    res.sets.push_back(eval_set("test", ds, split.test, false, model, *fixed, opt, progress));
-    res.sets.push_back(eval_set("test_noise", ds, split.test, true, model, *fixed, opt, progress));
+    add("test", split.test, false);
+    add("test_noise", split.test, true);
   }
   return res;
 }

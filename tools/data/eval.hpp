@@ -40,6 +40,8 @@ struct EvalOptions {
   std::uint64_t split_seed = 1;  // must match `tandem-lab train --split-seed`
   bool whole = false;            // one set "all" (+ "all_noise") instead of train/val/val_noise
   RuntimeFactory runtime;        // empty = no runtime row
+  // Only these sets (names as in the result, e.g. {"test", "test_noise"}); empty = every set.
+  std::vector<std::string> only_sets;
 };
 
 struct SetResult {

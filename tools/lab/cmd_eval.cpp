@@ -22,12 +22,13 @@ namespace {
 constexpr const char* kUsage =
     "usage: tandem-lab eval --data DIR --model MODEL --out OUTDIR [--whole] [--stride 10]\n"
     "                       [--threads 2] [--noise-mm 1.0] [--split-seed 1] [--noise-seed 1]\n"
-    "                       [--config config/sim.yaml | --no-runtime]\n"
+    "                       [--config config/sim.yaml | --no-runtime] [--sets test,test_noise]\n"
     "  --config FILE the 'runtime' row: the predictor exactly as the firmware builds it from FILE\n"
     "                with MODEL as its model.path (FILE's model.predictor and model.guard; asked\n"
     "                for a 50-step prediction after every sample, as the tick does), so the row\n"
     "                scores the evaluated model as the firmware would run it. --no-runtime: omit it\n"
     "  --whole       evaluate all trials of DIR as one set 'all' (data from elsewhere)\n"
+    "  --sets LIST   only these sets (train, val, val_noise, test, test_noise; all, all_noise)\n"
     "  --stride N    score every N-th window (1 = all windows; 10 = every 50 ms)\n"
     "  --noise-mm S  std of white noise added per axis to the handle position before the\n"
     "                causal filter for the *_noise sets (encoder/odometry level, default 1 mm)\n"
@@ -56,7 +57,7 @@ const data::TrialSamples& pick_trace(const data::Dataset& ds, const data::EvalRe
 
 int run_eval(int argc, char** argv) {
   data::Args args(argc, argv,
-                  {"data", "model", "out", "stride", "threads", "noise-mm", "split-seed", "noise-seed", "config"},
+                  {"data", "model", "out", "stride", "threads", "noise-mm", "split-seed", "noise-seed", "config", "sets"},
                   {"whole", "no-runtime"});
   if (args.help()) {
     std::fputs(kUsage, stdout);
@@ -72,6 +73,22 @@ int run_eval(int argc, char** argv) {
   o.noise_m = 1e-3 * args.number("noise-mm", 1.0, 0.0, 1000.0);
   o.split_seed = static_cast<std::uint64_t>(args.integer("split-seed", 1, 0, INT64_MAX));
   o.noise_seed = static_cast<std::uint64_t>(args.integer("noise-seed", 1, 0, INT64_MAX));
+  if (args.has("sets")) {
+    static const std::set<std::string> kKnown = {"train", "val", "val_noise", "test", "test_noise", "all", "all_noise"};
+    const std::string list = args.text("sets");
+    std::size_t from = 0;
+    while (from <= list.size()) {
+      const std::size_t comma = std::min(list.find(',', from), list.size());
+      const std::string name = list.substr(from, comma - from);
+      if (kKnown.count(name) == 0) {
+        std::fprintf(stderr, "tandem-lab eval: --sets: '%s', expected a comma-separated list of train, val, "
+                     "val_noise, test, test_noise (or all, all_noise with --whole)\n%s", name.c_str(), kUsage);
+        return 2;
+      }
+      o.only_sets.push_back(name);
+      from = comma + 1;
+    }
+  }
   if (!args.ok()) {
     std::fprintf(stderr, "tandem-lab eval: %s\n%s", args.error().c_str(), kUsage);
     return 2;
