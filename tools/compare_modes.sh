@@ -6,13 +6,14 @@
 #
 # Usage: tools/compare_modes.sh [--out DIR] [--config FILE] [--tasks "a b ..."] [--seeds "1 2 ..."]
 #                               [--leader-trials "f1.csv f2.csv ..."] [--jobs 2] [--tandem BIN]
+#                               [--table-only]   (rebuild runs.csv and summary.md from OUT/runs)
 # Defaults: all twelve tasks x seeds 1-4 (48 runs per mode), no recorded leaders, 2 jobs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=out/compare config=config/sim.yaml jobs=2 tandem=build/release/bin/tandem
 tasks="lateral_left lateral_right forward backward rotate_ccw rotate_cw hallway_left hallway_right lift_forward lift_lateral open_short open_long"
 seeds="1 2 3 4"
-trials=""
+trials="" table_only=0
 while (( $# )); do
   case $1 in
     --out) out=$2; shift 2 ;;
@@ -22,6 +23,7 @@ while (( $# )); do
     --leader-trials) trials=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
     --tandem) tandem=$2; shift 2 ;;
+    --table-only) table_only=1; shift ;;
     *) echo "compare_modes.sh: unknown argument '$1' (--out --config --tasks --seeds --leader-trials --jobs --tandem)" >&2; exit 2 ;;
   esac
 done
@@ -29,6 +31,7 @@ done
 [[ -f $config ]] || { echo "compare_modes.sh: config '$config' not found" >&2; exit 2; }
 for f in $trials; do [[ -f $f ]] || { echo "compare_modes.sh: leader trial '$f' not found" >&2; exit 2; }; done
 mkdir -p "$out/runs"
+if [[ $table_only == 0 ]]; then
 jobs_file=$out/jobs.txt; : > "$jobs_file"
 for mode in follow intent; do
   for t in $tasks; do
@@ -54,6 +57,7 @@ run_one() {
 }
 export -f run_one; export out config tandem
 xargs -P "$jobs" -L 1 bash -c 'run_one "$@"' _ < "$jobs_file"
+fi
 
 # One CSV row per run, read from the summary JSON (one key per line, written by app/summary.cpp).
 field() { grep -m1 "\"$2\":" "$1" | sed -E 's/^[^:]*: *//; s/,$//; s/"//g'; }
@@ -70,7 +74,8 @@ done
 awk -F, 'NR > 1 {
   k = $1; sub(/_s[0-9]+$/, "", k)
   n[k, $2]++; f[k, $2] += $4; fl[k, $2] += ($3 > 0); keys[k] = 1
-  N[$2]++; F[$2] += $4; FL[$2] += ($3 > 0)
+  g = ($1 ~ /^trial_/) ? "recorded leaders" : "motion model tasks"; groups[g] = 1
+  N[g, $2]++; F[g, $2] += $4; FL[g, $2] += ($3 > 0)
 } END {
   print "| task | runs | faulted (follow / intent) | RMS force follow N | RMS force intent N | intent vs follow |"
   print "|---|---|---|---|---|---|"; fflush()
@@ -79,7 +84,9 @@ awk -F, 'NR > 1 {
     printf "| %s | %d | %d / %d | %.2f | %.2f | %+.1f %% |\n", k, n[k, "follow"], fl[k, "follow"], fl[k, "intent"], ff, fi, 100 * (fi / ff - 1) | "sort"
   }
   close("sort")
-  ff = F["follow"] / N["follow"]; fi = F["intent"] / N["intent"]
-  printf "| **all** | %d | %d / %d | %.2f | %.2f | %+.1f %% |\n", N["follow"], FL["follow"], FL["intent"], ff, fi, 100 * (fi / ff - 1)
+  for (g in groups) {
+    ff = F[g, "follow"] / N[g, "follow"]; fi = F[g, "intent"] / N[g, "intent"]
+    printf "| **all %s** | %d | %d / %d | %.2f | %.2f | %+.1f %% |\n", g, N[g, "follow"], FL[g, "follow"], FL[g, "intent"], ff, fi, 100 * (fi / ff - 1)
+  }
 }' "$csv" > "$out/summary.md"
 cat "$out/summary.md"
