@@ -40,8 +40,24 @@ if(CMAKE_CROSSCOMPILING_EMULATOR AND TEST app_test_closed_loop)
                "GTEST_FILTER=Determinism.*:*forward_follow:*rotate_ccw_intent")
   set_property(TEST app_test_fault_injection APPEND PROPERTY ENVIRONMENT
                "GTEST_FILTER=*DriveFaultEmcy:*NanJointReading:*EstimatorOutputNan")
+  # Closed-loop runs behind a recorded leader, and the summary's two intent runs (> 10 min under
+  # qemu-user): native and ASan only; the recorded leader's unit cases still run here.
+  set_property(TEST app_test_leader_trial APPEND PROPERTY ENVIRONMENT
+               "GTEST_FILTER=-LeaderTrial.ClosedLoopFollowsARecordedPath:LeaderTrial.NoAllocationOnTheLoopThreadWhileFollowingARecording")
+  set_tests_properties(app_test_summary PROPERTIES DISABLED TRUE)
 endif()
 tandem_test_folder(data tandem_data)
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  # The offline tools run on the host; under qemu-user, streaming a data set through the float
+  # and fixed-point networks (eval, import's end-to-end check) takes longer than ctest's timeout.
+  # The native and ASan runs cover these cases; the emulated run keeps the rest.
+  if(TEST data_test_eval)
+    set_property(TEST data_test_eval APPEND PROPERTY ENVIRONMENT "GTEST_FILTER=Eval.TraceStartsAPredictionEverySecond")
+  endif()
+  if(TEST data_test_import)
+    set_property(TEST data_test_import APPEND PROPERTY ENVIRONMENT "GTEST_FILTER=-ImportReal.ImportedRecordingsLoadAndEvaluate")
+  endif()
+endif()
 tandem_test_folder(socketcan tandem_app)
 if(TANDEM_HAVE_TORCH)
   tandem_test_folder(train tandem_train)
