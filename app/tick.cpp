@@ -79,15 +79,16 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   ctrl::SafetyTick st;
   st.tick = t.index;
   st.overrun = t.skipped_periods > 0;
-  st.prediction_ok = prediction_steps_ == 0 || ctrl::prediction_finite(prediction_, prediction_steps_);
+  st.prediction_ok =
+      prediction_steps_ == 0 || ctrl::prediction_finite(prediction_, prediction_steps_);
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
 
   if (settings_.auto_start && !stop_sent_ && s.state == ctrl::SafetyState::ready) safety_.start();
   // A completed stop (requested or after a fault) keeps being commanded for a while, so the
   // drives really receive it and the log shows the base standing still.
   if (s.stop_complete || s.state == ctrl::SafetyState::fault) ++stopped_ticks_;
-  const bool idle_stop = stop_sent_ && (s.state == ctrl::SafetyState::init ||
-                                        s.state == ctrl::SafetyState::ready);
+  const bool idle_stop =
+      stop_sent_ && (s.state == ctrl::SafetyState::init || s.state == ctrl::SafetyState::ready);
   finished_ = idle_stop || stopped_ticks_ > settings_.linger_ticks;
 
   update_metrics(e, c);
@@ -102,17 +103,22 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
 
 void ControlTick::step(const TickTiming& t) {
   ctrl::SensorFrame f;
-  f.now_ns = clock_.now_ns();
   for (int arm = 0; arm < hal::kArms; ++arm) {
     const auto a = static_cast<std::size_t>(arm);
     f.arm_status[a] = arms_.read(arm, f.arm[a]);
   }
   f.base_status = base_.read(f.base);
+  // The frame's time is taken after the reads: every age the monitor computes is then the age at
+  // the decision, never less than the age a backend judged its own freshness by. Sampled before,
+  // a slow read let the CANopen master call the base stale a tick before the monitor saw which
+  // drive's TPDO was old.
+  f.now_ns = clock_.now_ns();
 
   const ctrl::SafetyOutput& s = compute(f, t);
 
   for (int arm = 0; arm < hal::kArms; ++arm) {
-    if (arms_.write(arm, s.arm[static_cast<std::size_t>(arm)]) != hal::Status::ok) ++write_failures_;
+    if (arms_.write(arm, s.arm[static_cast<std::size_t>(arm)]) != hal::Status::ok)
+      ++write_failures_;
   }
   if (base_.write(s.wheels) != hal::Status::ok) ++write_failures_;
   if (log_ != nullptr) log_->push(row_);
@@ -154,7 +160,8 @@ void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::Contr
     ref.vx_mps = cy * wx + sy * wy;
     ref.vy_mps = -sy * wx + cy * wy;
   }
-  const double err = base_velocity_error_mps(e.base_twist, ref.x_m, ref.y_m, ref.vx_mps, ref.vy_mps);
+  const double err =
+      base_velocity_error_mps(e.base_twist, ref.x_m, ref.y_m, ref.vx_mps, ref.vy_mps);
   if (std::isfinite(err)) metrics_.base_velocity_error_mps.add(err);
 }
 
@@ -189,7 +196,8 @@ void ControlTick::fill_row(const TickTiming& t, const ctrl::StateEstimate& e,
     r.wheel_command_radps[w] = static_cast<float>(s.wheels.velocity_radps[w]);
   }
   if (safety_.state() != ctrl::SafetyState::running) r.interaction_force_n = {0.0f, 0.0f};
-  for (std::size_t a = 0; a < hal::kArms; ++a) r.max_abs_effort_nm[a] = max_abs(frame_.arm[a].effort_nm);
+  for (std::size_t a = 0; a < hal::kArms; ++a)
+    r.max_abs_effort_nm[a] = max_abs(frame_.arm[a].effort_nm);
   r.safety_state = static_cast<std::uint8_t>(s.state);
   r.intent_used = c.feedforward_used ? 1 : 0;
   r.fault_count = static_cast<std::uint32_t>(safety_.fault_count());
