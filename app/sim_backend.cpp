@@ -121,8 +121,7 @@ hal::Clock& SimBackend::loop_clock() {
 
 void SimBackend::shutdown() {
   // Drives off, then NMT stop; a few periods of simulated time let the frames arrive.
-  hal::WheelCommand off;
-  off.request = hal::DriveRequest::disable;
+  const hal::WheelCommand off;  // zero velocities, disable
   hal::Clock& clock = loop_clock();
   for (int i = 0; i < 4; ++i) {
     master_->write(off);

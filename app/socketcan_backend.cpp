@@ -74,8 +74,7 @@ class SocketCanBackend final : public RobotBackend {
   }
 
   void shutdown() override {
-    hal::WheelCommand off;
-    off.request = hal::DriveRequest::disable;
+    const hal::WheelCommand off;  // zero velocities, disable
     for (int i = 0; i < 4; ++i) {
       master_.write(off);
       clock_.sleep_until_ns(clock_.now_ns() + master_.config().sync_period_ns);

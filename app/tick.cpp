@@ -82,6 +82,7 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   st.prediction_ok =
       prediction_steps_ == 0 || ctrl::prediction_finite(prediction_, prediction_steps_);
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
+  controller_.commanded(s.wheels);
 
   if (settings_.auto_start && !stop_sent_ && s.state == ctrl::SafetyState::ready) safety_.start();
   // A completed stop (requested or after a fault) keeps being commanded for a while, so the

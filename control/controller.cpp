@@ -6,8 +6,12 @@
 namespace tandem::ctrl {
 namespace {
 
-bool finite_nonneg(double v) { return std::isfinite(v) && v >= 0.0; }
-bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
+bool finite_nonneg(double v) {
+  return std::isfinite(v) && v >= 0.0;
+}
+bool finite_pos(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
 
 // Shrinks a 2-vector by the deadband instead of cutting it, so the command is continuous at the
 // deadband edge (no jump of gain * deadband when the displacement crosses it).
@@ -43,20 +47,28 @@ double peak_abs(const WheelSpeeds& w) {
 
 const char* to_string(ControlMode mode) {
   switch (mode) {
-    case ControlMode::follow: return "follow";
-    case ControlMode::intent: return "intent";
+    case ControlMode::follow:
+      return "follow";
+    case ControlMode::intent:
+      return "intent";
   }
   return "unknown";
 }
 
 const char* to_string(FallbackReason reason) {
   switch (reason) {
-    case FallbackReason::none: return "none";
-    case FallbackReason::no_prediction: return "no_prediction";
-    case FallbackReason::estimate_invalid: return "estimate_invalid";
-    case FallbackReason::non_finite: return "non_finite";
-    case FallbackReason::out_of_range: return "out_of_range";
-    case FallbackReason::disagreement: return "disagreement";
+    case FallbackReason::none:
+      return "none";
+    case FallbackReason::no_prediction:
+      return "no_prediction";
+    case FallbackReason::estimate_invalid:
+      return "estimate_invalid";
+    case FallbackReason::non_finite:
+      return "non_finite";
+    case FallbackReason::out_of_range:
+      return "out_of_range";
+    case FallbackReason::disagreement:
+      return "disagreement";
   }
   return "unknown";
 }
@@ -94,7 +106,8 @@ const char* validate(const ControllerConfig& c) {
 
 double envelope_wheel_speed_radps(const ControllerConfig& c) {
   const MecanumGeometry& g = c.geometry;
-  return (std::sqrt(2.0) * c.max_speed_mps + (g.half_length_m + g.half_width_m) * c.max_yaw_rate_radps) /
+  return (std::sqrt(2.0) * c.max_speed_mps +
+          (g.half_length_m + g.half_width_m) * c.max_yaw_rate_radps) /
          g.wheel_radius_m;
 }
 
@@ -108,12 +121,19 @@ bool prediction_finite(const est::Prediction& prediction, int steps) {
   return true;
 }
 
-Controller::Controller(const ControllerConfig& config) : config_(config) { reset(); }
+Controller::Controller(const ControllerConfig& config) : config_(config) {
+  reset();
+}
 
 void Controller::reset() {
   out_ = ControlOutput{};
   last_cmd_ = BaseTwist{};
   was_fallback_ = false;
+}
+
+void Controller::commanded(const hal::WheelCommand& sent) {
+  if (sent.velocity_radps == out_.wheels.velocity_radps) return;  // exact: the usual case
+  last_cmd_ = mecanum_forward(config_.geometry, sent.velocity_radps);
 }
 
 bool Controller::trusted_feedforward(const StateEstimate& estimate,
@@ -225,8 +245,7 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
 
   BaseTwist want{out_.feedback.vx_mps + out_.feedforward.vx_mps,
                  out_.feedback.vy_mps + out_.feedforward.vy_mps, out_.feedback.wz_radps};
-  if (!std::isfinite(want.vx_mps) || !std::isfinite(want.vy_mps) ||
-      !std::isfinite(want.wz_radps)) {
+  if (!std::isfinite(want.vx_mps) || !std::isfinite(want.vy_mps) || !std::isfinite(want.wz_radps)) {
     want = BaseTwist{};  // the inputs were checked; this only keeps a NaN out of the limiter
   }
   // One scale for the whole twist (see ControllerConfig): it keeps the twist's instantaneous

@@ -75,9 +75,9 @@ struct ControlOutput {
   std::array<hal::JointCommand, hal::kArms> arm{};
   hal::WheelCommand wheels{};
 
-  BaseTwist twist_cmd{};     // base frame, after saturation and rate limiting (= wheels)
-  BaseTwist feedback{};      // base frame, gain * displacement (after deadband)
-  BaseTwist feedforward{};   // base frame, ff_gain * prediction (zero when not used)
+  BaseTwist twist_cmd{};    // base frame, after saturation and rate limiting (= wheels)
+  BaseTwist feedback{};     // base frame, gain * displacement (after deadband)
+  BaseTwist feedforward{};  // base frame, ff_gain * prediction (zero when not used)
   // Base frame: the base translation (x, y) that restores the handle's start pose given the
   // yaw below (= mean gripper displacement when the yaw is zero); z = mean gripper z displacement.
   Vec3 displacement_m{};
@@ -117,6 +117,11 @@ class Controller {
   const ControlOutput& step(const StateEstimate& estimate, const est::Prediction& prediction,
                             int prediction_steps);
   const ControlOutput& output() const { return out_; }
+  // What the base was really commanded this tick (the safety monitor's output). When it differs
+  // from this controller's command (not running, drives not yet enabled, a clamp, a stop), the
+  // rate limiter continues from it, so the next command that goes through starts where the
+  // wheels are and never steps.
+  void commanded(const hal::WheelCommand& sent);
 
  private:
   bool trusted_feedforward(const StateEstimate& estimate, const est::Prediction& prediction,

@@ -10,7 +10,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
+bool finite_pos(double v) {
+  return std::isfinite(v) && v > 0.0;
+}
 
 bool finite_all(const hal::JointArray& a) {
   for (double v : a) {
@@ -31,11 +33,16 @@ double age_s(std::int64_t now_ns, std::int64_t stamp_ns) {
 
 const char* to_string(SafetyState state) {
   switch (state) {
-    case SafetyState::init: return "init";
-    case SafetyState::ready: return "ready";
-    case SafetyState::running: return "running";
-    case SafetyState::safe_stop: return "safe_stop";
-    case SafetyState::fault: return "fault";
+    case SafetyState::init:
+      return "init";
+    case SafetyState::ready:
+      return "ready";
+    case SafetyState::running:
+      return "running";
+    case SafetyState::safe_stop:
+      return "safe_stop";
+    case SafetyState::fault:
+      return "fault";
   }
   return "unknown";
 }
@@ -68,7 +75,8 @@ const char* validate(const SafetyConfig& c) {
   if (!finite_pos(c.max_base_speed_mps)) return "max_base_speed_mps: expected a finite number > 0";
   if (!finite_pos(c.max_base_yaw_rate_radps))
     return "max_base_yaw_rate_radps: expected a finite number > 0";
-  if (!finite_pos(c.max_base_accel_mps2)) return "max_base_accel_mps2: expected a finite number > 0";
+  if (!finite_pos(c.max_base_accel_mps2))
+    return "max_base_accel_mps2: expected a finite number > 0";
   if (c.accel_window_ticks < 1 || c.accel_window_ticks > kMaxAccelWindowTicks)
     return "accel_window_ticks: expected an integer in [1, 63]";
   if (!finite_pos(c.max_wheel_speed_radps))
@@ -77,7 +85,8 @@ const char* validate(const SafetyConfig& c) {
   if (c.max_base_age_ns <= 0) return "max_base_age_ns: expected an integer > 0";
   if (c.max_tpdo_age_ns <= 0) return "max_tpdo_age_ns: expected an integer > 0";
   if (c.drive_enable_grace_ticks < 0) return "drive_enable_grace_ticks: expected an integer >= 0";
-  if (!finite_pos(c.max_table_speed_mps)) return "max_table_speed_mps: expected a finite number > 0";
+  if (!finite_pos(c.max_table_speed_mps))
+    return "max_table_speed_mps: expected a finite number > 0";
   if (!finite_pos(c.max_table_accel_mps2))
     return "max_table_accel_mps2: expected a finite number > 0";
   if (c.max_prediction_invalid_ticks < 0)
@@ -230,6 +239,7 @@ void SafetyMonitor::check_drives(const SensorFrame& frame, const SafetyTick& tic
                                  bool& available) {
   drive_fault_seen_ = false;
   bool all_enabled = true;
+  const int before = fault_count_;
   for (int w = 0; w < hal::kWheels; ++w) {
     const auto wi = static_cast<std::size_t>(w);
     const hal::DriveStatus& d = frame.base.drive[wi];
@@ -256,7 +266,12 @@ void SafetyMonitor::check_drives(const SensorFrame& frame, const SafetyTick& tic
       availability(fault::kTpdoStale, tick.tick, index, age_s(frame.now_ns, d.last_tpdo_ns),
                    available);
     }
-    if (d.state != hal::DriveState::operation_enabled) all_enabled = false;
+    const bool enabled = d.state == hal::DriveState::operation_enabled;
+    if (state_ == SafetyState::running && enabled_since_start_[wi] && !enabled) {
+      latch(fault::kDriveDropout, tick.tick, index, static_cast<double>(static_cast<int>(d.state)));
+    }
+    if (state_ == SafetyState::running && enabled) enabled_since_start_[wi] = true;
+    if (!enabled) all_enabled = false;
   }
   drives_enabled_ = all_enabled;
   if (state_ == SafetyState::running && !all_enabled) {
@@ -272,6 +287,7 @@ void SafetyMonitor::check_drives(const SensorFrame& frame, const SafetyTick& tic
   } else {
     not_enabled_ticks_ = 0;
   }
+  if (fault_count_ > before) drive_level_fault_ = true;
 }
 
 void SafetyMonitor::check_estimate(const StateEstimate& estimate, const SafetyTick& tick) {
@@ -387,6 +403,7 @@ bool SafetyMonitor::start() {
   if (state_ != SafetyState::ready) return false;
   state_ = SafetyState::running;
   not_enabled_ticks_ = 0;
+  enabled_since_start_ = {};
   return true;
 }
 
@@ -409,6 +426,7 @@ bool SafetyMonitor::reset() {
   ring_count_ = 0;
   stop_requested_ = false;
   stop_for_fault_ = false;
+  drive_level_fault_ = false;
   state_ = SafetyState::init;
   out_.stop_complete = false;
   return true;
@@ -438,7 +456,9 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
       }
       break;
     case SafetyState::running:
-      if (faulted) {
+      if (faulted && drive_level_fault_) {
+        enter_fault(hal::DriveRequest::quick_stop, true);
+      } else if (faulted) {
         enter_stop(true);
       } else if (stop_requested_) {
         stop_requested_ = false;
@@ -448,6 +468,9 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
       }
       break;
     case SafetyState::safe_stop:
+      // A drive failing during the ramp: from here on all four brake together.
+      if (drive_level_fault_) enter_fault(hal::DriveRequest::quick_stop, false);
+      break;
     case SafetyState::fault:
       break;
   }

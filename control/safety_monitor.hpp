@@ -9,6 +9,10 @@
 //             measured when the stop began; then the drives get quick_stop (fault) or disable
 //             (a requested stop, which then stays in safe_stop with stop_complete).
 //   fault     a fault is latched; wheels zero, drives quick-stopped/disabled, arms hold.
+// A fault of a drive itself (its fault state, EMCY, heartbeat, TPDO age, a drop-out out of
+// operation enabled) skips the ramp: one wheel is already braking or coasting, and the other three
+// ramping on would turn a mecanum base about it. Every drive gets quick_stop in the same tick
+// instead, so all four brake together on their own quick-stop deceleration.
 // Faults latch (fixed-size list, no allocation) until reset(). "Availability" problems (stale or
 // missing data, heartbeat not yet seen, drives not enabled) only hold init/ready back; once
 // running they are faults. Value problems (non-finite, limits, drive fault, EMCY) are faults in
@@ -44,6 +48,7 @@ inline constexpr const char* kBaseRead = "base_read_failed";
 inline constexpr const char* kTpdoStale = "drive_tpdo_stale";
 inline constexpr const char* kDriveFault = "drive_fault";
 inline constexpr const char* kDriveNotEnabled = "drive_not_enabled";
+inline constexpr const char* kDriveDropout = "drive_dropout";  // left operation enabled running
 inline constexpr const char* kDriveHeartbeat = "drive_heartbeat_lost";
 inline constexpr const char* kDriveEmcy = "drive_emcy";
 inline constexpr const char* kEstimate = "estimate_insane";
@@ -66,8 +71,8 @@ struct SafetyConfig {
   hal::JointArray max_effort_nm{25.0, 25.0, 25.0, 25.0, 8.0, 8.0, 8.0};
   // |per-arm displacement from the start pose|; follow mode stands at v / gain_xy_per_s.
   double max_gripper_displacement_m = 0.25;
-  double max_stiffness_nm_per_rad = 500.0;   // command clamp
-  double max_damping_nms_per_rad = 50.0;     // command clamp
+  double max_stiffness_nm_per_rad = 500.0;  // command clamp
+  double max_damping_nms_per_rad = 50.0;    // command clamp
 
   // Base: measured (odometry) limits and the command clamp.
   double max_base_speed_mps = 1.2;
@@ -103,15 +108,15 @@ const char* validate(const SafetyConfig& config);
 // Per-tick facts the monitor cannot see in the sensor frame.
 struct SafetyTick {
   std::uint64_t tick = 0;
-  bool overrun = false;         // the runner skipped at least one period before this tick
-  bool prediction_ok = true;    // prediction_finite(...) or "no prediction used"
+  bool overrun = false;       // the runner skipped at least one period before this tick
+  bool prediction_ok = true;  // prediction_finite(...) or "no prediction used"
 };
 
 struct FaultRecord {
   const char* name = nullptr;  // one of fault::k*
   std::uint64_t tick = 0;      // SafetyTick::tick when raised
-  int index = -1;  // arm * 7 + joint, arm (displacement), kWheelIndexBase + wheel, or -1
-  double value = 0.0;          // the offending value (NaN for non-finite)
+  int index = -1;      // arm * 7 + joint, arm (displacement), kWheelIndexBase + wheel, or -1
+  double value = 0.0;  // the offending value (NaN for non-finite)
 };
 
 inline constexpr int kMaxFaults = 32;
@@ -120,7 +125,7 @@ inline constexpr int kWheelIndexBase = 100;  // FaultRecord::index of wheel/driv
 struct SafetyOutput {
   SafetyState state = SafetyState::init;
   std::array<hal::JointCommand, hal::kArms> arm{};
-  hal::WheelCommand wheels{};  // velocities zero + request disable until running
+  hal::WheelCommand wheels{};     // velocities zero + request disable until running
   bool commands_clamped = false;  // this tick
   bool stop_complete = false;     // ramp done, quick_stop/disable requested
   int new_faults = 0;             // latched this tick
@@ -152,8 +157,7 @@ class SafetyMonitor {
 
  private:
   static constexpr int kSpeedRing = kMaxAccelWindowTicks + 1;
-  void availability(const char* name, std::uint64_t tick, int index, double value,
-                    bool& available);
+  void availability(const char* name, std::uint64_t tick, int index, double value, bool& available);
   void check_arms(const SensorFrame& frame, const StateEstimate& estimate, const SafetyTick& tick,
                   bool& available);
   void check_base(const SensorFrame& frame, const StateEstimate& estimate, const SafetyTick& tick,
@@ -185,6 +189,8 @@ class SafetyMonitor {
 
   bool drives_enabled_ = false;
   bool drive_fault_seen_ = false;
+  bool drive_level_fault_ = false;  // a drive's own fault latched (see the header comment)
+  std::array<bool, hal::kWheels> enabled_since_start_{};
   int not_enabled_ticks_ = 0;
   int overrun_run_ = 0;
   int prediction_bad_run_ = 0;

@@ -42,7 +42,9 @@ enum class DriveRequest : std::uint8_t { enable, disable, quick_stop, fault_rese
 
 struct WheelCommand {
   std::array<double, kWheels> velocity_radps{};
-  DriveRequest request = DriveRequest::enable;
+  // Fail-safe default: a command nobody filled in switches the drives off; enabling is always
+  // somebody's explicit decision (the safety monitor's, while running).
+  DriveRequest request = DriveRequest::disable;
 };
 
 // The base: four velocity drives. The CANopen backend (hal/canopen) implements this over any

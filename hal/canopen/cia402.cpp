@@ -141,7 +141,11 @@ std::uint16_t PowerStateMachine::step(hal::DriveRequest request, std::uint16_t s
   was_fault_ = in_fault;
 
   std::uint16_t out = cw::kDisableVoltage;
-  if (request == hal::DriveRequest::fault_reset) {
+  if (request != hal::DriveRequest::enable) enabled_in_request_ = false;
+  if (request == hal::DriveRequest::enable && enabled_in_request_ &&
+      s != DriveState::operation_enabled) {
+    out = cw::kDisableVoltage;  // dropped out: hold it off until the request changes
+  } else if (request == hal::DriveRequest::fault_reset) {
     out = fault_reset_step(s, now_ns);
   } else {
     reset_edge_sent_ = false;
@@ -161,7 +165,10 @@ std::uint16_t PowerStateMachine::step(hal::DriveRequest request, std::uint16_t s
           out = cw::kSwitchOn;
           break;
         case DriveState::switched_on:
+          out = cw::kEnableOperation;
+          break;
         case DriveState::operation_enabled:
+          enabled_in_request_ = true;
           out = cw::kEnableOperation;
           break;
         default:

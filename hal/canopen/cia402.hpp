@@ -69,6 +69,9 @@ DriveState next_state(DriveState current, std::uint16_t controlword, bool fault_
 //  enable      : switch on disabled -> 0x06, ready -> 0x07, switched on / enabled -> 0x0F;
 //                quick stop active -> 0x00 (leave it via switch on disabled, then re-enable);
 //                fault -> 0x00 (a fault is never reset implicitly: request fault_reset).
+//                One enable request enables once: a drive that left operation enabled on its
+//                own while enable was requested gets 0x00 until the request changes (a
+//                drop-out is the monitor's to judge, never re-enabled behind its back).
 //  disable     : 0x06 (shutdown: drive function off, stays ready to switch on); 0x00 in
 //                fault / quick stop.
 //  quick_stop  : 0x02; 0x00 in fault states.
@@ -85,6 +88,8 @@ class PowerStateMachine {
   std::uint16_t last_controlword() const { return last_cw_; }
   // True once a fault reset was seen to take the drive out of fault; cleared by the next fault.
   bool fault_reset_confirmed() const { return reset_confirmed_; }
+  // The drive left operation enabled by itself during this enable request (held off since).
+  bool dropped_out() const { return enabled_in_request_ && last_cw_ == cw::kDisableVoltage; }
   int fault_reset_attempts() const { return reset_attempts_; }
   void reset() { *this = PowerStateMachine(retry_ns_); }
 
@@ -99,6 +104,7 @@ class PowerStateMachine {
   bool reset_confirmed_ = false;
   bool was_fault_ = false;
   int reset_attempts_ = 0;
+  bool enabled_in_request_ = false;  // operation enabled was reached in this enable request
 };
 
 }  // namespace tandem::canopen

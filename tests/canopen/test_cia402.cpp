@@ -223,5 +223,27 @@ TEST(Cia402PowerStateMachine, UnknownStatusIsSafe) {
   EXPECT_FALSE(psm.fault_reset_confirmed());
 }
 
+// A drive that falls out of operation enabled by itself (lost DC link, a drive-internal stop)
+// stays off under the same enable request; only a new request (disable, then enable: a new arm)
+// walks it up again.
+TEST(Cia402PowerStateMachine, DropOutIsNeverReenabledBySameRequest) {
+  PowerStateMachine psm;
+  LoopDrive d;
+  for (int i = 0; i < 4; ++i) d.apply(psm.step(DriveRequest::enable, d.sw(), i));
+  ASSERT_EQ(d.state, DriveState::operation_enabled);
+  EXPECT_FALSE(psm.dropped_out());
+  d.state = DriveState::switch_on_disabled;  // the drive switched itself off
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(psm.step(DriveRequest::enable, d.sw(), 10 + i), cw::kDisableVoltage);
+    d.apply(psm.last_controlword());
+  }
+  EXPECT_EQ(d.state, DriveState::switch_on_disabled);
+  EXPECT_TRUE(psm.dropped_out());
+  d.apply(psm.step(DriveRequest::disable, d.sw(), 30));
+  EXPECT_FALSE(psm.dropped_out());
+  for (int i = 0; i < 4; ++i) d.apply(psm.step(DriveRequest::enable, d.sw(), 40 + i));
+  EXPECT_EQ(d.state, DriveState::operation_enabled);
+}
+
 }  // namespace
 }  // namespace tandem::canopen

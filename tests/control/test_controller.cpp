@@ -1,9 +1,9 @@
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "control/controller.hpp"
 #include "control/mecanum.hpp"
@@ -120,6 +120,27 @@ TEST(Controller, FollowMovesTheBaseTowardTheDisplacementRateLimited) {
   EXPECT_FALSE(out.fallback);  // follow mode never falls back
 }
 
+// While the monitor sends zeros (not armed, drives not yet enabled, a stop) the controller is
+// told, and its rate limiter starts again from the standing wheels: no step when commands pass.
+TEST(Controller, RateLimiterContinuesFromWhatWasCommanded) {
+  ControllerConfig c = config();
+  Controller ctl(c);
+  const StateEstimate e = estimate_with(0.1, -0.05);
+  const double step = c.max_accel_mps2 * c.period_s;
+  const hal::WheelCommand zero{};
+  for (int k = 0; k < 400; ++k) {
+    ctl.step(e, kNoPrediction, 0);
+    ctl.commanded(zero);
+  }
+  const ControlOutput& out = ctl.step(e, kNoPrediction, 0);
+  EXPECT_NEAR(std::hypot(out.twist_cmd.vx_mps, out.twist_cmd.vy_mps), step, 1e-12);
+  // Sent as computed: nothing changes.
+  hal::WheelCommand same = out.wheels;
+  ctl.commanded(same);
+  const ControlOutput& next = ctl.step(e, kNoPrediction, 0);
+  EXPECT_NEAR(std::hypot(next.twist_cmd.vx_mps, next.twist_cmd.vy_mps), 2 * step, 1e-12);
+}
+
 TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
   ControllerConfig c = config();
   c.max_wheel_speed_radps = 100.0;  // only the speed and yaw-rate limits here
@@ -135,9 +156,9 @@ TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
   EXPECT_TRUE(std::fabs(speed - c.max_speed_mps) < 1e-9 ||
               std::fabs(out.twist_cmd.wz_radps - c.max_yaw_rate_radps) < 1e-9);
   // direction kept: parallel to the displacement the feedback acted on
-  EXPECT_NEAR(out.twist_cmd.vx_mps * out.displacement_m[1] -
-                  out.twist_cmd.vy_mps * out.displacement_m[0],
-              0.0, 1e-12);
+  EXPECT_NEAR(
+      out.twist_cmd.vx_mps * out.displacement_m[1] - out.twist_cmd.vy_mps * out.displacement_m[0],
+      0.0, 1e-12);
   EXPECT_GT(out.twist_cmd.wz_radps, 0.0);
   // Dropping the displacement decelerates at the acceleration limit, not in one step.
   const ControlOutput before = out;
@@ -252,7 +273,7 @@ TEST(Controller, FollowConvergesAndIntentRemovesTheSteadyLag) {
   const double follow = steady_lag(ControlMode::follow);
   const double intent = steady_lag(ControlMode::intent);
   EXPECT_NEAR(follow, 0.4 / 2.0 + 0.002, 1e-3);  // v / gain (+ deadband)
-  EXPECT_LT(std::fabs(intent), 0.0025);           // within the deadband
+  EXPECT_LT(std::fabs(intent), 0.0025);          // within the deadband
 }
 
 // The human turned the table about the handle and holds it there. A kinematic base driven by the
@@ -332,8 +353,7 @@ TEST(Controller, IntentFallsBackToFollowWhenThePredictionIsNotTrustworthy) {
       {"nan", nan_row, 50, 0.3f, true, FallbackReason::non_finite},
       {"inf", inf_row, 50, 0.3f, true, FallbackReason::non_finite},
       {"range", constant_prediction(1.2f, 1.2f), 50, 1.6f, true, FallbackReason::out_of_range},
-      {"disagree", constant_prediction(0.5f, 0.0f), 50, -0.3f, true,
-       FallbackReason::disagreement},
+      {"disagree", constant_prediction(0.5f, 0.0f), 50, -0.3f, true, FallbackReason::disagreement},
       {"none", constant_prediction(0.3f, 0.0f), 0, 0.3f, true, FallbackReason::no_prediction},
       {"short", constant_prediction(0.3f, 0.0f), 9, 0.3f, true, FallbackReason::no_prediction},
       {"invalid", constant_prediction(0.3f, 0.0f), 50, 0.3f, false,
@@ -349,7 +369,8 @@ TEST(Controller, IntentFallsBackToFollowWhenThePredictionIsNotTrustworthy) {
     const ControlOutput& of = follow.step(e, fc.prediction, fc.steps);
     EXPECT_TRUE(oi.fallback) << fc.name;
     EXPECT_FALSE(oi.feedforward_used) << fc.name;
-    EXPECT_EQ(oi.fallback_reason, fc.expected) << fc.name << " got " << to_string(oi.fallback_reason);
+    EXPECT_EQ(oi.fallback_reason, fc.expected)
+        << fc.name << " got " << to_string(oi.fallback_reason);
     EXPECT_EQ(oi.fallback_ticks, 1u) << fc.name;
     // Fallback = exactly the follow command.
     EXPECT_EQ(oi.twist_cmd.vx_mps, of.twist_cmd.vx_mps) << fc.name;

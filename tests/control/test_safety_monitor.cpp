@@ -1,9 +1,9 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "control/controller.hpp"
 #include "control/mecanum.hpp"
@@ -124,9 +124,8 @@ TEST(SafetyMonitor, AvailabilityProblemsHoldInitBackWithoutLatching) {
   EXPECT_EQ(r.step_with(no_heartbeat).state, SafetyState::init);  // ready falls back to init
   EXPECT_EQ(r.mon.fault_count(), 0);
   // A value problem is a fault even in init, and nothing is moving, so drives just stay off.
-  const SafetyOutput& o = r.step_with([](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
-    f.arm[0].effort_nm[1] = 1e3;
-  });
+  const SafetyOutput& o = r.step_with([](SensorFrame& f, StateEstimate&, ControlOutput&,
+                                         SafetyTick&) { f.arm[0].effort_nm[1] = 1e3; });
   EXPECT_EQ(o.state, SafetyState::fault);
   EXPECT_EQ(o.wheels.request, hal::DriveRequest::disable);
   EXPECT_TRUE(r.mon.has_fault(fault::kArmEffort));
@@ -140,46 +139,82 @@ struct FaultCase {
 
 const FaultCase kCases[] = {
     {fault::kNonFiniteInput, 3,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[0].position_rad[3] = std::nan(""); }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm[0].position_rad[3] = std::nan("");
+     }},
     {fault::kNonFiniteInput, 8,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[1].effort_nm[1] = std::nan(""); }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm[1].effort_nm[1] = std::nan("");
+     }},
     {fault::kNonFiniteInput, kWheelIndexBase + 2,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.base.velocity_radps[2] = std::nan(""); }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.base.velocity_radps[2] = std::nan("");
+     }},
     {fault::kJointPosition, 10,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[1].position_rad[3] = 2.61; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm[1].position_rad[3] = 2.61;
+     }},
     {fault::kJointVelocity, 5,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[0].velocity_radps[5] = -4.5; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm[0].velocity_radps[5] = -4.5;
+     }},
     {fault::kArmEffort, 7,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[1].effort_nm[0] = 30.0; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm[1].effort_nm[0] = 30.0;
+     }},
     {fault::kGripperDisplacement, 1,
-     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.gripper_displacement_m[1] = {0.2, 0.2, 0.1}; }},
+     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
+       e.gripper_displacement_m[1] = {0.2, 0.2, 0.1};
+     }},
     {fault::kBaseSpeed, 0,
-     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.base_twist.vy_mps = 1.3; }},
+     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
+       e.base_twist.vy_mps = 1.3;
+     }},
     {fault::kBaseSpeed, 2,
-     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.base_twist.wz_radps = -1.6; }},
+     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
+       e.base_twist.wz_radps = -1.6;
+     }},
     {fault::kJointStale, 7,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm_status[1] = hal::Status::stale; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm_status[1] = hal::Status::stale;
+     }},
     {fault::kJointStale, 0,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm[0].stamp_ns -= 25'000'000; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm[0].stamp_ns -= 25'000'000;
+     }},
     {fault::kArmRead, 0,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.arm_status[0] = hal::Status::failed; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.arm_status[0] = hal::Status::failed;
+     }},
     {fault::kBaseStale, -1,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.base.stamp_ns -= 25'000'000; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.base.stamp_ns -= 25'000'000;
+     }},
     {fault::kBaseRead, -1,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.base_status = hal::Status::failed; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.base_status = hal::Status::failed;
+     }},
     {fault::kTpdoStale, kWheelIndexBase + 3,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.base.drive[3].last_tpdo_ns -= 25'000'000; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.base.drive[3].last_tpdo_ns -= 25'000'000;
+     }},
     {fault::kDriveFault, kWheelIndexBase + 1,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.base.drive[1].state = hal::DriveState::fault; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.base.drive[1].state = hal::DriveState::fault;
+     }},
     {fault::kDriveHeartbeat, kWheelIndexBase + 0,
-     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) { f.base.drive[0].heartbeat_ok = false; }},
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       f.base.drive[0].heartbeat_ok = false;
+     }},
     {fault::kDriveEmcy, kWheelIndexBase + 2,
      [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
        f.base.drive[2].emcy_pending = true;
        f.base.drive[2].emcy_code = 0x2310;
      }},
     {fault::kEstimate, -1,
-     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.sample[4] = std::nanf(""); }},
+     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
+       e.sample[4] = std::nanf("");
+     }},
     {fault::kEstimate, 0,
      [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) { e.sample[0] = 3.0f; }},
     {fault::kEstimate, 1,
@@ -187,9 +222,13 @@ const FaultCase kCases[] = {
     {fault::kOverrun, -1,
      [](SensorFrame&, StateEstimate&, ControlOutput&, SafetyTick& t) { t.overrun = true; }},
     {fault::kNonFiniteCommand, -1,
-     [](SensorFrame&, StateEstimate&, ControlOutput& c, SafetyTick&) { c.wheels.velocity_radps[1] = std::nan(""); }},
+     [](SensorFrame&, StateEstimate&, ControlOutput& c, SafetyTick&) {
+       c.wheels.velocity_radps[1] = std::nan("");
+     }},
     {fault::kNonFiniteCommand, -1,
-     [](SensorFrame&, StateEstimate&, ControlOutput& c, SafetyTick&) { c.arm[1].stiffness_nm_per_rad[6] = std::nan(""); }},
+     [](SensorFrame&, StateEstimate&, ControlOutput& c, SafetyTick&) {
+       c.arm[1].stiffness_nm_per_rad[6] = std::nan("");
+     }},
 };
 
 // Every check, one tick of its condition while running: the named fault is raised with this
@@ -201,7 +240,14 @@ TEST(SafetyMonitor, EachCheckRaisesItsFaultWhichLatchesUntilReset) {
     r.to_running();
     const SafetyOutput& o = r.step_with(fc.mutate);
     const std::uint64_t raised_at = r.tick.tick;
-    EXPECT_EQ(o.state, SafetyState::safe_stop) << fc.expected;
+    // A drive's own fault brakes all four at once (quick stop); every other fault ramps.
+    const std::string name = fc.expected;
+    const bool drive_level = name == fault::kTpdoStale || name == fault::kDriveFault ||
+                             name == fault::kDriveHeartbeat || name == fault::kDriveEmcy;
+    EXPECT_EQ(o.state, drive_level ? SafetyState::fault : SafetyState::safe_stop) << fc.expected;
+    if (drive_level) {
+      EXPECT_EQ(o.wheels.request, hal::DriveRequest::quick_stop) << fc.expected;
+    }
     ASSERT_TRUE(r.mon.has_fault(fc.expected)) << fc.expected;
     EXPECT_GE(o.new_faults, 1) << fc.expected;
     bool found = false;
@@ -213,8 +259,10 @@ TEST(SafetyMonitor, EachCheckRaisesItsFaultWhichLatchesUntilReset) {
       }
     }
     EXPECT_TRUE(found) << fc.expected << " index " << fc.index;
-    EXPECT_FALSE(r.mon.reset()) << fc.expected;  // not while the ramp runs
-    for (int k = 0; k < 200; ++k) r.step();       // condition gone
+    if (!drive_level) {
+      EXPECT_FALSE(r.mon.reset()) << fc.expected;  // not while the ramp runs
+    }
+    for (int k = 0; k < 200; ++k) r.step();  // condition gone
     EXPECT_EQ(r.mon.state(), SafetyState::fault) << fc.expected;
     EXPECT_TRUE(r.mon.has_fault(fc.expected)) << fc.expected;
     ASSERT_TRUE(r.mon.reset()) << fc.expected;
@@ -271,13 +319,51 @@ TEST(SafetyMonitor, DrivesGetAGracePeriodToEnableThenItIsAFault) {
     EXPECT_EQ(o.wheels.request, hal::DriveRequest::enable);
     EXPECT_EQ(o.wheels.velocity_radps[0], 0.0);  // no set-point before enabled
   }
-  for (auto& d : r.frame.base.drive) d.state = hal::DriveState::operation_enabled;
-  EXPECT_EQ(r.step().wheels.velocity_radps[0], 2.0);
-  r.frame.base.drive[3].state = hal::DriveState::switched_on;
-  for (int k = 0; k < r.cfg.drive_enable_grace_ticks; ++k) r.step();
+  // Three drives enable, the fourth never does: a fault once the grace has run out.
+  for (int w = 0; w < 3; ++w)
+    r.frame.base.drive[static_cast<std::size_t>(w)].state = hal::DriveState::operation_enabled;
+  for (int k = 51; k < r.cfg.drive_enable_grace_ticks; ++k) {  // to_running() ran one
+    EXPECT_EQ(r.step().wheels.velocity_radps[0], 0.0);  // still no set-point: not all enabled
+  }
   EXPECT_EQ(r.mon.state(), SafetyState::running);
   r.step();
   EXPECT_TRUE(r.mon.has_fault(fault::kDriveNotEnabled));
+  EXPECT_FALSE(r.mon.has_fault(fault::kDriveDropout));
+}
+
+// A drive that was enabled and leaves operation enabled while running (it switched itself off,
+// the master no longer re-enables it): a fault in that tick, and all four drives get quick_stop
+// together; no set-point steps up again afterwards.
+TEST(SafetyMonitor, DropOutIsAFaultAndAllDrivesBrakeTogether) {
+  Rig r;
+  r.cmd.wheels.velocity_radps = {2.0, 2.0, 2.0, 2.0};
+  r.to_running();
+  EXPECT_EQ(r.step().wheels.velocity_radps[0], 2.0);
+  r.frame.base.drive[1].state = hal::DriveState::switch_on_disabled;
+  const SafetyOutput& o = r.step();
+  EXPECT_TRUE(r.mon.has_fault(fault::kDriveDropout));
+  EXPECT_EQ(o.state, SafetyState::fault);
+  EXPECT_EQ(o.wheels.request, hal::DriveRequest::quick_stop);
+  r.frame.base.drive[1].state = hal::DriveState::operation_enabled;  // it comes back by itself
+  for (int k = 0; k < 100; ++k) {
+    const SafetyOutput& after = r.step();
+    EXPECT_EQ(after.wheels.request, hal::DriveRequest::quick_stop);
+    EXPECT_EQ(after.wheels.velocity_radps, (std::array<double, 4>{}));
+  }
+}
+
+// A drive failing during a requested stop's ramp ends the ramp: all four brake together.
+TEST(SafetyMonitor, DriveFaultDuringTheRampBrakesAllDrives) {
+  Rig r;
+  r.cmd.wheels.velocity_radps = {4.0, 4.0, 4.0, 4.0};
+  r.to_running();
+  r.mon.request_stop();
+  for (int k = 0; k < 10; ++k) ASSERT_EQ(r.step().state, SafetyState::safe_stop);
+  r.frame.base.drive[2].heartbeat_ok = false;
+  const SafetyOutput& o = r.step();
+  EXPECT_EQ(o.state, SafetyState::fault);
+  EXPECT_EQ(o.wheels.request, hal::DriveRequest::quick_stop);
+  EXPECT_TRUE(r.mon.has_fault(fault::kDriveHeartbeat));
 }
 
 TEST(SafetyMonitor, PredictionAndOverrunFaultsCountConsecutiveTicks) {
@@ -379,7 +465,8 @@ TEST(SafetyMonitor, FiltersCommandsByClamping) {
   EXPECT_DOUBLE_EQ(o.wheels.velocity_radps[0], 15.0);
   EXPECT_DOUBLE_EQ(o.wheels.velocity_radps[1], 7.5);
   EXPECT_DOUBLE_EQ(o.wheels.velocity_radps[2], -15.0);
-  EXPECT_DOUBLE_EQ(o.arm[1].position_rad[3], r.cfg.joint_upper_rad[3] - r.cfg.joint_position_margin_rad);
+  EXPECT_DOUBLE_EQ(o.arm[1].position_rad[3],
+                   r.cfg.joint_upper_rad[3] - r.cfg.joint_position_margin_rad);
   EXPECT_DOUBLE_EQ(o.arm[0].stiffness_nm_per_rad[0], r.cfg.max_stiffness_nm_per_rad);
 }
 

@@ -46,6 +46,7 @@ struct Rig {
     robot->clock().sleep_until_ns(t_ns);
     base->read(wheels);
     hal::WheelCommand cmd;
+    cmd.request = hal::DriveRequest::enable;
     const ctrl::WheelSpeeds w = ctrl::mecanum_inverse(robot->world().config().geometry.base, twist);
     for (std::size_t i = 0; i < w.size(); ++i) cmd.velocity_radps[i] = w[i];
     base->write(cmd);
