@@ -106,8 +106,10 @@ tandem_module(tandem_sim hal/sim)
 tandem_link(tandem_sim tandem_hal tandem_canopen tandem_control)
 tandem_module(tandem_socketcan hal/socketcan)
 tandem_link(tandem_socketcan tandem_hal)
+tandem_module(tandem_ctl_socket hal/ctl_socket)
+tandem_link(tandem_ctl_socket tandem_hal Threads::Threads)
 tandem_module(tandem_app app)
-tandem_link(tandem_app tandem_hal tandem_canopen tandem_sim tandem_socketcan tandem_control
+tandem_link(tandem_app tandem_hal tandem_canopen tandem_sim tandem_socketcan tandem_ctl_socket tandem_control
             tandem_estimator yaml-cpp Threads::Threads)
 # tools/data's trial CSV reader and resampler, for `tandem run --leader-trial` (app/sim_backend).
 tandem_link(tandem_app tandem_data)

@@ -10,6 +10,7 @@ const char* usage() {
          "             [--mode follow|intent] [--leader-trial FILE.csv] [--log FILE]\n"
          "             [--summary-json FILE] [--realtime] [--quiet]\n"
          "  tandem check-config FILE\n"
+         "  tandem ctl [--socket PATH | --config FILE] arm|disarm|reset|estop|status\n"
          "  tandem help\n";
 }
 
@@ -41,7 +42,7 @@ bool parse_u64(const std::string& s, std::uint64_t& out) {
 ParsedArgs parse_args(const std::vector<std::string>& args) {
   ParsedArgs p;
   if (args.empty()) {
-    p.error = "missing command: expected run, check-config or help";
+    p.error = "missing command: expected run, check-config, ctl or help";
     return p;
   }
   const std::string& cmd = args[0];
@@ -58,8 +59,51 @@ ParsedArgs parse_args(const std::vector<std::string>& args) {
     p.check_path = args[1];
     return p;
   }
+  if (cmd == "ctl") {
+    p.command = Command::ctl;
+    std::string config_path;
+    for (std::size_t i = 1; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      if (a == "--socket" || a == "--config") {
+        if (i + 1 >= args.size()) {
+          p.error = "ctl: " + a + " expects a value";
+          return p;
+        }
+        (a == "--socket" ? p.ctl.socket_path : config_path) = args[++i];
+      } else if (a == "arm" || a == "disarm" || a == "reset" || a == "estop" || a == "status") {
+        if (!p.ctl.command.empty()) {
+          p.error = "ctl: expected one command, got '" + p.ctl.command + "' and '" + a + "'";
+          return p;
+        }
+        p.ctl.command = a;
+      } else {
+        p.error = "ctl: unknown argument '" + a +
+                  "': expected arm, disarm, reset, estop, status, "
+                  "--socket PATH or --config FILE";
+        return p;
+      }
+    }
+    if (p.ctl.command.empty()) {
+      p.error = "ctl: missing command: expected arm, disarm, reset, estop or status";
+    } else if (!config_path.empty() && !p.ctl.socket_path.empty()) {
+      p.error = "ctl: expected --socket or --config, not both";
+    } else if (!config_path.empty()) {
+      const ConfigResult r = load_config_file(config_path);
+      if (!r.ok()) {
+        p.error = "ctl: --config " + r.errors[0];
+      } else if (r.config.operator_input.input != OperatorKind::socket) {
+        p.error = "ctl: --config " + config_path + ": 'operator.input' is " +
+                  to_string(r.config.operator_input.input) + ", expected socket";
+      } else {
+        p.ctl.socket_path = r.config.operator_input.socket_path;
+      }
+    } else if (p.ctl.socket_path.empty()) {
+      p.ctl.socket_path = OperatorConfig{}.socket_path;
+    }
+    return p;
+  }
   if (cmd != "run") {
-    p.error = "unknown command '" + cmd + "': expected run, check-config or help";
+    p.error = "unknown command '" + cmd + "': expected run, check-config, ctl or help";
     return p;
   }
   p.command = Command::run;

@@ -22,12 +22,19 @@ struct RunOptions {
   bool quiet = false;  // no live status line
 };
 
-enum class Command { run, check_config, help };
+// `tandem ctl`: one operator command to a running firmware's control socket.
+struct CtlOptions {
+  std::string command;      // arm, disarm, reset, estop, status
+  std::string socket_path;  // --socket, or operator.socket_path of --config, or the default
+};
+
+enum class Command { run, check_config, ctl, help };
 
 struct ParsedArgs {
   Command command = Command::help;
   RunOptions run;
   std::string check_path;
+  CtlOptions ctl;
   std::string error;  // non-empty: name of the argument and what was expected
 };
 

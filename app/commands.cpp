@@ -8,6 +8,7 @@
 #include "app/config.hpp"
 #include "app/realtime.hpp"
 #include "app/system.hpp"
+#include "hal/ctl_socket/control_socket.hpp"
 
 namespace tandem::app {
 
@@ -107,6 +108,18 @@ int check_config_command(const std::string& path, std::ostream& out, std::ostrea
   return 0;
 }
 
+int ctl_command(const CtlOptions& opt, std::ostream& out, std::ostream& err) {
+  std::string reply, error;
+  if (!ctlsock::request(opt.socket_path, opt.command, reply, error)) {
+    err << "tandem ctl: " << error << "\n";
+    return 3;
+  }
+  const bool ok = reply.rfind("ok ", 0) == 0;
+  const bool refused = reply.rfind("refused ", 0) == 0;
+  (ok || refused ? out : err) << reply << "\n";
+  return ok ? 0 : refused ? 1 : 3;
+}
+
 int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
   ConfigResult r = load_config_file(opt.config_path);
   if (r.ok()) apply_overrides(opt, r.config, r.errors);
@@ -183,6 +196,8 @@ int main_command(const std::vector<std::string>& args, std::ostream& out, std::o
     case Command::help: out << usage(); return 0;
     case Command::check_config: return check_config_command(p.check_path, out, err);
     case Command::run: return run_command(p.run, out, err);
+    case Command::ctl:
+      return ctl_command(p.ctl, out, err);
   }
   return 2;
 }

@@ -25,6 +25,9 @@ const char* to_string(RealtimePolicy p) {
   return "unknown";
 }
 const char* to_string(OnRingFull f) { return f == OnRingFull::drop ? "drop" : "wait"; }
+const char* to_string(OperatorKind k) {
+  return k == OperatorKind::scripted ? "scripted" : "socket";
+}
 const char* to_string(PredictorKind k) {
   switch (k) {
     case PredictorKind::float_mlp: return "float";
@@ -335,6 +338,22 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.finish();
   }
   {
+    // Without operator.input the safe choice per backend: nothing but a simulation arms itself.
+    const YAML::Node op = root.IsMap() ? root["operator"] : YAML::Node();
+    if (!(op && op.IsMap() && op["input"])) {
+      c.operator_input.input =
+          c.backend == Backend::sim ? OperatorKind::scripted : OperatorKind::socket;
+    }
+    MapReader r = top.section("operator");
+    r.choice("input", c.operator_input.input,
+             {{"scripted", OperatorKind::scripted}, {"socket", OperatorKind::socket}});
+    r.number("arm_at_s", c.operator_input.arm_at_s, 0.0, 86400.0);
+    r.number("disarm_at_s", c.operator_input.disarm_at_s, 0.0, 86400.0);
+    r.string("socket_path", c.operator_input.socket_path);
+    r.string("socket_group", c.operator_input.socket_group);
+    r.finish();
+  }
+  {
     MapReader r = top.section("hil_push");
     r.vec3("force_n", c.hil_push.force_n, -50.0, 50.0);
     r.number("start_s", c.hil_push.start_s, 0.0, 86400.0);
@@ -442,6 +461,20 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
     errors.push_back(f + ": 'loop.period_us': expected 5000 when a model is loaded (the "
                          "estimator's window is 150 samples at 200 Hz), got " +
                      std::to_string(c.loop.period_ns / 1000));
+  }
+  if (c.operator_input.input == OperatorKind::scripted && c.backend != Backend::sim) {
+    errors.push_back(f +
+                     ": 'operator.input': expected socket with backend socketcan (a "
+                     "scripted operator arms by itself; only a simulation may), got scripted");
+  }
+  if (c.operator_input.input == OperatorKind::socket && c.operator_input.socket_path.empty()) {
+    errors.push_back(f +
+                     ": 'operator.socket_path': expected a path for the control socket, got \"\"");
+  }
+  if (c.operator_input.disarm_at_s > 0.0 &&
+      c.operator_input.disarm_at_s <= c.operator_input.arm_at_s) {
+    errors.push_back(f + ": 'operator.disarm_at_s': expected 0 (never) or later than arm_at_s (" +
+                     std::to_string(c.operator_input.arm_at_s) + ")");
   }
   sim::Task task{};
   if (c.backend == Backend::sim && !sim::parse_task(c.sim.task, task)) {

@@ -79,6 +79,20 @@ struct HilPushConfig {
   bool enabled() const { return force_n[0] != 0.0 || force_n[1] != 0.0 || force_n[2] != 0.0; }
 };
 
+// Who arms the robot (hal/operator_input.hpp). scripted: the simulated operator, who presses
+// arm once the robot is ready from arm_at_s on (simulation backend only: on real drives a run
+// must never arm itself); socket: `tandem ctl` over a Unix domain socket. A file without
+// operator.input gets scripted with backend sim and socket otherwise.
+enum class OperatorKind : std::uint8_t { scripted, socket };
+struct OperatorConfig {
+  OperatorKind input = OperatorKind::scripted;
+  double arm_at_s = 0.0;
+  double disarm_at_s = 0.0;  // scripted; 0 = never
+  std::string socket_path = "/run/tandem/ctl.sock";
+  std::string socket_group;  // "" = the process's own group
+};
+const char* to_string(OperatorKind k);
+
 struct ModelConfig {
   std::string path;  // .tdm file; empty = the built-in reference model
   PredictorKind predictor = PredictorKind::float_mlp;
@@ -97,6 +111,7 @@ struct Config {
   CanConfig can;
   ModelConfig model;
   HilPushConfig hil_push;
+  OperatorConfig operator_input;
   // The control modules' own configs, filled from the `robot`, `control` and `safety` sections
   // (period and geometry are shared so they cannot disagree between modules).
   ctrl::StateEstimatorConfig estimator;

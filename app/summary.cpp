@@ -82,6 +82,11 @@ std::string to_json(const RunSummary& s) {
     << "  \"wakeup_latency_us\": " << timing(s.wakeup_latency_us) << ",\n"
     << "  \"safety_state\": " << quoted(s.safety_state) << ",\n"
     << "  \"faults\": " << list(s.faults) << ",\n"
+    << "  \"faults_cleared\": " << list(s.faults_cleared) << ",\n"
+    << "  \"operator\": {\"input\": " << quoted(s.operator_input.input)
+    << ", \"arms\": " << s.operator_input.arms << ", \"disarms\": " << s.operator_input.disarms
+    << ", \"resets\": " << s.operator_input.resets << ", \"estops\": " << s.operator_input.estops
+    << ", \"refused\": " << s.operator_input.refused << "},\n"
     << "  \"rms_interaction_force_n\": " << num(s.rms_interaction_force_n) << ",\n"
     << "  \"rms_base_velocity_error_mps\": " << num(s.rms_base_velocity_error_mps) << ",\n"
     << "  \"prediction_mse_mps2\": " << num(s.prediction_mse_mps2) << ",\n"

@@ -24,6 +24,11 @@ struct RunSummary {
   TimingSummary wakeup_latency_us;
   std::string safety_state;
   std::vector<std::string> faults;  // "name" or "name[index]=value @tick"
+  std::vector<std::string> faults_cleared;  // latched earlier, cleared by an operator reset
+  struct Operator {
+    std::string input;  // scripted | socket
+    std::uint64_t arms = 0, disarms = 0, resets = 0, estops = 0, refused = 0;
+  } operator_input;
   double rms_interaction_force_n = 0;
   double rms_base_velocity_error_mps = 0;
   double prediction_mse_mps2 = 0;

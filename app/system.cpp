@@ -4,7 +4,23 @@
 #include <cmath>
 #include <cstdio>
 
+#include "hal/sim/scripted_operator.hpp"
+
 namespace tandem::app {
+namespace {
+
+std::string format_fault(const ctrl::FaultRecord& f) {
+  char buf[160];
+  if (f.index >= 0) {
+    std::snprintf(buf, sizeof buf, "%s[%d]=%g @%llu", f.name, f.index, f.value,
+                  static_cast<unsigned long long>(f.tick));
+  } else {
+    std::snprintf(buf, sizeof buf, "%s @%llu", f.name, static_cast<unsigned long long>(f.tick));
+  }
+  return buf;
+}
+
+}  // namespace
 
 std::unique_ptr<System> System::create(const Config& config, bool realtime, std::string& error) {
   std::unique_ptr<System> s(new System(config));
@@ -19,16 +35,34 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
 
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   double duration_s = c.sim.duration_s;
-  // duration 0: the whole plan of the simulated task plus a second to settle.
-  if (duration_s <= 0.0) duration_s = s->backend_->plan_duration_s() + 1.0;
-  s->duration_ticks_ = static_cast<std::uint64_t>(std::llround(duration_s / period_s));
+  // duration 0: the whole plan of a simulated task plus a second to settle; without a plan (real
+  // drives), until SIGINT/SIGTERM.
+  const double plan_s = s->backend_->plan_duration_s();
+  if (duration_s <= 0.0 && plan_s > 0.0) duration_s = plan_s + 1.0;
+  s->duration_ticks_ =
+      static_cast<std::uint64_t>(std::llround(std::max(duration_s, 0.0) / period_s));
   s->linger_ticks_ = static_cast<int>(std::lround(0.5 / period_s));
-  // Hard cap: the stop ramp, the linger and a margin beyond the requested duration.
+  // Hard cap: the stop ramp, the linger and a margin beyond the requested duration (none when
+  // the run has no duration).
   const auto ramp_ticks = static_cast<std::uint64_t>(std::ceil(c.safety.safe_stop_ramp_s / period_s));
-  s->max_ticks_ = s->duration_ticks_ + 2 * ramp_ticks +
-                  static_cast<std::uint64_t>(s->linger_ticks_) + 400;
+  s->max_ticks_ = s->duration_ticks_ == 0 ? 0
+                                          : s->duration_ticks_ + 2 * ramp_ticks +
+                                                static_cast<std::uint64_t>(s->linger_ticks_) + 400;
 
   RobotBackend& b = *s->backend_;
+  const OperatorConfig& oc = c.operator_input;
+  if (oc.input == OperatorKind::socket) {
+    ctlsock::ControlSocketOptions so;
+    so.path = oc.socket_path;
+    so.group = oc.socket_group;
+    auto sock = std::make_unique<ctlsock::ControlSocket>(so);
+    s->socket_ = sock.get();
+    s->operator_ = std::move(sock);
+  } else {
+    s->operator_ = std::make_unique<sim::ScriptedOperator>(
+        b.loop_clock(), static_cast<std::int64_t>(std::llround(oc.arm_at_s * 1e9)),
+        static_cast<std::int64_t>(std::llround(oc.disarm_at_s * 1e9)));
+  }
   s->runner_ = std::make_unique<Runner>(b.loop_clock(), s->wall_, c.loop.period_ns);
   s->log_ = std::make_unique<TelemetryLogger>(static_cast<std::size_t>(c.telemetry.ring_rows),
                                               c.telemetry.on_full);
@@ -48,12 +82,14 @@ void System::build_tick(est::Predictor* predictor) {
   TickSettings ts;
   ts.duration_ticks = duration_ticks_;
   ts.linger_ticks = linger_ticks_;
+  ts.end_when_stopped = config_.operator_input.input == OperatorKind::scripted;
   tick_ = std::make_unique<ControlTick>(b.loop_clock(), b.arms(), b.base(), *estimator_, predictor,
                                         *controller_, *safety_, ts);
   tick_->set_reference(b.reference());
   tick_->set_guard(predictor_.guard);
   tick_->set_telemetry(log_.get());
   if (watchdog_) tick_->set_watchdog_flag(&watchdog_->tripped_flag());
+  tick_->set_operator(operator_.get());
 }
 
 System::~System() { finish(); }
@@ -62,6 +98,8 @@ void System::replace_predictor_for_test(est::Predictor* p) { build_tick(p); }
 
 bool System::start(std::string& error) {
   if (!log_->start(config_.telemetry.log_path, error)) return false;
+  // The control socket first: `tandem ctl status` answers while the drives boot.
+  if (socket_ != nullptr && !socket_->start(error)) return false;
   return backend_->start(error);
 }
 
@@ -85,6 +123,7 @@ void System::finish() {
   finished_run_ = true;
   if (watchdog_) watchdog_->stop();
   if (backend_) backend_->shutdown();
+  if (socket_ != nullptr) socket_->stop();
   if (log_) log_->stop();
 }
 
@@ -104,17 +143,14 @@ RunSummary System::summary() const {
   s.tick_compute_us = summarize(rs.compute);
   s.wakeup_latency_us = summarize(rs.wakeup_latency);
   s.safety_state = ctrl::to_string(safety_->state());
-  for (int i = 0; i < safety_->fault_count(); ++i) {
-    const ctrl::FaultRecord& f = safety_->fault_at(i);
-    char buf[160];
-    if (f.index >= 0) {
-      std::snprintf(buf, sizeof buf, "%s[%d]=%g @%llu", f.name, f.index, f.value,
-                    static_cast<unsigned long long>(f.tick));
-    } else {
-      std::snprintf(buf, sizeof buf, "%s @%llu", f.name, static_cast<unsigned long long>(f.tick));
-    }
-    s.faults.emplace_back(buf);
+  for (int i = 0; i < safety_->fault_count(); ++i)
+    s.faults.push_back(format_fault(safety_->fault_at(i)));
+  for (int i = 0; i < tick_->cleared_fault_count(); ++i) {
+    s.faults_cleared.push_back(format_fault(tick_->cleared_fault(i)));
   }
+  const OperatorCounts& oc = tick_->operator_counts();
+  s.operator_input = {
+      to_string(c.operator_input.input), oc.arms, oc.disarms, oc.resets, oc.estops, oc.refused};
   const TickMetrics& m = tick_->metrics();
   s.rms_interaction_force_n = m.interaction_force_n.rms();
   s.rms_base_velocity_error_mps = m.base_velocity_error_mps.rms();

@@ -16,6 +16,8 @@
 #include "control/controller.hpp"
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
+#include "hal/ctl_socket/control_socket.hpp"
+#include "hal/operator_input.hpp"
 
 namespace tandem::app {
 
@@ -56,6 +58,9 @@ class System final : private Periodic {
   void replace_predictor_for_test(est::Predictor* p);
   const TelemetryLogger& telemetry() const { return *log_; }
   const Watchdog* watchdog() const { return watchdog_.get(); }
+  hal::OperatorInput& operator_input() { return *operator_; }
+  // The control socket when operator.input is socket (its path is live after start()).
+  ctlsock::ControlSocket* control_socket() { return socket_; }
   std::uint64_t max_ticks() const { return max_ticks_; }
   std::uint64_t duration_ticks() const { return duration_ticks_; }
   const std::string& model_description() const { return predictor_.model_description; }
@@ -77,6 +82,8 @@ class System final : private Periodic {
   std::unique_ptr<Runner> runner_;
   std::unique_ptr<TelemetryLogger> log_;
   std::unique_ptr<Watchdog> watchdog_;
+  std::unique_ptr<hal::OperatorInput> operator_;
+  ctlsock::ControlSocket* socket_ = nullptr;  // = operator_ when it is the control socket
   TickHook* hook_ = nullptr;
   std::uint64_t duration_ticks_ = 0;
   std::uint64_t max_ticks_ = 0;

@@ -76,6 +76,7 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   }
   const ctrl::ControlOutput& c = controller_.step(e, prediction_, prediction_steps_);
 
+  apply_operator(t);
   ctrl::SafetyTick st;
   st.tick = t.index;
   st.overrun = t.skipped_periods > 0;
@@ -84,13 +85,21 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
   controller_.commanded(s.wheels);
 
-  if (settings_.auto_start && !stop_sent_ && s.state == ctrl::SafetyState::ready) safety_.start();
+  if (s.state == ctrl::SafetyState::fault) disarming_ = false;
+  if (disarming_ && s.state == ctrl::SafetyState::safe_stop && s.stop_complete) {
+    // The disarm's stop is done and the drives are off: back to init, ready for a new arm.
+    disarming_ = false;
+    safety_.reset();
+  }
   // A completed stop (requested or after a fault) keeps being commanded for a while, so the
   // drives really receive it and the log shows the base standing still.
   if (s.stop_complete || s.state == ctrl::SafetyState::fault) ++stopped_ticks_;
   const bool idle_stop =
       stop_sent_ && (s.state == ctrl::SafetyState::init || s.state == ctrl::SafetyState::ready);
-  finished_ = idle_stop || stopped_ticks_ > settings_.linger_ticks;
+  const bool stopped_long = stopped_ticks_ > settings_.linger_ticks;
+  finished_ =
+      (stop_sent_ && (idle_stop || stopped_long)) || (settings_.end_when_stopped && stopped_long);
+  publish_operator(s, t);
 
   update_metrics(e, c);
   fill_row(t, e, c, s);
@@ -109,6 +118,8 @@ void ControlTick::step(const TickTiming& t) {
     f.arm_status[a] = arms_.read(arm, f.arm[a]);
   }
   f.base_status = base_.read(f.base);
+  op_ = hal::OperatorInputs{};
+  op_read_ = operator_ != nullptr ? operator_->read(op_) : hal::Status::ok;
   // The frame's time is taken after the reads: every age the monitor computes is then the age at
   // the decision, never less than the age a backend judged its own freshness by. Sampled before,
   // a slow read let the CANopen master call the base stale a tick before the monitor saw which
@@ -123,6 +134,126 @@ void ControlTick::step(const TickTiming& t) {
   }
   if (base_.write(s.wheels) != hal::Status::ok) ++write_failures_;
   if (log_ != nullptr) log_->push(row_);
+}
+
+void ControlTick::answer(bool accepted, const char* reason) {
+  if (!accepted) {
+    ++op_counts_.refused;
+  } else if (op_.command == hal::OperatorCommand::arm) {
+    ++op_counts_.arms;
+  } else if (op_.command == hal::OperatorCommand::disarm) {
+    ++op_counts_.disarms;
+  } else if (op_.command == hal::OperatorCommand::reset) {
+    ++op_counts_.resets;
+  } else if (op_.command == hal::OperatorCommand::estop) {
+    ++op_counts_.estops;
+  }
+  ++op_status_.answered;
+  op_status_.last_command = op_.command;
+  op_status_.last_accepted = accepted;
+  op_status_.last_reason = reason;
+}
+
+// Before the monitor's step, so an accepted arm runs this very tick; every decision is the
+// monitor's state machine (start, request_stop, reset, raise), the tick only routes to it.
+void ControlTick::apply_operator(const TickTiming& t) {
+  if (op_read_ == hal::Status::failed || op_read_ == hal::Status::invalid_arg) {
+    safety_.raise(kOperatorLost, t.index);
+  }
+  if (op_.estop) safety_.raise(kOperatorEstop, t.index);
+  const ctrl::SafetyState state = safety_.state();
+  const bool stop_done = state == ctrl::SafetyState::safe_stop && safety_.output().stop_complete;
+  switch (op_.command) {
+    case hal::OperatorCommand::none:
+      break;
+    case hal::OperatorCommand::arm:
+      if (stop_sent_)
+        answer(false, "the run is ending");
+      else if (op_.estop)
+        answer(false, "e-stop pressed");
+      else if (!op_.enable_held)
+        answer(false, "enable button not held");
+      else if (state == ctrl::SafetyState::running)
+        answer(false, "already armed");
+      else if (state == ctrl::SafetyState::init)
+        answer(false, "not ready: checks not passing");
+      else if (state == ctrl::SafetyState::safe_stop && !stop_done)
+        answer(false, "stopping");
+      else if (state != ctrl::SafetyState::ready)
+        answer(false, "fault latched: reset first");
+      else if (safety_.start())
+        answer(true, "armed");
+      else
+        answer(false, "not ready");
+      break;
+    case hal::OperatorCommand::disarm:
+      if (state == ctrl::SafetyState::running) {
+        safety_.request_stop();
+        disarming_ = true;
+        answer(true, "stopping");
+      } else {
+        answer(true, state == ctrl::SafetyState::safe_stop && !stop_done ? "already stopping"
+                                                                         : "already disarmed");
+      }
+      break;
+    case hal::OperatorCommand::reset:
+      if (state != ctrl::SafetyState::fault && !stop_done) {
+        answer(false, "nothing to reset");
+      } else if (op_.estop) {
+        answer(false, "e-stop still pressed");
+      } else if (stop_sent_) {
+        answer(false, "the run is ending");
+      } else {
+        keep_faults();
+        safety_.reset();  // cannot refuse: fault or a completed stop, checked above
+        stopped_ticks_ = 0;
+        disarming_ = false;
+        answer(true, "faults cleared, disarmed");
+      }
+      break;
+    case hal::OperatorCommand::estop:
+      safety_.raise(kOperatorEstop, t.index);
+      answer(true, "e-stop");
+      break;
+  }
+  // The dead-man: letting go of the enable button while armed is a disarm.
+  if (!op_.enable_held && safety_.state() == ctrl::SafetyState::running) {
+    safety_.request_stop();
+    disarming_ = true;
+  }
+}
+
+void ControlTick::keep_faults() {
+  for (int i = 0; i < safety_.fault_count() && cleared_count_ < kMaxClearedFaults; ++i) {
+    cleared_[static_cast<std::size_t>(cleared_count_++)] = safety_.fault_at(i);
+  }
+}
+
+void ControlTick::publish_operator(const ctrl::SafetyOutput& s, const TickTiming& t) {
+  hal::OperatorStatus& o = op_status_;
+  const ctrl::SafetyState now = safety_.state();  // after a disarm's reset: init
+  switch (now) {
+    case ctrl::SafetyState::init:
+      o.state = hal::ArmState::disarmed;
+      break;
+    case ctrl::SafetyState::ready:
+      o.state = hal::ArmState::ready;
+      break;
+    case ctrl::SafetyState::running:
+      o.state = hal::ArmState::armed;
+      break;
+    case ctrl::SafetyState::safe_stop:
+      o.state = s.stop_complete ? hal::ArmState::disarmed : hal::ArmState::stopping;
+      break;
+    case ctrl::SafetyState::fault:
+      o.state = hal::ArmState::fault;
+      break;
+  }
+  o.safety_state = ctrl::to_string(now);
+  o.fault_count = static_cast<std::uint32_t>(safety_.fault_count());
+  o.first_fault = safety_.fault_count() > 0 ? safety_.fault_at(0).name : "";
+  o.tick = t.index;
+  if (operator_ != nullptr) operator_->publish(o);
 }
 
 void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c) {

@@ -1,4 +1,5 @@
 #pragma once
+#include <array>
 #include <atomic>
 #include <cstdint>
 
@@ -12,6 +13,7 @@
 #include "estimator/predictor.hpp"
 #include "hal/arm_joints.hpp"
 #include "hal/clock.hpp"
+#include "hal/operator_input.hpp"
 #include "hal/wheel_base.hpp"
 
 namespace tandem::app {
@@ -32,14 +34,25 @@ class ReferenceVelocity {
 };
 
 inline constexpr const char* kWatchdogFault = "watchdog_trip";
+inline constexpr const char* kOperatorEstop = "operator_estop";      // pressed or commanded
+inline constexpr const char* kOperatorLost = "operator_input_lost";  // its device went away
 
 struct TickSettings {
   std::uint64_t duration_ticks = 0;  // request a safe stop after this many ticks; 0 = never
-  bool auto_start = true;            // ready -> running as soon as every check passes
+  // A fault (or a completed stop) ends the run after the linger. Off for an operator who can
+  // reset and re-arm (the control socket): then only the duration or a signal ends it.
+  bool end_when_stopped = true;
   // After a completed stop or a fault, keep commanding the stopped state this long before the
   // run ends.
   int linger_ticks = 100;
 };
+
+// What the operator did over the run (accepted commands by kind, refusals) and the faults a
+// reset cleared (kept so the summary loses nothing; fixed size, the oldest kept).
+struct OperatorCounts {
+  std::uint64_t arms = 0, disarms = 0, resets = 0, estops = 0, refused = 0;
+};
+inline constexpr int kMaxClearedFaults = 64;
 
 struct TickMetrics {
   RmsAccumulator interaction_force_n;  // per running tick: sum of both arms' force magnitudes
@@ -50,7 +63,11 @@ struct TickMetrics {
 };
 
 // One tick: HAL read -> state estimation -> window push -> intent prediction (50 steps) ->
-// control law -> safety -> HAL write -> telemetry row. compute() is the whole behaviour as a
+// control law -> safety -> HAL write -> telemetry row. The drives are enabled only after an
+// operator's arm command (hal/operator_input.hpp), accepted only in the monitor's ready state
+// with the enable button held and no e-stop; disarm ramps to a stop and returns to ready,
+// reset clears a latched fault (never arms), an e-stop is a fault. Without an operator input
+// the robot never arms. compute() is the whole behaviour as a
 // function of the sensor frame and the object's state, so tests drive it without any HAL.
 class ControlTick final : public Periodic {
  public:
@@ -65,6 +82,7 @@ class ControlTick final : public Periodic {
   // The run-time guard inside (or under) `predictor`, whose state goes into the telemetry row.
   void set_guard(const est::GuardedPredictor* guard) { guard_ = guard; }
   void set_watchdog_flag(const std::atomic<bool>* tripped) { watchdog_tripped_ = tripped; }
+  void set_operator(hal::OperatorInput* op) { operator_ = op; }
 
   // Any thread, async-signal-safe (SIGINT/SIGTERM): safe stop on the next tick.
   void request_stop() { stop_requested_.store(true, std::memory_order_relaxed); }
@@ -78,6 +96,12 @@ class ControlTick final : public Periodic {
   const est::Prediction& last_prediction() const { return prediction_; }
   int last_prediction_steps() const { return prediction_steps_; }
   const TickMetrics& metrics() const { return metrics_; }
+  const hal::OperatorStatus& operator_status() const { return op_status_; }
+  const OperatorCounts& operator_counts() const { return op_counts_; }
+  int cleared_fault_count() const { return cleared_count_; }
+  const ctrl::FaultRecord& cleared_fault(int i) const {
+    return cleared_[static_cast<std::size_t>(i)];
+  }
   // For the status line on another thread: relaxed atomics, written once per tick.
   ctrl::SafetyState published_state() const {
     return static_cast<ctrl::SafetyState>(pub_state_.load(std::memory_order_relaxed));
@@ -87,6 +111,10 @@ class ControlTick final : public Periodic {
   std::uint64_t hal_write_failures() const { return write_failures_; }
 
  private:
+  void apply_operator(const TickTiming& t);
+  void answer(bool accepted, const char* reason);
+  void keep_faults();  // before a reset clears them
+  void publish_operator(const ctrl::SafetyOutput& s, const TickTiming& t);
   void update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c);
   void fill_row(const TickTiming& t, const ctrl::StateEstimate& e, const ctrl::ControlOutput& c,
                 const ctrl::SafetyOutput& s);
@@ -103,6 +131,14 @@ class ControlTick final : public Periodic {
   const ReferenceVelocity* reference_ = nullptr;
   const est::GuardedPredictor* guard_ = nullptr;
   const std::atomic<bool>* watchdog_tripped_ = nullptr;
+  hal::OperatorInput* operator_ = nullptr;
+  hal::OperatorInputs op_{};
+  hal::Status op_read_ = hal::Status::ok;
+  hal::OperatorStatus op_status_{};
+  bool disarming_ = false;  // a disarm's stop runs; when it completes the monitor is reset
+  OperatorCounts op_counts_{};
+  std::array<ctrl::FaultRecord, kMaxClearedFaults> cleared_{};
+  int cleared_count_ = 0;
   std::atomic<bool> stop_requested_{false};
   std::atomic<std::uint8_t> pub_state_{0};
   std::atomic<float> pub_speed_{0.0f};

@@ -2,6 +2,17 @@
 # Every key is checked at start-up; unknown keys are errors. `tandem check-config config/sim.yaml`.
 backend: sim
 
+# Who arms the robot: nothing enables the drives before an accepted arm command. `scripted` is
+# the simulated operator (simulation only): presses arm once the robot is ready, from arm_at_s
+# on, and disarm at disarm_at_s (0 = never). `socket`: `tandem ctl arm|disarm|reset|estop|status`
+# (then a fault no longer ends the run: reset and re-arm, or SIGTERM).
+operator:
+  input: scripted
+  arm_at_s: 0.0
+  disarm_at_s: 0.0
+  socket_path: /tmp/tandem-sim.sock  # input: socket (with --realtime, to arm by hand)
+  socket_group: ""
+
 loop:
   period_us: 5000            # 200 Hz; the estimator's window assumes exactly this
   realtime: off              # off | best_effort | required (used with `tandem run --realtime`)

@@ -11,6 +11,14 @@
 # drives unless the robot may move.
 backend: socketcan
 
+# Arming: the drives are enabled only by `tandem ctl --config config/vcan.yaml arm` (also
+# disarm, reset, estop, status). The socket file is mode 0660 (socket_group: the group allowed
+# to command; "" = the process's own). A fault keeps the process up until reset or SIGTERM.
+operator:
+  input: socket
+  socket_path: /tmp/tandem-vcan.sock
+  socket_group: ""
+
 can:
   interface: vcan0
   node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right

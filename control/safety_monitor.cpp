@@ -451,6 +451,7 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
       } else if (stop_requested_) {
         stop_requested_ = false;
         enter_stop(false);
+        ramp_tick_ = ramp_ticks_;  // nothing moves: the stop is complete, drives stay off
       } else {
         state_ = available ? SafetyState::ready : SafetyState::init;
       }

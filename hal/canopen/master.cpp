@@ -102,6 +102,7 @@ CanopenWheelBase::CanopenWheelBase(hal::CanBus& bus, hal::Clock& clock, const Ma
       clock_(clock),
       config_(config),
       sdo_(bus, clock, config.sdo_timeout_ns, config.poll_ns) {
+  sdo_.set_retries(config.sdo_retries);
   sdo_.set_sink(this);
   if (config_.tpdo_stale_ns <= 0) config_.tpdo_stale_ns = config_.sync_period_ns * 5 / 2;
   for (int i = 0; i < hal::kWheels; ++i) {

@@ -58,6 +58,7 @@ struct MasterConfig {
   std::int64_t drive_heartbeat_timeout_ns = 35'000'000;  // master side: drive heartbeat late
   std::int64_t tpdo_stale_ns = 0;  // TPDO1 older than this is stale; 0 = 2.5 sync periods
   std::int64_t sdo_timeout_ns = 50'000'000;
+  int sdo_retries = 2;  // extra attempts after an SDO timeout (start-up only)
   std::int64_t boot_timeout_ns = 2'000'000'000;
   std::int64_t poll_ns = 1'000'000;  // start-up wait granularity
   bool reset_node = true;            // NMT reset node (true) or reset communication (false)

@@ -43,6 +43,17 @@ SdoResult SdoClient::transfer(const hal::CanFrame& request, SdoKind expect, std:
                               std::uint16_t index, std::uint8_t sub, SdoResponse& response) {
   ++transfers_;
   SdoResult res;
+  for (int attempt = 0; attempt <= retries_; ++attempt) {
+    res = attempt_transfer(request, expect, node, index, sub, response);
+    if (res.error != SdoError::timeout) return res;
+  }
+  return res;
+}
+
+SdoResult SdoClient::attempt_transfer(const hal::CanFrame& request, SdoKind expect,
+                                      std::uint8_t node, std::uint16_t index, std::uint8_t sub,
+                                      SdoResponse& response) {
+  SdoResult res;
   if (bus_.send(request) != hal::SendResult::sent) {
     res.error = SdoError::send_failed;
     return res;

@@ -44,6 +44,10 @@ class SdoClient {
       : bus_(bus), clock_(clock), timeout_ns_(timeout_ns), poll_ns_(poll_ns) {}
 
   void set_sink(FrameSink* sink) { sink_ = sink; }
+  // Extra attempts after a timeout (start-up on a loaded host: a response later than the
+  // timeout is not a missing drive). Expedited transfers are idempotent, so a repeat is safe; a
+  // late answer to the abandoned attempt carries the same object and is as good as the new one.
+  void set_retries(int retries) { retries_ = retries < 0 ? 0 : retries; }
 
   SdoResult download(std::uint8_t node, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                      std::uint8_t size);
@@ -59,10 +63,13 @@ class SdoClient {
  private:
   SdoResult transfer(const hal::CanFrame& request, SdoKind expect, std::uint8_t node,
                      std::uint16_t index, std::uint8_t sub, SdoResponse& response);
+  SdoResult attempt_transfer(const hal::CanFrame& request, SdoKind expect, std::uint8_t node,
+                             std::uint16_t index, std::uint8_t sub, SdoResponse& response);
 
   hal::CanBus& bus_;
   hal::Clock& clock_;
   std::int64_t timeout_ns_;
+  int retries_ = 0;
   std::int64_t poll_ns_;
   FrameSink* sink_ = nullptr;
   std::uint64_t transfers_ = 0;

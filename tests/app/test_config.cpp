@@ -145,6 +145,23 @@ TEST(Config, CrossFieldWaitOnlyInSimulation) {
       << e;
 }
 
+// A run on real drives never arms itself: the scripted operator is for simulation only, and a
+// socketcan file without an operator section gets the control socket.
+TEST(Config, CrossFieldScriptedOperatorOnlyInSimulation) {
+  const std::string e = only_error("backend: socketcan\noperator:\n  input: scripted\n");
+  EXPECT_NE(e.find("'operator.input': expected socket with backend socketcan"), std::string::npos)
+      << e;
+  const auto r = load_config_string("backend: socketcan\n", "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_EQ(r.config.operator_input.input, tandem::app::OperatorKind::socket);
+  const auto sim = load_config_string("backend: sim\n", "t.yaml");
+  EXPECT_EQ(sim.config.operator_input.input, tandem::app::OperatorKind::scripted);
+  const std::string late = only_error("operator:\n  arm_at_s: 2\n  disarm_at_s: 1\n");
+  EXPECT_NE(late.find("'operator.disarm_at_s': expected 0 (never) or later than arm_at_s"),
+            std::string::npos)
+      << late;
+}
+
 TEST(Config, CrossFieldRealtimeSettingsNeedAPolicy) {
   const std::string e = only_error("loop:\n  sched_fifo_priority: 80\n");
   EXPECT_NE(e.find("'loop.realtime': expected best_effort or required"), std::string::npos) << e;

@@ -81,6 +81,35 @@ TEST(SdoClient, TimeoutIsMeasuredOnTheClockAndAbortsTheTransfer) {
   EXPECT_EQ(get_u32(&last.data[4]), sdo_abort::kTimeout);
 }
 
+// With retries, each attempt times out on the clock and aborts; a drive that answers the
+// second attempt is a success (seen on CI: a TCG guest stalled the drive process > 50 ms).
+TEST(SdoClient, RetriesAfterATimeout) {
+  Rig r;
+  r.client.set_retries(2);
+  r.drive.kill();
+  const std::int64_t t0 = r.clock.now;
+  std::uint32_t v = 0;
+  EXPECT_EQ(r.client.upload(5, 0x1000, 0, v).error, SdoError::timeout);
+  EXPECT_EQ(r.clock.now - t0, 3 * 50 * kMs);
+  EXPECT_EQ(r.client.timeouts(), 3U);
+  EXPECT_EQ(r.client.transfers(), 1U);
+
+  Rig late;
+  late.client.set_retries(1);
+  int sleeps = 0;
+  late.drive.kill();
+  late.clock.on_sleep = [&late, &sleeps](std::int64_t now) {
+    // The drive comes back during the first attempt's wait, too late for it.
+    if (++sleeps == 40) late.drive.power_cycle(now);
+    hal::CanFrame f;
+    while (late.drive_bus.receive(f)) late.drive.on_frame(f, now);
+    late.drive.advance_to(now);
+  };
+  EXPECT_TRUE(late.client.upload(5, 0x1000, 0, v, 4).ok());
+  EXPECT_EQ(v, kDeviceTypeVelocityDrive);
+  EXPECT_EQ(late.client.timeouts(), 1U);
+}
+
 TEST(SdoClient, UnexpectedSizeAndRefusedSend) {
   Rig r;
   std::uint32_t v = 0;

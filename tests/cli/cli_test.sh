@@ -19,7 +19,7 @@ case $case_name in
   help)
     expect_rc "$(run help)" 0; expect_out "tandem run --config FILE" ;;
   no_args)
-    expect_rc "$(run)" 2; expect_err "missing command: expected run, check-config or help" ;;
+    expect_rc "$(run)" 2; expect_err "missing command: expected run, check-config, ctl or help" ;;
   missing_config)
     expect_rc "$(run run --duration 1)" 2; expect_err "run: missing --config FILE" ;;
   bad_duration)
@@ -44,7 +44,8 @@ case $case_name in
       config/sim.yaml >"$tmp/bad.yaml"
     echo "extra_section: 1" >>"$tmp/bad.yaml"
     expect_rc "$(run check-config "$tmp/bad.yaml")" 2
-    expect_err "$tmp/bad.yaml:6: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""
+    line=$(grep -n '^  period_us: 5000' config/sim.yaml | cut -d: -f1)
+    expect_err "$tmp/bad.yaml:$line: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""
     expect_err "'control.mode': expected one of follow, intent, got \"lead\""
     expect_err "unknown key 'extra_section'"
     expect_err "3 error(s)" ;;
@@ -132,6 +133,57 @@ for i in range(601):
     # (e.g. the human walking on while the base ramps down) is a consequence of that stop.
     json_check "$tmp/s.json" "len(s['faults']) == 0 or s['faults'][0].split('[')[0].split(' ')[0] in ('loop_overrun','joint_data_stale','base_data_stale','drive_tpdo_stale','drive_heartbeat_lost','base_read_failed','watchdog_trip')"
     [[ $rc == 0 ]] || echo "note: real-time run ended in a timing fault on this machine" ;;
+  ctl)
+    # The operator's side end to end: a real-time simulated run on the control socket, armed,
+    # refused, disarmed, e-stopped and reset with `tandem ctl`, then SIGTERM.
+    sock="$tmp/ctl.sock"
+    expect_rc "$(run ctl --socket "$sock" status)" 3; expect_err "is the firmware running?"
+    expect_rc "$(run ctl --socket "$sock" fly)" 2; expect_err "ctl: unknown argument 'fly'"
+    python3 - "$tmp" <<'PY'
+import sys
+tmp = sys.argv[1]
+with open(tmp + "/still.csv", "w") as f:  # a person holding the table still for 60 s
+    f.write("t_s,x_m,y_m,z_m\n")
+    for i in range(6001):
+        f.write("%.2f,0.4,-0.3,0.75\n" % (i * 0.01))
+cfg = open("config/sim.yaml").read()
+cfg = cfg.replace("input: scripted", "input: socket")
+cfg = cfg.replace("socket_path: /tmp/tandem-sim.sock", "socket_path: " + tmp + "/ctl.sock")
+# This case is about the operator's protocol, not timing: a loaded machine's late ticks must not
+# latch faults of their own (real-time timing is the realtime case's and tests/timing's).
+import re
+for key, value in (("missed_periods", "400"), ("max_joint_age_ms", "1000"), ("max_base_age_ms", "1000"),
+                   ("max_tpdo_age_ms", "1000"), ("max_consecutive_overruns", "0")):
+    cfg, n = re.subn(r"(?m)^( +%s: +)\S+" % key, r"\g<1>" + value, cfg)
+    assert n == 1, key
+open(tmp + "/sim-socket.yaml", "w").write(cfg)
+PY
+    "$tandem" run --config "$tmp/sim-socket.yaml" --leader-trial "$tmp/still.csv" --duration 60 \
+      --realtime --quiet --summary-json "$tmp/s.json" >"$tmp/run.out" 2>"$tmp/run.err" &
+    pid=$!
+    ctl_until() {  # RC STATE-SUBSTRING COMMAND: retry (10 s) until rc and the reply match
+      for _ in $(seq 100); do
+        rc=$(run ctl --socket "$sock" "$3")
+        [[ $rc == "$1" ]] && grep -qF -- "$2" "$tmp/out" && return 0
+        kill -0 $pid 2>/dev/null || fail "the run ended early: $(cat "$tmp/run.err")"
+        sleep 0.1
+      done
+      fail "ctl $3: no reply with rc $1 and '$2'"
+    }
+    ctl_until 0 "state=ready" status
+    ctl_until 0 "ok armed: state=armed" arm
+    expect_rc "$(run ctl --socket "$sock" arm)" 1; expect_out "refused already armed"
+    expect_rc "$(run ctl --socket "$sock" disarm)" 0; expect_out "ok stopping"
+    ctl_until 0 "state=ready" status
+    expect_rc "$(run ctl --socket "$sock" estop)" 0; expect_out "ok e-stop"
+    ctl_until 0 "state=fault safety=fault faults=" status; expect_out "first_fault=operator_estop"
+    expect_rc "$(run ctl --socket "$sock" arm)" 1; expect_out "refused fault latched: reset first"
+    expect_rc "$(run ctl --socket "$sock" reset)" 0; expect_out "ok faults cleared, disarmed"
+    ctl_until 0 "state=ready" status
+    kill -TERM $pid; wait $pid; rc=$?
+    [[ $rc == 0 ]] || fail "run exit code $rc: $(cat "$tmp/run.err")"
+    json_check "$tmp/s.json" "{k: v for k, v in s['operator'].items() if k != 'refused'} == {'input': 'socket', 'arms': 1, 'disarms': 1, 'resets': 1, 'estops': 1} and s['operator']['refused'] >= 2 and s['faults'] == [] and s['faults_cleared'][0].startswith('operator_estop @') and s['stopped_by_signal']"
+    [[ ! -e $sock ]] || fail "socket file left behind" ;;
   *) fail "unknown case" ;;
 esac
 echo "ok [$case_name]"

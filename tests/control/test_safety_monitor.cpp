@@ -438,6 +438,20 @@ TEST(SafetyMonitor, SafeStopRampsToZeroWithinTheConfiguredTimeThenQuickStops) {
   check_ramp(0.0125);  // shorter than 3 ticks
 }
 
+// A stop requested before the robot ever ran (end of a run that was never armed) completes at
+// once: there is no ramp to follow, so the drives are never asked to enable.
+TEST(SafetyMonitor, StopFromReadyNeverEnablesTheDrives) {
+  Rig r;
+  ASSERT_EQ(r.step().state, SafetyState::ready);
+  r.mon.request_stop();
+  for (int k = 0; k < 200; ++k) {
+    const SafetyOutput& o = r.step();
+    EXPECT_NE(o.wheels.request, hal::DriveRequest::enable) << k;
+    EXPECT_TRUE(o.stop_complete) << k;
+  }
+  EXPECT_EQ(r.mon.fault_count(), 0);
+}
+
 TEST(SafetyMonitor, RequestedStopRampsThenDisablesWithoutAFault) {
   Rig r;
   r.cmd.wheels.velocity_radps = {4.0, 4.0, 4.0, 4.0};

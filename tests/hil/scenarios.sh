@@ -43,9 +43,21 @@ stop_drives() {
   kill -TERM $DRIVES 2>/dev/null
   wait $DRIVES 2>/dev/null
 }
-tandem_bg() {  # PREFIX DURATION_S [CONFIG]: the firmware in the background; $T is its pid
+tandem_bg() {  # PREFIX DURATION_S [CONFIG]: the firmware in the background, armed; $T is its pid
   tandem run --config ${3:-$CFG} --duration $2 --quiet --summary-json $L/$1.json > $L/$1.out 2> $L/$1.err &
   T=$!
+  arm_firmware $1 ${3:-$CFG}
+}
+# The operator: `tandem ctl arm` on the control socket until the firmware accepts it (it refuses
+# while the drives boot and the checks do not pass yet). Every answer goes to PREFIX.ctl.
+arm_firmware() {  # PREFIX CONFIG
+  i=0
+  while [ $i -lt 300 ]; do
+    tandem ctl --config $2 arm >> $L/$1.ctl 2>&1 && return 0
+    kill -0 $T 2>/dev/null || return 1
+    sleep 0.1; i=$((i + 1))
+  done
+  return 1
 }
 tandem_wait() {  # PREFIX
   wait $T
