@@ -8,7 +8,7 @@
 # matter, a candump capture decoded independently (tandem-candump-check).
 # One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
 # Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
-# controller_killed, error_frames, link_down.
+# controller_killed, error_frames, link_down, operator.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -283,5 +283,51 @@ if want link_down; then
   [ "$d" -ge 1 ] && [ "$u" -ge 1 ] && echo "$f" | grep -q '^base_read_failed @' && \
     [ "$(jget $L/link.json safety_state)" = fault ] && ok=1
   result link_down $ok "link_down=$d link_up=$u tx_failed=$(counters link tx_failed) $(summary link)" $L/link.err $L/link.json
+fi
+# ----------------------- the operator through the control socket: arm, disarm, e-stop, reset
+if want operator; then
+  start_drives $L/op.d.log
+  tandem run --config $CFG --duration 30 --quiet --summary-json $L/op.json > $L/op.out 2> $L/op.err &
+  T=$!
+  ctl() { tandem ctl --config $CFG "$@" >> $L/op.ctl 2>&1; }
+  until_status() {  # SUBSTRING: poll `status` (20 s) until its reply holds it
+    i=0
+    while [ $i -lt 200 ]; do
+      tandem ctl --config $CFG status > $L/op.status 2>&1 && grep -q "$1" $L/op.status && return 0
+      sleep 0.1; i=$((i + 1))
+    done
+    return 1
+  }
+  enabled() { grep "node=$1 .*state=operation enabled" $L/op.d.log | wc -l; }
+  ok=1; why=""
+  no() { ok=0; why="$why $1"; }
+  until_status 'state=ready' || no ready
+  sleep 2
+  [ "$(grep -c 'state=operation enabled' $L/op.d.log)" = 0 ] || no enabled_before_arm
+  arm_firmware op $CFG || no arm
+  running $L/op.d.log || no drives_enabled
+  ctl disarm || no disarm
+  until_status 'state=ready' || no ready_after_disarm
+  sleep 0.5
+  for n in 1 2 3 4; do
+    last=$(grep "^drive .*node=$n " $L/op.d.log | tail -n 1)
+    echo "$last" | grep -q 'state=operation enabled' && no "node${n}_still_enabled"
+  done
+  ctl estop || no estop
+  until_status 'first_fault=operator_estop' || no estop_latched
+  ctl arm && no arm_accepted_in_fault
+  ctl reset || no reset
+  until_status 'state=ready' || no ready_after_reset
+  arm_firmware op $CFG || no rearm
+  sleep 1
+  for n in 1 2 3 4; do [ "$(enabled $n)" -ge 2 ] || no "node${n}_not_reenabled"; done
+  kill -TERM $T
+  wait $T; rc=$?
+  stop_drives
+  [ $rc = 0 ] || no "rc=$rc"
+  grep -q '"faults_cleared": \["operator_estop @' $L/op.json || no faults_cleared
+  grep -q '"operator": {"input": "socket", "arms": 2, "disarms": 1, "resets": 1, "estops": 1' $L/op.json || no operator_counts
+  [ "$(jget $L/op.json safety_state)" = safe_stop ] || no final_state
+  result operator $ok "$(summary op) failed=[$why] enabled_n1=$(enabled 1)" $L/op.ctl $L/op.err $L/op.json $L/op.d.log
 fi
 echo "HIL-DONE"
