@@ -417,6 +417,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.number("max_table_accel_mps2", s.max_table_accel_mps2, 0.0, 200.0);
     r.integer("max_prediction_invalid_ticks", s.max_prediction_invalid_ticks, 0, 100'000);
     r.integer("max_consecutive_overruns", s.max_consecutive_overruns, 0, 100'000);
+    r.integer("max_consecutive_write_failures", s.max_consecutive_write_failures, 0, 100'000);
     r.number("safe_stop_ramp_s", s.safe_stop_ramp_s, 0.0, 10.0);
     r.joint_array("hold_stiffness_nm_per_rad", s.hold_stiffness_nm_per_rad, 0.0, 2000.0);
     r.joint_array("hold_damping_nms_per_rad", s.hold_damping_nms_per_rad, 0.0, 200.0);

@@ -81,6 +81,9 @@ canopen::MasterConfig master_config(const Config& c) {
   }
   m.sync_period_ns = c.loop.period_ns;
   m.drive_consumer_timeout_ms = static_cast<std::uint16_t>(c.can.heartbeat_consumer_ms);
+  // The master's own clamp is the monitor's (one limit): a command inside the filter is never
+  // refused as invalid, which the monitor would rightly call a fault.
+  m.max_velocity_radps = c.safety.max_wheel_speed_radps;
   return m;
 }
 

@@ -82,6 +82,8 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   st.overrun = t.skipped_periods > 0;
   st.prediction_ok =
       prediction_steps_ == 0 || ctrl::prediction_finite(prediction_, prediction_steps_);
+  st.write_failed = last_write_ == hal::Status::failed;
+  st.write_refused = last_write_ == hal::Status::invalid_arg;
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
   controller_.commanded(s.wheels);
 
@@ -128,11 +130,16 @@ void ControlTick::step(const TickTiming& t) {
 
   const ctrl::SafetyOutput& s = compute(f, t);
 
-  for (int arm = 0; arm < hal::kArms; ++arm) {
-    if (arms_.write(arm, s.arm[static_cast<std::size_t>(arm)]) != hal::Status::ok)
-      ++write_failures_;
-  }
-  if (base_.write(s.wheels) != hal::Status::ok) ++write_failures_;
+  // The worst write of this tick reaches the monitor with the next one.
+  last_write_ = hal::Status::ok;
+  const auto note = [this](hal::Status w) {
+    if (w == hal::Status::ok) return;
+    ++write_failures_;
+    if (last_write_ != hal::Status::invalid_arg) last_write_ = w;
+  };
+  for (int arm = 0; arm < hal::kArms; ++arm)
+    note(arms_.write(arm, s.arm[static_cast<std::size_t>(arm)]));
+  note(base_.write(s.wheels));
   if (log_ != nullptr) log_->push(row_);
 }
 

@@ -154,6 +154,7 @@ class ControlTick final : public Periodic {
   bool finished_ = false;
   int stopped_ticks_ = 0;
   std::uint64_t write_failures_ = 0;
+  hal::Status last_write_ = hal::Status::ok;  // worst of the last tick's writes
 };
 
 }  // namespace tandem::app

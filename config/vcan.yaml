@@ -103,6 +103,7 @@ safety:
   max_table_accel_mps2: 30.0
   max_prediction_invalid_ticks: 20   # sustained NaN predictions: fault (short bursts: fallback)
   max_consecutive_overruns: 3       # a single late tick is counted, three in a row are a fault
+  max_consecutive_write_failures: 2 # HAL writes failing two ticks in a row: fault (0 = never)
   safe_stop_ramp_s: 0.5
   hold_stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]
   hold_damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]

@@ -92,6 +92,8 @@ const char* validate(const SafetyConfig& c) {
   if (c.max_prediction_invalid_ticks < 0)
     return "max_prediction_invalid_ticks: expected an integer >= 0";
   if (c.max_consecutive_overruns < 0) return "max_consecutive_overruns: expected an integer >= 0";
+  if (c.max_consecutive_write_failures < 0)
+    return "max_consecutive_write_failures: expected an integer >= 0";
   if (!finite_pos(c.safe_stop_ramp_s)) return "safe_stop_ramp_s: expected a finite number > 0";
   return nullptr;
 }
@@ -316,6 +318,11 @@ void SafetyMonitor::check_estimate(const StateEstimate& estimate, const SafetyTi
   if (c.max_prediction_invalid_ticks > 0 && prediction_bad_run_ >= c.max_prediction_invalid_ticks) {
     latch(fault::kPrediction, tick.tick, -1, prediction_bad_run_);
   }
+  write_fail_run_ = tick.write_failed ? write_fail_run_ + 1 : 0;
+  if (c.max_consecutive_write_failures > 0 && write_fail_run_ >= c.max_consecutive_write_failures) {
+    latch(fault::kWriteFailed, tick.tick, -1, write_fail_run_);
+  }
+  if (tick.write_refused) latch(fault::kCommandRefused, tick.tick, -1, 0.0);
   overrun_run_ = tick.overrun ? overrun_run_ + 1 : 0;
   if (c.max_consecutive_overruns > 0 && overrun_run_ >= c.max_consecutive_overruns) {
     latch(fault::kOverrun, tick.tick, -1, overrun_run_);
@@ -422,6 +429,7 @@ bool SafetyMonitor::reset() {
   faults_dropped_ = 0;
   not_enabled_ticks_ = 0;
   overrun_run_ = 0;
+  write_fail_run_ = 0;
   prediction_bad_run_ = 0;
   ring_count_ = 0;
   stop_requested_ = false;

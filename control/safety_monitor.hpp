@@ -54,6 +54,8 @@ inline constexpr const char* kDriveEmcy = "drive_emcy";
 inline constexpr const char* kEstimate = "estimate_insane";
 inline constexpr const char* kPrediction = "prediction_invalid";
 inline constexpr const char* kOverrun = "loop_overrun";
+inline constexpr const char* kWriteFailed = "hal_write_failed";        // consecutive ticks
+inline constexpr const char* kCommandRefused = "hal_command_refused";  // write() said invalid_arg
 }  // namespace fault
 
 inline constexpr int kMaxAccelWindowTicks = 63;
@@ -96,6 +98,11 @@ struct SafetyConfig {
   int max_prediction_invalid_ticks = 0;
   // Consecutive overrunning ticks before it is a fault; 0 = never.
   int max_consecutive_overruns = 1;
+  // Consecutive ticks whose HAL write failed (a frame not sent: the drives keep an old
+  // set-point while SYNC may still reach them) before it is a fault; 0 = never. A write the
+  // backend refused as invalid (a non-finite or out-of-range command got past the filter) is a
+  // fault at once.
+  int max_consecutive_write_failures = 2;
 
   double safe_stop_ramp_s = 0.5;
   hal::JointArray hold_stiffness_nm_per_rad{30.0, 30.0, 20.0, 20.0, 8.0, 8.0, 4.0};
@@ -110,6 +117,9 @@ struct SafetyTick {
   std::uint64_t tick = 0;
   bool overrun = false;       // the runner skipped at least one period before this tick
   bool prediction_ok = true;  // prediction_finite(...) or "no prediction used"
+  // The previous tick's HAL writes (they happen after the monitor's step).
+  bool write_failed = false;   // some write returned failed
+  bool write_refused = false;  // some write returned invalid_arg
 };
 
 struct FaultRecord {
@@ -193,6 +203,7 @@ class SafetyMonitor {
   std::array<bool, hal::kWheels> enabled_since_start_{};
   int not_enabled_ticks_ = 0;
   int overrun_run_ = 0;
+  int write_fail_run_ = 0;
   int prediction_bad_run_ = 0;
 
   std::array<double, hal::kWheels> ramp_from_radps_{};

@@ -317,7 +317,11 @@ bool CanopenWheelBase::start(std::string& error) {
 hal::Status CanopenWheelBase::read(hal::WheelBaseState& out) {
   drain();
   const std::int64_t now = clock_.now_ns();
+  // The reading is as old as its oldest wheel: the newest TPDO1 of the drive heard from last
+  // (0 before every drive has sent one), so the monitor's max_base_age_ms means what it says.
   out.stamp_ns = now;
+  for (const Drive& d : drives_)
+    out.stamp_ns = std::min(out.stamp_ns, d.tpdo1_seen ? d.last_tpdo1_ns : 0);
   hal::Status status = started_ ? hal::Status::ok : hal::Status::failed;
   const hal::BusState bs = bus_.state();
   if (bs == hal::BusState::bus_off || bs == hal::BusState::down) status = hal::Status::failed;
@@ -372,7 +376,8 @@ hal::Status CanopenWheelBase::write(const hal::WheelCommand& cmd) {
     }
   }
   for (double& x : v) {
-    if (std::fabs(x) > config_.max_velocity_radps) {
+    // A relative tolerance: a command scaled to exactly the limit may round 1 ulp above it.
+    if (std::fabs(x) > config_.max_velocity_radps * (1.0 + 1e-9)) {
       x = x > 0.0 ? config_.max_velocity_radps : -config_.max_velocity_radps;
       status = hal::Status::invalid_arg;
     }

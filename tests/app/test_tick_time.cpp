@@ -1,3 +1,5 @@
+// The tick's own wiring against fake HALs: the frame time against the times the backends read
+// their data at, and the writes' results reaching the monitor.
 // The frame time of a tick against the times the backends read their data at. A read that takes
 // time (a CAN drain, a TCG stall, a physics catch-up) must not make the monitor judge ages at an
 // earlier instant than the backend judged its own freshness: found on CI's HIL, where the
@@ -88,4 +90,82 @@ TEST(TickTime, FrameTimeIsNotEarlierThanAnyRead) {
   for (const hal::JointState& a : f.arm) EXPECT_GE(f.now_ns, a.stamp_ns);
   // What the monitor computes for the drive from this frame agrees with the backend's verdict.
   EXPECT_GT(f.now_ns - f.base.drive[1].last_tpdo_ns, limit_ns);
+}
+
+namespace {
+
+// A base whose drives are healthy but whose write fails from `fail_from` writes on.
+class FailingBase final : public hal::WheelBase {
+ public:
+  explicit FailingBase(hal::Clock& c, int fail_from) : clock_(c), fail_from_(fail_from) {}
+  hal::Status read(hal::WheelBaseState& out) override {
+    const std::int64_t now = clock_.now_ns();
+    out = {};
+    out.stamp_ns = now;
+    for (hal::DriveStatus& d : out.drive) {
+      d.heartbeat_ok = true;
+      d.state = enabled_ ? hal::DriveState::operation_enabled : hal::DriveState::switch_on_disabled;
+      d.last_tpdo_ns = now;
+    }
+    return hal::Status::ok;
+  }
+  hal::Status write(const hal::WheelCommand& cmd) override {
+    enabled_ = cmd.request == hal::DriveRequest::enable;
+    return ++writes_ >= fail_from_ ? hal::Status::failed : hal::Status::ok;
+  }
+  int writes() const { return writes_; }
+
+ private:
+  hal::Clock& clock_;
+  int fail_from_;
+  int writes_ = 0;
+  bool enabled_ = false;
+};
+
+class ArmPresser final : public hal::OperatorInput {
+ public:
+  hal::Status read(hal::OperatorInputs& out) override {
+    out = {};
+    out.command = hal::OperatorCommand::arm;  // an operator who keeps pressing arm
+    return hal::Status::ok;
+  }
+  void publish(const hal::OperatorStatus&) override {}
+};
+
+class FixedClock final : public hal::Clock {
+ public:
+  std::int64_t now_ns() const override { return t_ns; }
+  void sleep_until_ns(std::int64_t d) override { t_ns = d; }
+  std::int64_t t_ns = 1'000'000'000;
+};
+
+}  // namespace
+
+TEST(TickWrites, FailedWritesReachTheMonitorAsAFault) {
+  app::ConfigResult r = app::load_config_file("config/sim.yaml");
+  ASSERT_TRUE(r.ok());
+  const app::Config& c = r.config;
+  FixedClock clock;
+  Arms arms(clock);
+  FailingBase base(clock, 20);
+  ArmPresser op;
+  ctrl::StateEstimator estimator(c.estimator);
+  ctrl::Controller controller(c.control);
+  ctrl::SafetyMonitor safety(c.safety);
+  app::ControlTick tick(clock, arms, base, estimator, nullptr, controller, safety,
+                        app::TickSettings{});
+  tick.set_operator(&op);
+  bool ran = false;
+  for (std::uint64_t i = 0; i < 40 && !safety.has_fault(ctrl::fault::kWriteFailed); ++i) {
+    clock.t_ns += 5'000'000;
+    app::TickTiming t;
+    t.index = i;
+    tick.step(t);
+    ran = ran || safety.state() == ctrl::SafetyState::running;
+  }
+  EXPECT_TRUE(ran) << "never armed: " << tick.operator_status().last_reason;
+  ASSERT_TRUE(safety.has_fault(ctrl::fault::kWriteFailed));
+  // Latched in the tick after the second failed write in a row (writes 20 and 21): that tick's
+  // own write (22, the stop) is the last.
+  EXPECT_EQ(base.writes(), 22);
 }

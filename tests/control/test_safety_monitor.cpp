@@ -440,6 +440,38 @@ TEST(SafetyMonitor, SafeStopRampsToZeroWithinTheConfiguredTimeThenQuickStops) {
 
 // A stop requested before the robot ever ran (end of a run that was never armed) completes at
 // once: there is no ramp to follow, so the drives are never asked to enable.
+// HAL writes that fail (a frame not sent) are a fault after the configured run of ticks; a
+// write the backend refused as invalid is a fault at once. Before, they were only counted.
+TEST(SafetyMonitor, WriteFailuresAndRefusedCommandsAreFaults) {
+  Rig r;
+  r.to_running();
+  r.tick.write_failed = true;
+  r.step();
+  EXPECT_EQ(r.mon.state(), SafetyState::running);  // one failed tick: counted, not yet a fault
+  r.tick.write_failed = false;
+  r.step();
+  r.tick.write_failed = true;
+  r.step();
+  EXPECT_EQ(r.mon.fault_count(), 0);  // not consecutive
+  r.step();
+  EXPECT_TRUE(r.mon.has_fault(fault::kWriteFailed));
+  EXPECT_EQ(r.mon.state(), SafetyState::safe_stop);
+
+  Rig q;
+  q.to_running();
+  q.tick.write_refused = true;
+  q.step();
+  EXPECT_TRUE(q.mon.has_fault(fault::kCommandRefused));
+
+  SafetyConfig never;
+  never.max_consecutive_write_failures = 0;
+  Rig n(never);
+  n.to_running();
+  n.tick.write_failed = true;
+  for (int k = 0; k < 100; ++k) n.step();
+  EXPECT_EQ(n.mon.fault_count(), 0);
+}
+
 TEST(SafetyMonitor, StopFromReadyNeverEnablesTheDrives) {
   Rig r;
   ASSERT_EQ(r.step().state, SafetyState::ready);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "canopen_world.hpp"
+#include "control/safety_monitor.hpp"
 
 namespace tandem::sim {
 namespace {
@@ -103,8 +104,28 @@ TEST(CanopenSim, KilledDriveIsDetectedByHeartbeatTimeout) {
   EXPECT_GE(detected_at - killed_at, 35 * kMs - 10 * kMs);
   EXPECT_LE(detected_at - killed_at, 35 * kMs + 2 * kTick);
   EXPECT_EQ(w.last_read, hal::Status::failed);
-  EXPECT_GT(w.state.stamp_ns - w.state.drive[2].last_tpdo_ns, w.base->config().tpdo_stale_ns);
+  EXPECT_GT(w.clock.now_ns() - w.state.drive[2].last_tpdo_ns, w.base->config().tpdo_stale_ns);
+  // The base reading is stamped with its oldest wheel's data, so the monitor's base age sees it.
+  EXPECT_EQ(w.state.stamp_ns, w.state.drive[2].last_tpdo_ns);
   for (int i : {0, 1, 3}) EXPECT_TRUE(w.state.drive[static_cast<std::size_t>(i)].heartbeat_ok);
+}
+
+// max_base_age_ms on the CANopen backend: a drive whose TPDOs stop (heartbeat still going)
+// ages the base reading, so the safety monitor's base age check fires on it. Before,
+// the reading was stamped with the read time and the check could never fire here.
+TEST(CanopenSim, SilentPdosAgeTheBaseReading) {
+  World w;
+  w.start();
+  const auto cmd = command(DriveRequest::enable, {1, 1, 1, 1});
+  w.run(cmd, 40);
+  ASSERT_EQ(w.last_read, hal::Status::ok);
+  EXPECT_GE(w.state.stamp_ns, w.clock.now_ns() - 2 * kTick);  // fresh: within the last SYNCs
+  w.bus.set_drop({{0x182, 0x182}, 1, 0.0});                   // every TPDO1 of node 2 is lost
+  w.run(cmd, 10);
+  const std::int64_t age = w.clock.now_ns() - w.state.stamp_ns;
+  EXPECT_GE(age, 8 * kTick);
+  // What the monitor's base age check computes (now - stamp) is past its default limit.
+  EXPECT_GT(age, ctrl::SafetyConfig{}.max_base_age_ns);
 }
 
 TEST(CanopenSim, InjectedFaultShowsUpAndIsResetWithConfirmation) {
@@ -261,7 +282,7 @@ TEST(CanopenSim, MissingTpdoIsStaleAndMissingHeartbeatIsFailed) {
   w.run(cmd, 4);
   EXPECT_EQ(w.last_read, hal::Status::stale);
   EXPECT_TRUE(w.state.drive[1].heartbeat_ok);
-  EXPECT_GT(w.state.stamp_ns - w.state.drive[1].last_tpdo_ns, w.base->config().tpdo_stale_ns);
+  EXPECT_GT(w.clock.now_ns() - w.state.drive[1].last_tpdo_ns, w.base->config().tpdo_stale_ns);
   w.bus.clear_faults();
   w.run(cmd, 2);
   EXPECT_EQ(w.last_read, hal::Status::ok);
