@@ -275,6 +275,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.boolean("lock_memory", c.loop.lock_memory);
     r.integer("cpu", c.loop.cpu, -1, 1023);
     r.integer("prefault_stack_kib", c.loop.prefault_stack_kib, 0, 65536);
+    r.integer("max_bridged_gap_ms", c.loop.max_bridged_gap_ms, 1, 1000);
     r.finish();
   }
   {
@@ -434,6 +435,8 @@ void sync_shared_fields(Config& c) {
   c.control.period_s = period_s;
   c.safety.period_s = period_s;
   c.estimator.geometry = c.control.geometry;
+  c.estimator.max_bridged_gap_periods = static_cast<int>(std::max<std::int64_t>(
+      1, static_cast<std::int64_t>(c.loop.max_bridged_gap_ms) * 1'000'000 / c.loop.period_ns));
 }
 
 void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
@@ -451,6 +454,12 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
       (c.loop.sched_fifo_priority != 0 || c.loop.lock_memory || c.loop.cpu >= 0)) {
     errors.push_back(f + ": 'loop.realtime': expected best_effort or required when "
                          "sched_fifo_priority, lock_memory or cpu are set, got off");
+  }
+  if (c.estimator.max_bridged_gap_periods > ctrl::kMaxBridgedGapPeriods) {
+    errors.push_back(f + ": 'loop.max_bridged_gap_ms': expected at most " +
+                     std::to_string(ctrl::kMaxBridgedGapPeriods) + " periods (" +
+                     std::to_string(ctrl::kMaxBridgedGapPeriods * c.loop.period_ns / 1'000'000) +
+                     " ms), got " + std::to_string(c.loop.max_bridged_gap_ms));
   }
   if (c.sim.substep_ns > c.loop.period_ns || c.loop.period_ns % c.sim.substep_ns != 0) {
     errors.push_back(f + ": 'sim.substep_us': expected a divisor of loop.period_us (" +

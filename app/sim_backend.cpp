@@ -84,6 +84,9 @@ canopen::MasterConfig master_config(const Config& c) {
   // The master's own clamp is the monitor's (one limit): a command inside the filter is never
   // refused as invalid, which the monitor would rightly call a fault.
   m.max_velocity_radps = c.safety.max_wheel_speed_radps;
+  // Likewise a TPDO1 is stale at the monitor's own age limit (before: 2.5 periods in the
+  // simulation, so the base went stale before the monitor's drive check could name the drive).
+  m.tpdo_stale_ns = c.safety.max_tpdo_age_ns;
   return m;
 }
 

@@ -25,7 +25,6 @@ namespace {
 canopen::MasterConfig socketcan_master_config(const Config& c) {
   canopen::MasterConfig m = master_config(c);
   m.drive_heartbeat_timeout_ns = static_cast<std::int64_t>(c.can.heartbeat_consumer_ms) * 1'000'000;
-  m.tpdo_stale_ns = c.safety.max_tpdo_age_ns;
   return m;
 }
 

@@ -2,10 +2,10 @@
 // The `socketcan` backend: the four wheel drives on a real CAN interface (CanopenWheelBase over
 // socketcan::SocketCanBus), arms simulated (sim::SimArms holding the nominal grasp pose, with no
 // table or human attached; optionally pushed by the scripted force of the config's hil_push
-// block, so that follow mode commands wheel motion), wall clock. For bench tests against drives or tandem-drive-sim on
-// vcan; `config/vcan.yaml` (backend: socketcan, chosen by make_backend()). The master judges the
-// drives' heartbeats with can.heartbeat_consumer_ms and their TPDO1 age with
-// safety.max_tpdo_age_ms (the in-memory defaults, 35 ms and 2.5 periods, are the simulator's).
+// block, so that follow mode commands wheel motion), wall clock. For bench tests against drives or
+// tandem-drive-sim on vcan; `config/vcan.yaml` (backend: socketcan, chosen by make_backend()). The
+// master judges the drives' heartbeats with can.heartbeat_consumer_ms (the in-memory default, 35
+// ms, is the simulator's) and, on both backends, their TPDO1 age with safety.max_tpdo_age_ms.
 #include <memory>
 #include <string>
 

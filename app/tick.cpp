@@ -67,8 +67,12 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
 
   const ctrl::StateEstimate& e = estimator_.update(frame_);
   prediction_steps_ = 0;
+  // After a gap the estimator could not bridge the window holds a broken history: it refills
+  // (and feed-forward waits for it) instead of predicting across the hole.
+  if (predictor_ != nullptr && e.history_reset) predictor_->reset();
   if (predictor_ != nullptr && e.valid) {
-    predictor_->push(e.sample);
+    for (int i = 0; i < e.new_samples; ++i)
+      predictor_->push(e.samples[static_cast<std::size_t>(i)]);
     if (predictor_->ready()) {
       predictor_->predict(est::kHorizon, prediction_);
       prediction_steps_ = est::kHorizon;
@@ -264,8 +268,11 @@ void ControlTick::publish_operator(const ctrl::SafetyOutput& s, const TickTiming
 }
 
 void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c) {
+  if (e.history_reset) metrics_.prediction.break_chain();
   if (e.valid) {
-    metrics_.prediction.add_measurement(e.sample);
+    for (int i = 0; i < e.new_samples; ++i) {
+      metrics_.prediction.add_measurement(e.samples[static_cast<std::size_t>(i)]);
+    }
     if (prediction_steps_ == est::kHorizon) metrics_.prediction.add_prediction(prediction_);
   } else {
     metrics_.prediction.break_chain();

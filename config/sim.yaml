@@ -20,6 +20,7 @@ loop:
   lock_memory: false         # mlockall before the loop
   cpu: -1                    # pin the loop thread to this CPU; -1 = no pinning
   prefault_stack_kib: 256
+  max_bridged_gap_ms: 50     # late ticks up to this are interpolated; longer: filter + window restart
 
 watchdog:
   enabled: true

@@ -45,6 +45,8 @@ const char* validate(const StateEstimatorConfig& c) {
   if (!(c.max_odometry_step_s >= c.filter.sample_period_s) ||
       !std::isfinite(c.max_odometry_step_s))
     return "max_odometry_step_s: expected a finite number >= filter.sample_period_s";
+  if (c.max_bridged_gap_periods < 1 || c.max_bridged_gap_periods > kMaxBridgedGapPeriods)
+    return "max_bridged_gap_periods: expected an integer in [1, 64]";
   return nullptr;
 }
 
@@ -56,6 +58,9 @@ StateEstimator::StateEstimator(const StateEstimatorConfig& config)
 void StateEstimator::reset() {
   est_ = StateEstimate{};
   filter_.reset();
+  have_push_ = false;
+  last_push_ns_ = 0;
+  last_pushed_m_ = {};
   have_base_stamp_ = false;
   last_base_stamp_ns_ = 0;
   last_twist_ = BaseTwist{};
@@ -141,14 +146,38 @@ void StateEstimator::update_arms(const SensorFrame& frame) {
   est_.yaw_displacement_rad = wrap_pi(line_yaw(g) - reference_line_yaw_rad_);
 }
 
-void StateEstimator::push_filter() {
-  filter_.push(est_.table_position_m);
+void StateEstimator::push_filter(std::int64_t now_ns) {
+  const Vec3& p = est_.table_position_m;
+  const double period_ns = config_.filter.sample_period_s * 1e9;
+  const long long k =
+      have_push_ ? std::llround(static_cast<double>(now_ns - last_push_ns_) / period_ns) : 1;
+  if (k > config_.max_bridged_gap_periods || k < 0) {
+    filter_.reset();  // history lost (or time went backwards): start again from here
+    est_.history_reset = true;
+  }
+  // k == 0 (a tick early): a repeat of the same instant; still one sample, as before.
+  const int n = k > 1 && k <= config_.max_bridged_gap_periods ? static_cast<int>(k) : 1;
+  for (int j = 1; j <= n; ++j) {
+    Vec3 x = p;
+    if (j < n) {
+      const double f = static_cast<double>(j) / n;
+      for (std::size_t i = 0; i < 3; ++i) x[i] = last_pushed_m_[i] + f * (p[i] - last_pushed_m_[i]);
+    }
+    filter_.push(x);
+    est_.samples[static_cast<std::size_t>(j - 1)] = filter_.sample();
+  }
+  est_.new_samples = n;
+  have_push_ = true;
+  last_push_ns_ = now_ns;
+  last_pushed_m_ = p;
   est_.filter_ready = filter_.ready();
   est_.sample = filter_.sample();
 }
 
 const StateEstimate& StateEstimator::update(const SensorFrame& frame) {
   ++est_.updates;
+  est_.new_samples = 0;
+  est_.history_reset = false;
   integrate_odometry(frame);
   update_arms(frame);
 
@@ -164,7 +193,7 @@ const StateEstimate& StateEstimator::update(const SensorFrame& frame) {
     const double c = std::cos(p.yaw_rad);
     const double s = std::sin(p.yaw_rad);
     est_.table_position_m = {p.x_m + c * mx - s * my, p.y_m + s * mx + c * my, mz};
-    push_filter();
+    push_filter(frame.now_ns);
   }
   bool finite = true;
   for (float v : est_.sample) finite = finite && std::isfinite(v);

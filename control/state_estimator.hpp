@@ -43,7 +43,16 @@ struct StateEstimatorConfig {
   // Gaps between wheel stamps longer than this are not integrated as one step (odometry is
   // flagged invalid for that tick instead): a long gap means lost data, not slow motion.
   double max_odometry_step_s = 0.05;
+  // Late ticks. The filter (and the network after it) runs at a fixed sample period, so a tick
+  // that comes k periods after the last one pushes k samples, the handle position interpolated
+  // linearly in between, for k up to this many periods: no velocity spike of k times, and the
+  // predictor's window stays 5 ms per sample. A longer gap means lost history: the filter starts
+  // again (warm-up) and history_reset tells the caller to reset the predictor.
+  int max_bridged_gap_periods = 10;
 };
+
+inline constexpr int kMaxBridgedGapPeriods =
+    64;  // the array below; the config is checked against it
 
 // Returns nullptr when the config is usable, else "field: expected ..." (a string literal).
 const char* validate(const StateEstimatorConfig& config);
@@ -58,6 +67,11 @@ struct StateEstimate {
 
   Vec3 table_position_m{};  // world frame: the handle (mid-point of the two grippers)
   est::Sample sample{};     // world frame velocity [m/s] and acceleration [m/s^2] of the handle
+  // The samples this update pushed through the filter, oldest first (the last is `sample`): one
+  // per tick, more after a late tick (bridged), none before both sources were seen.
+  int new_samples = 0;
+  std::array<est::Sample, kMaxBridgedGapPeriods> samples{};
+  bool history_reset = false;  // this update restarted the filter after a gap (reset predictors)
 
   PlanarPose base_pose{};   // world frame, integrated odometry (starts at 0, 0, 0)
   BaseTwist base_twist{};   // base frame, mecanum FK of the measured wheel velocities
@@ -90,11 +104,14 @@ class StateEstimator {
  private:
   void integrate_odometry(const SensorFrame& frame);
   void update_arms(const SensorFrame& frame);
-  void push_filter();
+  void push_filter(std::int64_t now_ns);
 
   StateEstimatorConfig config_;
   StateEstimate est_{};
   CausalFilter3 filter_;  // handle position -> velocity, acceleration
+  bool have_push_ = false;
+  std::int64_t last_push_ns_ = 0;
+  Vec3 last_pushed_m_{};
   bool have_base_stamp_ = false;
   std::int64_t last_base_stamp_ns_ = 0;
   BaseTwist last_twist_{};

@@ -167,6 +167,54 @@ TEST(StateEstimator, SteadyTranslationGivesExactVelocityAndZeroAcceleration) {
   EXPECT_NEAR(e.yaw_displacement_rad, 0.0, 1e-12);
 }
 
+// A late tick (the loop skipped periods): the samples in between are bridged, so a steady
+// translation keeps its exact velocity through the gap and the filter receives one sample per
+// 5 ms. Before, the whole gap's displacement went in as one sample: a velocity spike of k times.
+TEST(StateEstimator, LateTicksAreBridgedWithoutAVelocitySpike) {
+  StateEstimator se(config());
+  Motion m;
+  m.twist = BaseTwist{0.4, 0.0, 0.0};
+  for (std::int64_t k = 0; k <= 400; ++k) ASSERT_EQ(se.update(m.frame(k)).new_samples, 1);
+  std::int64_t k = 400;
+  for (std::int64_t gap : {2, 3, 10}) {
+    k += gap;
+    const StateEstimate& e = se.update(m.frame(k));
+    EXPECT_FALSE(e.history_reset);
+    ASSERT_EQ(e.new_samples, gap);
+    EXPECT_TRUE(e.valid);
+    for (int i = 0; i < e.new_samples; ++i) {
+      EXPECT_NEAR(e.samples[static_cast<std::size_t>(i)][0], 0.4, 1e-5)
+          << "gap " << gap << " sample " << i;
+      EXPECT_NEAR(e.samples[static_cast<std::size_t>(i)][3], 0.0, 1e-3);  // no acceleration either
+    }
+    for (int j = 0; j < 20; ++j) EXPECT_NEAR(se.update(m.frame(++k)).sample[0], 0.4, 1e-5);
+  }
+}
+
+// A gap longer than max_bridged_gap_periods is lost history: the filter restarts (warm-up, not
+// valid meanwhile) and history_reset tells the tick to reset the predictor.
+TEST(StateEstimator, AGapBeyondTheBridgeRestartsTheFilter) {
+  StateEstimatorConfig c = config();
+  c.max_bridged_gap_periods = 10;
+  c.max_odometry_step_s = 0.2;
+  StateEstimator se(c);
+  Motion m;
+  m.twist = BaseTwist{0.4, 0.0, 0.0};
+  for (std::int64_t k = 0; k <= 400; ++k) se.update(m.frame(k));
+  const StateEstimate& e = se.update(m.frame(420));  // 100 ms late
+  EXPECT_TRUE(e.history_reset);
+  EXPECT_EQ(e.new_samples, 1);
+  EXPECT_FALSE(e.valid);
+  EXPECT_FALSE(se.update(m.frame(421)).history_reset);
+  const std::int64_t warm = CausalFilter3(c.filter).warmup_samples();
+  StateEstimate last;
+  for (std::int64_t k = 422; k < 420 + warm + 40; ++k) last = se.update(m.frame(k));
+  EXPECT_TRUE(last.valid);
+  EXPECT_NEAR(last.sample[0], 0.4, 1e-4);
+  c.max_bridged_gap_periods = 65;
+  EXPECT_NE(std::string(validate(c)).find("max_bridged_gap_periods"), std::string::npos);
+}
+
 TEST(StateEstimator, DisplacementIsMeasuredFromTheStartPose) {
   StateEstimator se(config());
   Motion m;
