@@ -128,5 +128,35 @@ endfunction()
 
 tandem_executables(app tandem_app)
 
+# The robot computer's Debian package (cpack -G DEB in a build tree; docs/deployment.md): the
+# firmware, its service, the robot config and the shipped model. Built for amd64 by the release
+# preset and for arm64 by the aarch64 one.
+include(GNUInstallDirs)
+install(TARGETS tandem RUNTIME DESTINATION bin)
+install(FILES config/robot.yaml DESTINATION /etc/tandem)
+install(FILES config/models/default.tdm DESTINATION share/tandem/models)
+install(FILES config/systemd/tandem.service DESTINATION /lib/systemd/system)
+install(FILES docs/deployment.md DESTINATION share/doc/tandem)
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME tandem)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_CONTACT "tandem maintainers <maintainers@tandem.invalid>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "controller firmware: a mobile manipulator carrying a table with a person")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+else()
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE amd64)
+endif()
+# Debian 12's versions of what `tandem` links (ldd: libyaml-cpp, libstdc++, libgcc, libc).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.36), libstdc++6 (>= 12), libgcc-s1, libyaml-cpp0.7, adduser")
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${PROJECT_SOURCE_DIR}/config/debian/conffiles
+                                       ${PROJECT_SOURCE_DIR}/config/debian/postinst
+                                       ${PROJECT_SOURCE_DIR}/config/debian/prerm)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION TRUE)
+include(CPack)
+
 add_subdirectory(tools)
 add_subdirectory(tests)

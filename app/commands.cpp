@@ -7,6 +7,7 @@
 
 #include "app/config.hpp"
 #include "app/realtime.hpp"
+#include "app/service_notify.hpp"
 #include "app/system.hpp"
 #include "hal/ctl_socket/control_socket.hpp"
 
@@ -148,6 +149,9 @@ int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
   const double status_s = opt.quiet ? 0.0 : r.config.telemetry.status_period_s;
   StatusLine status(sys->runner(), sys->tick(), sys->telemetry(), status_s, tick_s, stderr);
   status.start();  // before the real-time settings so it does not inherit SCHED_FIFO
+  ServiceNotifier service(sys->runner().tick_counter(),
+                          sys->watchdog() != nullptr ? &sys->watchdog()->tripped_flag() : nullptr);
+  service.start();  // under systemd: READY=1 after the first tick, WATCHDOG=1 while healthy
 
   // Applied on this thread, which runs the loop; said once, then continue or refuse.
   RealtimeReport rt;
@@ -155,6 +159,7 @@ int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
     rt = apply_realtime(r.config.loop);
     for (const auto& f : rt.failed) err << "tandem: real-time setting not applied: " << f << "\n";
     if (!rt.ok) {
+      service.stop();
       status.stop();
       err << "tandem: refusing to start: loop.realtime is required\n";
       sys->finish();
@@ -163,6 +168,7 @@ int run_command(const RunOptions& opt, std::ostream& out, std::ostream& err) {
   }
   std::atomic<bool> never{false};
   sys->run(never);
+  service.stop();
   status.stop();
   sys->finish();
 

@@ -276,6 +276,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.integer("cpu", c.loop.cpu, -1, 1023);
     r.integer("prefault_stack_kib", c.loop.prefault_stack_kib, 0, 65536);
     r.integer("max_bridged_gap_ms", c.loop.max_bridged_gap_ms, 1, 1000);
+    r.boolean("flush_denormals", c.loop.flush_denormals);
     r.finish();
   }
   {
@@ -451,9 +452,11 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
                          "(only a lockstep simulation may wait for the logger), got wait");
   }
   if (c.loop.realtime == RealtimePolicy::off &&
-      (c.loop.sched_fifo_priority != 0 || c.loop.lock_memory || c.loop.cpu >= 0)) {
-    errors.push_back(f + ": 'loop.realtime': expected best_effort or required when "
-                         "sched_fifo_priority, lock_memory or cpu are set, got off");
+      (c.loop.sched_fifo_priority != 0 || c.loop.lock_memory || c.loop.cpu >= 0 ||
+       c.loop.flush_denormals)) {
+    errors.push_back(f +
+                     ": 'loop.realtime': expected best_effort or required when "
+                     "sched_fifo_priority, lock_memory, cpu or flush_denormals are set, got off");
   }
   if (c.estimator.max_bridged_gap_periods > ctrl::kMaxBridgedGapPeriods) {
     errors.push_back(f + ": 'loop.max_bridged_gap_ms': expected at most " +

@@ -32,6 +32,7 @@ struct LoopConfig {
   bool lock_memory = false;      // mlockall(MCL_CURRENT | MCL_FUTURE)
   int cpu = -1;                  // -1 = no affinity
   int prefault_stack_kib = 0;    // touch this much stack before the loop starts
+  bool flush_denormals = false;  // FTZ/DAZ on the loop thread (with realtime != off)
   // A late tick up to this long after the previous one is bridged by the estimator (samples
   // interpolated); a longer gap restarts its filter and the predictor's window.
   int max_bridged_gap_ms = 50;

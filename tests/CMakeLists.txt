@@ -82,3 +82,15 @@ if(TANDEM_WITH_BENCH)
     target_include_directories(tandem-bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   endif()
 endif()
+
+# The Debian package of this build tree (tests/package/check_deb.sh): amd64 natively, arm64 from
+# the aarch64 cross build (its binary run under the emulator for check-config).
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  set(_deb_arch arm64)
+else()
+  set(_deb_arch amd64)
+endif()
+add_test(NAME package_deb
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_deb.sh ${CMAKE_BINARY_DIR} ${_deb_arch}
+                 ${CMAKE_CROSSCOMPILING_EMULATOR})
+set_tests_properties(package_deb PROPERTIES LABELS "package" TIMEOUT 300)

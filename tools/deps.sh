@@ -3,7 +3,7 @@
 # Usage: tools/deps.sh [base] [torch] [cross] [hil] [timing] [fuzz] [plot]
 set -euo pipefail
 declare -A groups=(
-  [base]="build-essential cmake libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev"
+  [base]="build-essential cmake libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev systemd"
   [torch]="libtorch-dev libopenblas0-pthread"
   [cross]="g++-aarch64-linux-gnu qemu-user-static"
   [hil]="qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio kmod"

@@ -184,6 +184,36 @@ PY
     [[ $rc == 0 ]] || fail "run exit code $rc: $(cat "$tmp/run.err")"
     json_check "$tmp/s.json" "{k: v for k, v in s['operator'].items() if k != 'refused'} == {'input': 'socket', 'arms': 1, 'disarms': 1, 'resets': 1, 'estops': 1} and s['operator']['refused'] >= 2 and s['faults'] == [] and s['faults_cleared'][0].startswith('operator_estop @') and s['stopped_by_signal']"
     [[ ! -e $sock ]] || fail "socket file left behind" ;;
+  sd_notify)
+    # Under systemd (Type=notify, WatchdogSec): READY=1 once the loop runs, WATCHDOG=1 while it
+    # ticks, STOPPING=1 at the end; here a datagram socket stands in for systemd.
+    python3 - "$tandem" "$tmp" <<'PY' || fail "sd_notify protocol"
+import os, socket, subprocess, sys, time
+tandem, tmp = sys.argv[1], sys.argv[2]
+path = os.path.join(tmp, "notify.sock")
+s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+s.bind(path)
+s.settimeout(0.2)
+env = dict(os.environ, NOTIFY_SOCKET=path, WATCHDOG_USEC="200000")
+p = subprocess.Popen([tandem, "run", "--config", "config/sim.yaml", "--task", "lateral_left",
+                      "--duration", "2", "--realtime", "--quiet"], env=env,
+                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+msgs = []
+deadline = time.monotonic() + 60
+while time.monotonic() < deadline:
+    try:
+        msgs.append(s.recv(4096).decode())
+    except socket.timeout:
+        if p.poll() is not None:
+            break
+rc = p.wait()
+print("messages:", [m.split("\n")[0] for m in msgs])
+ok = (rc in (0, 1) and msgs and msgs[0].startswith("READY=1") and msgs[-1] == "STOPPING=1"
+      and sum(m == "WATCHDOG=1" for m in msgs) >= 3)
+sys.exit(0 if ok else 1)
+PY
+    # Not under systemd: nothing is sent and nothing fails.
+    expect_rc "$(run run --config config/sim.yaml --duration 1 --quiet)" 0 ;;
   *) fail "unknown case" ;;
 esac
 echo "ok [$case_name]"

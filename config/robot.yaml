@@ -1,0 +1,108 @@
+# tandem on the robot computer: the service's configuration (installed as /etc/tandem/robot.yaml,
+# run by tandem.service; docs/deployment.md). The wheels are four CiA 402 drives on can0 (set the
+# bit rate with `ip link`, see the deployment page); the drives are enabled only after
+# `tandem ctl arm` on the control socket. Real-time settings are required: the unit grants
+# CAP_SYS_NICE and CAP_IPC_LOCK for SCHED_FIFO and mlockall, pins the loop to CPU 1.
+# NOT YET A WHOLE ROBOT: the arms are still simulated inside the process, holding their grasp
+# pose (arm joints on CAN are issue 12); nothing but the wheels is real. Never run it on a robot
+# that may not move. `tandem check-config /etc/tandem/robot.yaml` checks every key.
+backend: socketcan
+
+# Arming: the drives are enabled only by `tandem ctl --config /etc/tandem/robot.yaml arm` (also
+# disarm, reset, estop, status). The socket file is mode 0660 (socket_group: the group allowed
+# to command; "" = the process's own). A fault keeps the process up until reset or SIGTERM.
+operator:
+  input: socket
+  socket_path: /run/tandem/ctl.sock
+  socket_group: tandem
+
+can:
+  interface: can0
+  node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right
+  heartbeat_consumer_ms: 100   # both ways: each drive's 0x1016:01 (drives stop 100 ms after the
+                               # controller) and the controller's timeout for the drives' heartbeats
+
+loop:
+  period_us: 5000            # 200 Hz; the estimator's window assumes exactly this
+  realtime: required      # off | best_effort | required (used with `tandem run --realtime`)
+  sched_fifo_priority: 80     # 1..99 = SCHED_FIFO at that priority (needs realtime != off)
+  lock_memory: true          # mlockall before the loop
+  cpu: 1                     # pin the loop thread to this CPU; -1 = no pinning
+  prefault_stack_kib: 256
+  flush_denormals: true     # FTZ/DAZ on the loop thread
+  max_bridged_gap_ms: 50     # late ticks up to this are interpolated; longer: filter + window restart
+
+watchdog:
+  enabled: true
+  missed_periods: 3          # real-time runs: trip after 3 missed periods (15 ms)
+  poll_period_us: 1000
+  lockstep_timeout_ms: 2000  # lockstep runs: wall time without a tick before tripping
+
+telemetry:
+  log: ""                    # CSV path; "" = no log (tandem run --log FILE overrides)
+  ring_rows: 16384
+  on_full: drop              # real time: a full ring drops rows (counted), never blocks the loop
+  status_period_s: 1.0
+
+sim:
+  seed: 1
+  task: forward              # see hal/sim/dyad_motion.hpp (forward, lateral_left, hallway_left, ...)
+  duration_s: 0              # 0: run until SIGTERM (systemctl stop)
+  substep_us: 1000
+
+model:
+  path: /usr/share/tandem/models/default.tdm  # relative to the working directory; "" = built-in reference model
+  predictor: float           # float | fixed | constant_velocity | poly8
+  guard:                     # run-time guard: the prediction is never much worse than constant velocity
+    enabled: true            # (estimator/guarded_predictor.hpp; not applied to constant_velocity)
+    time_constant_s: 2.0     # memory of the online scores that set the per-step blend weights
+    margin: 0.03             # fall back to constant velocity once the blend's squared error exceeds
+    alarm_budget_s: 0.2      # (1 + margin) x constant velocity's by this many seconds of its error
+    min_gain: 0.05           # blend only while its recent record (each moment alike) beats constant velocity by 5 %
+    min_evidence_s: 1.0      # constant velocity until this much has been scored since a reset
+
+robot:
+  wheel_radius_m: 0.0762
+  half_length_m: 0.25
+  half_width_m: 0.28
+  gripper_offset_m: 0.025
+
+control:
+  mode: follow               # follow | intent
+  stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
+  damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
+  gain_xy_per_s: 6.0          # base velocity per metre of gripper displacement (1/s)
+  gain_yaw_per_s: 6.0
+  deadband_m: 0.002
+  deadband_rad: 0.005
+  max_speed_mps: 1.3          # a brisk leader walks at up to 1.2 m/s
+  max_yaw_rate_radps: 0.8
+  max_accel_mps2: 1.5
+  max_yaw_accel_radps2: 2.0
+  ff_gain: 1.0               # intent mode: predicted velocity feed-forward
+  ff_horizon_steps: 10
+  ff_window_steps: 5
+  ff_max_speed_mps: 1.5
+  ff_max_disagreement_mps: 0.5
+
+safety:
+  joint_position_margin_rad: 0.02
+  max_effort_nm: [25, 25, 25, 25, 8, 8, 8]
+  max_gripper_displacement_m: 0.25   # lift tasks move the table 0.1-0.2 m vertically
+  max_base_speed_mps: 1.5
+  max_base_yaw_rate_radps: 1.5
+  max_base_accel_mps2: 3.0
+  accel_window_ticks: 10
+  max_wheel_speed_radps: 15.0
+  max_joint_age_ms: 20
+  max_base_age_ms: 20
+  max_tpdo_age_ms: 20
+  drive_enable_grace_ticks: 100
+  max_table_speed_mps: 2.5
+  max_table_accel_mps2: 30.0
+  max_prediction_invalid_ticks: 20   # sustained NaN predictions: fault (short bursts: fallback)
+  max_consecutive_overruns: 3       # a single late tick is counted, three in a row are a fault
+  max_consecutive_write_failures: 2 # HAL writes failing two ticks in a row: fault (0 = never)
+  safe_stop_ramp_s: 0.5
+  hold_stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]
+  hold_damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
