@@ -132,6 +132,9 @@ tandem_executables(app tandem_app)
 # firmware, its service, the robot config and the shipped model. Built for amd64 by the release
 # preset and for arm64 by the aarch64 one.
 include(GNUInstallDirs)
+# cpack installs what is already built (the tests run it after the build): no pass over every
+# target of the tree first.
+set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
 install(TARGETS tandem RUNTIME DESTINATION bin)
 install(FILES config/robot.yaml DESTINATION /etc/tandem)
 install(FILES config/models/default.tdm DESTINATION share/tandem/models)

@@ -98,9 +98,10 @@ const char* validate(const SafetyConfig& c) {
   return nullptr;
 }
 
-SafetyMonitor::SafetyMonitor(const SafetyConfig& config) : config_(config) {
-  const double ticks = std::ceil(config_.safe_stop_ramp_s / config_.period_s - 1e-9);
-  ramp_ticks_ = std::max(1, static_cast<int>(ticks));
+SafetyMonitor::SafetyMonitor(const SafetyConfig& config)
+    : config_(config),
+      ramp_ns_(std::llround(config.safe_stop_ramp_s * 1e9)),
+      period_ns_(std::llround(config.period_s * 1e9)) {
   out_.wheels.request = hal::DriveRequest::disable;
 }
 
@@ -226,13 +227,16 @@ void SafetyMonitor::check_base(const SensorFrame& frame, const StateEstimate& es
   const double wy = sy * t.vx_mps + cy * t.vy_mps;
   ring_head_ = (ring_head_ + 1) % kSpeedRing;
   speed_x_ring_[static_cast<std::size_t>(ring_head_)] = wx;
+  time_ring_[static_cast<std::size_t>(ring_head_)] = frame.now_ns;
   speed_y_ring_[static_cast<std::size_t>(ring_head_)] = wy;
   if (ring_count_ < kSpeedRing) ++ring_count_;
   const int n = c.accel_window_ticks;
   if (ring_count_ > n) {
     const auto old = static_cast<std::size_t>((ring_head_ - n + kSpeedRing) % kSpeedRing);
-    const double acc =
-        std::hypot(wx - speed_x_ring_[old], wy - speed_y_ring_[old]) / (n * c.period_s);
+    // Over the measured time of the window: late ticks are not a faster change of speed.
+    const double dt = static_cast<double>(frame.now_ns - time_ring_[old]) * 1e-9;
+    const double span = dt > 0.0 ? dt : n * c.period_s;
+    const double acc = std::hypot(wx - speed_x_ring_[old], wy - speed_y_ring_[old]) / span;
     if (!(acc <= c.max_base_accel_mps2)) latch(fault::kBaseAccel, tick.tick, -1, acc);
   }
 }
@@ -394,7 +398,8 @@ void SafetyMonitor::hold_arms(const std::array<hal::JointArray, hal::kArms>& q) 
 void SafetyMonitor::enter_stop(bool for_fault) {
   // Ramp from what was last sent, not from what the controller wants now.
   ramp_from_radps_ = out_.wheels.velocity_radps;
-  ramp_tick_ = 0;
+  stop_start_ns_ = now_ns_;
+  ramp_zero_sent_ = false;
   hold_q_ = last_good_q_;
   stop_for_fault_ = for_fault;
   state_ = SafetyState::safe_stop;
@@ -443,6 +448,7 @@ bool SafetyMonitor::reset() {
 const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEstimate& estimate,
                                         const ControlOutput& command, const SafetyTick& tick) {
   new_faults_ = 0;
+  now_ns_ = frame.now_ns;
   out_.commands_clamped = false;
   bool available = true;
   check_arms(frame, estimate, tick, available);
@@ -459,7 +465,7 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
       } else if (stop_requested_) {
         stop_requested_ = false;
         enter_stop(false);
-        ramp_tick_ = ramp_ticks_;  // nothing moves: the stop is complete, drives stay off
+        ramp_zero_sent_ = true;  // nothing moves: the stop is complete, drives stay off
       } else {
         state_ = available ? SafetyState::ready : SafetyState::init;
       }
@@ -500,9 +506,14 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
       break;  // filter_command wrote the output
     case SafetyState::safe_stop:
       hold_arms(hold_q_);
-      if (ramp_tick_ < ramp_ticks_) {
-        ++ramp_tick_;
-        const double k = 1.0 - static_cast<double>(ramp_tick_) / ramp_ticks_;
+      if (!ramp_zero_sent_) {
+        // Measured time, so late ticks do not stretch the stop: this tick's command holds until
+        // the next one, one period on.
+        const std::int64_t elapsed = now_ns_ - stop_start_ns_ + period_ns_;
+        const double k = elapsed >= ramp_ns_
+                             ? 0.0
+                             : 1.0 - static_cast<double>(elapsed) / static_cast<double>(ramp_ns_);
+        ramp_zero_sent_ = k == 0.0;
         for (std::size_t w = 0; w < hal::kWheels; ++w) {
           out_.wheels.velocity_radps[w] = ramp_from_radps_[w] * k;
         }

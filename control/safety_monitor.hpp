@@ -5,7 +5,8 @@
 //   init      sensors not (yet) all fresh / drives not reporting; wheels zero, arms limp-hold.
 //   ready     every check passes; waiting for start(). Drives stay disabled.
 //   running   controller commands pass (finite-checked, clamped); drives enabled.
-//   safe_stop wheels ramp linearly to zero within safe_stop_ramp_s while the arms hold the pose
+//   safe_stop wheels ramp linearly to zero within safe_stop_ramp_s (of measured frame time: late
+//             ticks do not stretch it) while the arms hold the pose
 //             measured when the stop began; then the drives get quick_stop (fault) or disable
 //             (a requested stop, which then stays in safe_stop with stop_complete).
 //   fault     a fault is latched; wheels zero, drives quick-stopped/disabled, arms hold.
@@ -194,6 +195,7 @@ class SafetyMonitor {
 
   std::array<double, kSpeedRing> speed_x_ring_{};
   std::array<double, kSpeedRing> speed_y_ring_{};
+  std::array<std::int64_t, kSpeedRing> time_ring_{};
   int ring_count_ = 0;
   int ring_head_ = 0;
 
@@ -207,8 +209,11 @@ class SafetyMonitor {
   int prediction_bad_run_ = 0;
 
   std::array<double, hal::kWheels> ramp_from_radps_{};
-  int ramp_tick_ = 0;
-  int ramp_ticks_ = 1;
+  std::int64_t ramp_ns_;
+  std::int64_t period_ns_;
+  std::int64_t now_ns_ = 0;  // this step's frame time
+  std::int64_t stop_start_ns_ = 0;
+  bool ramp_zero_sent_ = false;  // the ramp's last (zero) command went out
   bool stop_for_fault_ = false;
   bool stop_requested_ = false;
   hal::DriveRequest fault_request_ = hal::DriveRequest::disable;

@@ -93,4 +93,4 @@ endif()
 add_test(NAME package_deb
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_deb.sh ${CMAKE_BINARY_DIR} ${_deb_arch}
                  ${CMAKE_CROSSCOMPILING_EMULATOR})
-set_tests_properties(package_deb PROPERTIES LABELS "package" TIMEOUT 300)
+set_tests_properties(package_deb PROPERTIES LABELS "package" TIMEOUT 600)

@@ -499,6 +499,41 @@ TEST(SafetyMonitor, RequestedStopRampsThenDisablesWithoutAFault) {
   EXPECT_EQ(r.step().state, SafetyState::ready);
 }
 
+// Ticks that come 15 ms apart (three periods each) during a stop: the ramp follows measured
+// time, so the wheels are at zero 0.5 s after the stop began, not after 100 ticks (1.5 s).
+TEST(SafetyMonitor, StopRampFollowsMeasuredTimeThroughLateTicks) {
+  Rig r;
+  r.cmd.wheels.velocity_radps = {4.0, 4.0, 4.0, 4.0};
+  r.to_running();
+  r.mon.request_stop();
+  const std::int64_t t0 = r.now_ns + kDtNs;  // the tick that starts the stop
+  std::int64_t t_zero = -1;
+  for (int k = 0; k < 200 && t_zero < 0; ++k) {
+    const SafetyOutput& o = r.step();
+    if (o.wheels.velocity_radps[0] == 0.0) t_zero = r.now_ns;
+    r.now_ns += 2 * kDtNs;  // two periods skipped before the next tick
+  }
+  ASSERT_GE(t_zero, 0);
+  EXPECT_LE(t_zero - t0, 500'000'000);
+  EXPECT_GT(t_zero - t0, 500'000'000 - 3 * kDtNs);
+}
+
+// The acceleration check divides by the window's measured time: 2 m/s^2 sampled by ticks 15 ms
+// apart is 2 m/s^2 (inside the 3 m/s^2 limit), not 6.
+TEST(SafetyMonitor, AccelerationCheckUsesMeasuredTime) {
+  Rig r;
+  r.to_running();
+  double v = 0.0;
+  for (int k = 0; k < 30; ++k) {  // up to 0.9 m/s, inside the speed limit
+    r.now_ns += 2 * kDtNs;
+    v += 2.0 * 3 * 0.005;
+    r.est.base_twist.vx_mps = v;
+    r.step();
+  }
+  EXPECT_FALSE(r.mon.has_fault(fault::kBaseAccel)) << v;
+  EXPECT_EQ(r.mon.state(), SafetyState::running);
+}
+
 TEST(SafetyMonitor, FiltersCommandsByClamping) {
   Rig r;
   r.to_running();
