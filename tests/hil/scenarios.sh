@@ -8,7 +8,7 @@
 # matter, a candump capture decoded independently (tandem-candump-check).
 # One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
 # Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
-# controller_killed, error_frames, link_down, operator.
+# controller_killed, error_frames, link_down, operator, sigstop.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -329,5 +329,46 @@ if want operator; then
   grep -q '"operator": {"input": "socket", "arms": 2, "disarms": 1, "resets": 1, "estops": 1' $L/op.json || no operator_counts
   [ "$(jget $L/op.json safety_state)" = safe_stop ] || no final_state
   result operator $ok "$(summary op) failed=[$why] enabled_n1=$(enabled 1)" $L/op.ctl $L/op.err $L/op.json $L/op.d.log
+fi
+# ------------- the firmware frozen (SIGSTOP, all its threads) while the wheels turn: who stops
+# the drives and when. Nothing in the process can act, so it must be the drives' own heartbeat
+# consumer (EMCY 0x8130, quick stop) within can.heartbeat_consumer_ms of the last frame the
+# firmware sent. After SIGCONT the firmware finds them in fault and never re-enables them.
+if want sigstop; then
+  candump -L vcan0 > $L/stop.can 2>&1 &
+  DUMP=$!
+  start_drives $L/stop.d.log
+  tandem_bg stop 30 config/vcan-tcg-push.yaml
+  running $L/stop.d.log && sleep 5   # the push (from 3 s) has the wheels turning
+  kill -STOP $T
+  sleep $(( CONSUMER_MS / 1000 + 2 ))
+  kill -CONT $T
+  sleep 2
+  kill -TERM $T
+  tandem_wait stop
+  sleep 0.2
+  kill $DUMP; wait $DUMP 2>/dev/null
+  stop_drives
+  # Times from the capture: the firmware's last SYNC before the first heartbeat-loss EMCY, and
+  # every drive's EMCY 0x8130 (payload 30 81 ...).
+  emcy=$(grep -E ' 08[1-4]#3081' $L/stop.can | head -n 1 | cut -d'(' -f2 | cut -d')' -f1)
+  last_sync=$(awk -v e="${emcy:-0}" -F'[()]' '$3 ~ / 080#/ && $2 + 0 < e + 0 { t = $2 } END { print t }' $L/stop.can)
+  n_emcy=$(grep -E ' 08[1-4]#3081' $L/stop.can | cut -d' ' -f3 | cut -d'#' -f1 | sort -u | wc -l)
+  lat=$(awk -v a="${last_sync:-0}" -v b="${emcy:-0}" 'BEGIN { printf "%.0f", (b - a) * 1000 }')
+  ok=1; why=""
+  no() { ok=0; why="$why $1"; }
+  [ -n "$emcy" ] || no no_emcy
+  [ "$n_emcy" = 4 ] || no "emcy_from_${n_emcy}_drives"
+  [ "${lat:-99999}" -le $((CONSUMER_MS + SLACK_MS)) ] || no "latency_${lat}ms"
+  for n in 1 2 3 4; do
+    st=$(field $L/stop.d.log "drive-summary node=$n " state); v=$(field $L/stop.d.log "drive-summary node=$n " velocity_radps)
+    [ "$st" = fault ] || no "node${n}_$st"
+    case "$v" in 0.0000|-0.0000) ;; *) no "node${n}_v=$v" ;; esac
+    # Enabled once (the arm), never again after the drop-out.
+    [ "$(grep -c "node=$n .*state=operation enabled" $L/stop.d.log)" = 1 ] || no "node${n}_reenabled"
+  done
+  [ "$(jget $L/stop.json safety_state)" = fault ] || no "state_$(jget $L/stop.json safety_state)"
+  result sigstop $ok "stopped_by=drive_heartbeat_consumer latency_ms=$lat limit_ms=$((CONSUMER_MS + SLACK_MS)) emcy_drives=$n_emcy $(summary stop) failed=[$why]" \
+    $L/stop.err $L/stop.json $L/stop.d.log
 fi
 echo "HIL-DONE"
