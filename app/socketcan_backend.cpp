@@ -60,6 +60,13 @@ class SocketCanBackend final : public RobotBackend {
     const std::int64_t now = clock_.now_ns();
     std::array<ctrl::JointVector, hal::kArms> tau_ext{ctrl::JointVector::Zero(),
                                                       ctrl::JointVector::Zero()};
+    // Catch-up is bounded: after a stall the simulated arms jump over what is beyond
+    // kMaxCatchUpSteps substeps (counted) instead of one tick integrating seconds of physics.
+    if ((now - last_arm_ns_) / substep_ns_ > kMaxCatchUpSteps) {
+      const std::int64_t keep = kMaxCatchUpSteps * substep_ns_;
+      catch_up_skipped_ns_ += now - last_arm_ns_ - keep;
+      last_arm_ns_ = now - keep;
+    }
     while (now - last_arm_ns_ >= substep_ns_) {
       if (push_.enabled()) {
         push_torques(static_cast<double>(last_arm_ns_ - start_ns_) * 1e-9, tau_ext);
@@ -92,12 +99,14 @@ class SocketCanBackend final : public RobotBackend {
     const hal::BusCounters bc = bus_->counters();
     const canopen::MasterCounters& mc = master_.counters();
     std::fprintf(stderr,
-                 "socketcan %s: syncs=%" PRIu64 " tx_failed=%" PRIu64 " tx=%" PRIu64
-                 " rx=%" PRIu64 " tx_dropped=%" PRIu64 " tx_queue_full=%" PRIu64
-                 " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 " events_lost=%" PRIu64 "\n",
+                 "socketcan %s: syncs=%" PRIu64 " tx_failed=%" PRIu64 " tx=%" PRIu64 " rx=%" PRIu64
+                 " tx_dropped=%" PRIu64 " tx_queue_full=%" PRIu64 " rx_dropped=%" PRIu64
+                 " error_frames=%" PRIu64 " events_lost=%" PRIu64 " rx_budget_hits=%" PRIu64
+                 " error_budget_hits=%" PRIu64 " catch_up_skipped_ms=%.1f\n",
                  bus_->interface().c_str(), mc.syncs, mc.tx_failed, bc.tx_frames, bc.rx_frames,
                  bc.tx_dropped, bc.tx_queue_full, bc.rx_dropped, bc.error_frames,
-                 bus_->events_lost());
+                 bus_->events_lost(), mc.rx_budget_hits, bc.error_budget_hits,
+                 static_cast<double>(catch_up_skipped_ns_) * 1e-6);
   }
 
  private:
@@ -130,6 +139,8 @@ class SocketCanBackend final : public RobotBackend {
   HilPushConfig push_;
   double gripper_offset_m_;
   std::int64_t last_arm_ns_ = 0;
+  static constexpr std::int64_t kMaxCatchUpSteps = 20;  // 20 ms of arm physics per tick at most
+  std::int64_t catch_up_skipped_ns_ = 0;
   std::int64_t start_ns_ = 0;
   sim::SimArms arms_;
   canopen::CanopenWheelBase master_;

@@ -35,6 +35,7 @@ struct BusCounters {
   std::uint64_t tx_queue_full = 0;  // times the queue was full (ENOBUFS/EAGAIN)
   std::uint64_t rx_dropped = 0;     // receive overflow
   std::uint64_t error_frames = 0;
+  std::uint64_t error_budget_hits = 0;  // receive() calls that stopped at the error-frame budget
 };
 
 enum class SendResult : std::uint8_t { sent, queue_full, bus_off, failed };

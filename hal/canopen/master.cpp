@@ -69,6 +69,11 @@ bool config_error(const MasterConfig& c, std::string& error) {
     error = "MasterConfig.velocity_unit_radps / position_unit_rad: expected > 0";
     return true;
   }
+  if (c.max_rx_frames_per_read < 16) {
+    error = "MasterConfig.max_rx_frames_per_read = " + std::to_string(c.max_rx_frames_per_read) +
+            ": expected >= 16 (four drives send ~12 frames per period)";
+    return true;
+  }
   if (c.sdo_timeout_ns <= 0 || c.boot_timeout_ns <= 0 || c.poll_ns <= 0) {
     error = "MasterConfig.sdo_timeout_ns / boot_timeout_ns / poll_ns: expected > 0";
     return true;
@@ -185,6 +190,15 @@ void CanopenWheelBase::on_frame(const hal::CanFrame& f) {
 void CanopenWheelBase::drain() {
   hal::CanFrame f;
   while (bus_.receive(f)) on_frame(f);
+}
+
+void CanopenWheelBase::drain_bounded() {
+  hal::CanFrame f;
+  for (int n = 0; n < config_.max_rx_frames_per_read; ++n) {
+    if (!bus_.receive(f)) return;
+    on_frame(f);
+  }
+  ++counters_.rx_budget_hits;
 }
 
 bool CanopenWheelBase::all_booted() const {
@@ -315,7 +329,7 @@ bool CanopenWheelBase::start(std::string& error) {
 }
 
 hal::Status CanopenWheelBase::read(hal::WheelBaseState& out) {
-  drain();
+  drain_bounded();
   const std::int64_t now = clock_.now_ns();
   // The reading is as old as its oldest wheel: the newest TPDO1 of the drive heard from last
   // (0 before every drive has sent one), so the monitor's max_base_age_ms means what it says.

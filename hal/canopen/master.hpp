@@ -59,6 +59,10 @@ struct MasterConfig {
   std::int64_t tpdo_stale_ns = 0;  // TPDO1 older than this is stale; 0 = 2.5 sync periods
   std::int64_t sdo_timeout_ns = 50'000'000;
   int sdo_retries = 2;  // extra attempts after an SDO timeout (start-up only)
+  // Frames one read() takes from the bus at most: a flood on our ids (or a bus replaying a
+  // backlog) must not make a tick's work unbounded. Four drives send ~12 per period; the rest
+  // waits in the socket for the next tick (the age checks see data that falls behind).
+  int max_rx_frames_per_read = 64;
   std::int64_t boot_timeout_ns = 2'000'000'000;
   std::int64_t poll_ns = 1'000'000;  // start-up wait granularity
   bool reset_node = true;            // NMT reset node (true) or reset communication (false)
@@ -80,6 +84,7 @@ struct MasterCounters {
   std::uint64_t tx_failed = 0;
   std::uint64_t syncs = 0;
   std::uint64_t late_writes = 0;  // write() called more than 2 sync periods after the last
+  std::uint64_t rx_budget_hits = 0;  // read()s that stopped at max_rx_frames_per_read
 };
 
 class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
@@ -131,6 +136,7 @@ class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
   void drain();
   bool wait_for(std::int64_t timeout_ns, bool (CanopenWheelBase::*done)() const);
   bool all_booted() const;
+  void drain_bounded();  // the loop's: at most max_rx_frames_per_read
   bool all_operational() const;
   bool configure_drive(int wheel, std::string& error);
   void send_counted(const hal::CanFrame& f, int& failures);

@@ -119,6 +119,7 @@ std::unique_ptr<SocketCanBus> SocketCanBus::open(const SocketCanOptions& o, std:
   }
   auto bus = std::unique_ptr<SocketCanBus>(
       new SocketCanBus(fd, o.interface, o.send_retries));
+  bus->max_skipped_ = o.max_skipped_per_receive < 1 ? 1 : o.max_skipped_per_receive;
   if (!bus->poll_link()) {
     error = "socketcan " + o.interface + ": interface is down (expected IFF_UP and IFF_RUNNING;"
             " ip link set " + o.interface + " up)";
@@ -167,7 +168,11 @@ SendResult SocketCanBus::send(const CanFrame& frame) {
 }
 
 bool SocketCanBus::receive(CanFrame& out) {
-  for (;;) {
+  for (int skipped = 0;; ++skipped) {
+    if (skipped >= max_skipped_) {
+      ++error_budget_hits_;
+      return false;
+    }
     can_frame k{};
     iovec iov{&k, sizeof(k)};
     alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))];
@@ -290,6 +295,7 @@ hal::BusCounters SocketCanBus::counters() const {
   c.rx_frames = rx_frames_;
   c.rx_dropped = rx_dropped_;
   c.error_frames = error_frames_;
+  c.error_budget_hits = error_budget_hits_;
   return c;
 }
 

@@ -35,6 +35,10 @@ struct SocketCanOptions {
   int send_retries = 3;               // extra write() attempts on ENOBUFS/EAGAIN
   int rcvbuf_bytes = 0;               // SO_RCVBUF; 0 = kernel default
   bool receive_own = false;           // CAN_RAW_RECV_OWN_MSGS
+  // Error (and foreign) frames one receive() consumes at most before it returns "nothing now":
+  // an error-frame storm must not keep one call, and so one tick, busy. The rest is read by the
+  // next call; each stop is counted (error_budget_hits).
+  int max_skipped_per_receive = 32;
 };
 
 enum class BusEventKind : std::uint8_t { state_changed, link_down, link_up, rx_overflow };
@@ -82,7 +86,8 @@ class SocketCanBus final : public hal::CanBus {
   int retries_;
   std::atomic<hal::BusState> state_{hal::BusState::error_active};
   std::atomic<std::uint64_t> tx_frames_{0}, tx_dropped_{0}, tx_queue_full_{0};
-  std::uint64_t rx_frames_ = 0, rx_dropped_ = 0, error_frames_ = 0;
+  std::uint64_t rx_frames_ = 0, rx_dropped_ = 0, error_frames_ = 0, error_budget_hits_ = 0;
+  int max_skipped_ = 32;
   std::uint32_t last_ovfl_ = 0;
   bool ovfl_seen_ = false;
 

@@ -169,6 +169,33 @@ TEST(CanopenSim, DeadMasterStopsDrivesThroughTheirConsumerHeartbeat) {
   EXPECT_EQ(w.state.drive[0].emcy_code, canopen::kEmcyHeartbeat);  // the master saw the EMCY
 }
 
+// A flood of frames on the master's bus: one read() takes at most max_rx_frames_per_read of
+// them (a tick's work stays bounded), counts that it stopped there, and the rest is read over
+// the following ticks; nothing is lost.
+TEST(CanopenSim, ReadTakesABoundedNumberOfFramesPerTick) {
+  SimCanBusConfig bc;
+  bc.tx_capacity = 512;
+  bc.rx_capacity = 1024;
+  World w({}, {}, bc);
+  w.start();
+  const auto cmd = command(DriveRequest::enable, {1, 1, 1, 1});
+  w.run(cmd, 20);
+  ASSERT_EQ(w.base->counters().rx_budget_hits, 0U);  // the drives alone never reach it
+  hal::CanFrame lss;
+  lss.id = 0x7E5;  // not consumed by the master: counted as unknown
+  lss.len = 8;
+  for (int i = 0; i < 300; ++i) ASSERT_EQ(w.spare_ep->send(lss), hal::SendResult::sent);
+  const auto before = w.base->counters();
+  w.clock.sleep_until_ns(w.clock.now_ns() + kMs);  // all 300 delivered to the master's queue
+  w.t = w.clock.now_ns();
+  w.tick(cmd);
+  const auto one = w.base->counters();
+  EXPECT_LE(one.rx_frames - before.rx_frames, 64U);
+  EXPECT_EQ(one.rx_budget_hits, 1U);
+  for (int k = 0; k < 10; ++k) w.tick(cmd);
+  EXPECT_EQ(w.base->counters().unknown - before.unknown, 300U);
+}
+
 TEST(CanopenSim, MalformedAndUnknownFramesAreCountedAndIgnored) {
   World w;
   w.start();
