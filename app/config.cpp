@@ -405,6 +405,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.number("max_base_accel_mps2", s.max_base_accel_mps2, 0.0, 50.0);
     r.integer("accel_window_ticks", s.accel_window_ticks, 1, ctrl::kMaxAccelWindowTicks);
     r.number("max_wheel_speed_radps", s.max_wheel_speed_radps, 0.0, 100.0);
+    r.number("max_wheel_accel_radps2", s.max_wheel_accel_radps2, 0.0, 10'000.0);
     std::int64_t joint_age_ms = s.max_joint_age_ns / 1'000'000;
     r.integer("max_joint_age_ms", joint_age_ms, 1, 1000);
     s.max_joint_age_ns = joint_age_ms * 1'000'000;

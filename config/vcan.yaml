@@ -96,6 +96,7 @@ safety:
   max_base_accel_mps2: 3.0
   accel_window_ticks: 10
   max_wheel_speed_radps: 15.0
+  max_wheel_accel_radps2: 60.0      # set-point rate limit (the controller's own: ~42)
   max_joint_age_ms: 20
   max_base_age_ms: 20
   max_tpdo_age_ms: 20

@@ -368,11 +368,32 @@ bool SafetyMonitor::filter_command(const ControlOutput& cmd, const SafetyTick& t
   for (double w : cmd.wheels.velocity_radps) peak = std::max(peak, std::fabs(w));
   const double scale = peak > c.max_wheel_speed_radps ? c.max_wheel_speed_radps / peak : 1.0;
   clamped = clamped || scale < 1.0;
+  // Until every drive reports operation_enabled the set-points stay zero, so no drive starts
+  // with a velocity step when it finally enables.
+  std::array<double, hal::kWheels> want{};
   for (std::size_t w = 0; w < hal::kWheels; ++w) {
-    // Until every drive reports operation_enabled the set-points stay zero, so no drive starts
-    // with a velocity step when it finally enables.
-    out_.wheels.velocity_radps[w] = drives_enabled_ ? cmd.wheels.velocity_radps[w] * scale : 0.0;
+    want[w] = drives_enabled_ ? cmd.wheels.velocity_radps[w] * scale : 0.0;
   }
+  // The commanded rate, not only the magnitude: from what was sent last, each wheel moves at
+  // most max_wheel_accel_radps2 times the measured time since; one factor for all four keeps
+  // the direction of the change. A controller that behaves never reaches it (it is above what
+  // the controller's own acceleration limits allow).
+  if (c.max_wheel_accel_radps2 > 0.0) {
+    const double dt = std::max(static_cast<double>(now_ns_ - last_sent_ns_) * 1e-9, c.period_s);
+    const double allowed = c.max_wheel_accel_radps2 * dt;
+    double step = 0.0;
+    for (std::size_t w = 0; w < hal::kWheels; ++w) {
+      step = std::max(step, std::fabs(want[w] - out_.wheels.velocity_radps[w]));
+    }
+    if (step > allowed) {
+      const double k = allowed / step;
+      for (std::size_t w = 0; w < hal::kWheels; ++w) {
+        want[w] = out_.wheels.velocity_radps[w] + k * (want[w] - out_.wheels.velocity_radps[w]);
+      }
+      clamped = true;
+    }
+  }
+  out_.wheels.velocity_radps = want;
   out_.wheels.request = hal::DriveRequest::enable;
   out_.commands_clamped = clamped;
   return true;
@@ -539,6 +560,7 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
   }
   out_.state = state_;
   out_.new_faults = new_faults_;
+  last_sent_ns_ = now_ns_;
   return out_;
 }
 

@@ -83,6 +83,10 @@ struct SafetyConfig {
   double max_base_accel_mps2 = 3.0;
   int accel_window_ticks = 10;  // finite difference span of the acceleration check
   double max_wheel_speed_radps = 15.0;
+  // Commanded wheel acceleration limit (rate of the set-points), rad/s^2; 0 = none. Above what
+  // the controller's acceleration limits produce (~42 rad/s^2 for its defaults), so it only
+  // acts on a command that jumps.
+  double max_wheel_accel_radps2 = 60.0;
 
   // Staleness: now - stamp.
   std::int64_t max_joint_age_ns = 20'000'000;
@@ -214,6 +218,7 @@ class SafetyMonitor {
   std::int64_t now_ns_ = 0;  // this step's frame time
   std::int64_t stop_start_ns_ = 0;
   bool ramp_zero_sent_ = false;  // the ramp's last (zero) command went out
+  std::int64_t last_sent_ns_ = 0;  // frame time of the previous step's output
   bool stop_for_fault_ = false;
   bool stop_requested_ = false;
   hal::DriveRequest fault_request_ = hal::DriveRequest::disable;

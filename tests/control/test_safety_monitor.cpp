@@ -19,6 +19,13 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const hal::JointArray kLeftQ0{0.35, -0.45, -0.2, 1.3, 0.1, 0.75, 0.0};
 const hal::JointArray kRightQ0{-0.35, -0.45, 0.2, 1.3, -0.1, 0.75, 0.0};
 
+// The set-point rate limit has its own test; the others command steps on purpose.
+SafetyConfig no_rate_limit() {
+  SafetyConfig c;
+  c.max_wheel_accel_radps2 = 0.0;
+  return c;
+}
+
 struct Rig {
   SafetyConfig cfg;
   SafetyMonitor mon;
@@ -28,7 +35,7 @@ struct Rig {
   SafetyTick tick;
   std::int64_t now_ns = 1'000'000'000;
 
-  explicit Rig(const SafetyConfig& c = SafetyConfig{}) : cfg(c), mon(c) {
+  explicit Rig(const SafetyConfig& c = no_rate_limit()) : cfg(c), mon(c) {
     frame.arm_status = {hal::Status::ok, hal::Status::ok};
     frame.arm[0].position_rad = kLeftQ0;
     frame.arm[1].position_rad = kRightQ0;
@@ -532,6 +539,27 @@ TEST(SafetyMonitor, AccelerationCheckUsesMeasuredTime) {
   }
   EXPECT_FALSE(r.mon.has_fault(fault::kBaseAccel)) << v;
   EXPECT_EQ(r.mon.state(), SafetyState::running);
+}
+
+// The commanded rate: a controller that jumps from 0 to 10 rad/s gets a ramp at
+// max_wheel_accel_radps2 (measured time), the same factor on every wheel, flagged as clamped.
+TEST(SafetyMonitor, WheelSetPointsAreRateLimited) {
+  SafetyConfig c;
+  c.max_wheel_accel_radps2 = 60.0;
+  Rig r(c);
+  r.to_running();
+  r.cmd.wheels.velocity_radps = {10.0, -10.0, 5.0, 0.0};
+  const SafetyOutput& o = r.step();
+  EXPECT_NEAR(o.wheels.velocity_radps[0], 60.0 * 0.005, 1e-12);
+  EXPECT_NEAR(o.wheels.velocity_radps[1], -60.0 * 0.005, 1e-12);
+  EXPECT_NEAR(o.wheels.velocity_radps[2], 30.0 * 0.005, 1e-12);
+  EXPECT_TRUE(o.commands_clamped);
+  r.now_ns += 2 * kDtNs;  // a late tick: three periods' worth
+  EXPECT_NEAR(r.step().wheels.velocity_radps[0], 0.3 + 60.0 * 0.015, 1e-9);
+  int ticks = 0;
+  while (r.step().wheels.velocity_radps[0] < 10.0 && ticks < 100) ++ticks;
+  EXPECT_EQ(ticks, 29);                     // (10 - 1.2) / 0.3 steps of 5 ms
+  EXPECT_FALSE(r.step().commands_clamped);  // at the target: nothing to limit
 }
 
 TEST(SafetyMonitor, FiltersCommandsByClamping) {
