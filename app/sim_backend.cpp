@@ -19,9 +19,9 @@ void PacedClock::sleep_until_ns(std::int64_t deadline_ns) {
   wall_.sleep_until_ns(deadline_ns + offset_ns_);
 }
 
-void CanEmergencyStop::engage() {
-  canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_);
-  canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
+int CanEmergencyStop::engage() {
+  return canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_) +
+         canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
 }
 
 namespace {

@@ -38,7 +38,7 @@ class CanEmergencyStop final : public EmergencyStop {
  public:
   CanEmergencyStop(hal::CanBus& bus, const canopen::MasterConfig& config)
       : bus_(bus), config_(config) {}
-  void engage() override;
+  int engage() override;
 
  private:
   hal::CanBus& bus_;  // used by the watchdog thread only (an injection port's only producer)

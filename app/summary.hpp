@@ -20,6 +20,8 @@ struct RunSummary {
   std::uint64_t overruns = 0;
   std::uint64_t skipped_periods = 0;
   std::uint64_t watchdog_trips = 0;
+  int watchdog_stop_rounds = 0;         // stop rounds sent after the trip
+  int watchdog_stop_failed_frames = 0;  // of their frames, not sent
   TimingSummary tick_compute_us;
   TimingSummary wakeup_latency_us;
   std::string safety_state;

@@ -140,6 +140,8 @@ RunSummary System::summary() const {
   s.overruns = rs.overruns;
   s.skipped_periods = rs.skipped_periods;
   s.watchdog_trips = watchdog_ ? watchdog_->trips() : 0;
+  s.watchdog_stop_rounds = watchdog_ ? watchdog_->stop_rounds() : 0;
+  s.watchdog_stop_failed_frames = watchdog_ ? watchdog_->stop_failed_frames() : 0;
   s.tick_compute_us = summarize(rs.compute);
   s.wakeup_latency_us = summarize(rs.wakeup_latency);
   s.safety_state = ctrl::to_string(safety_->state());

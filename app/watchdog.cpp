@@ -53,7 +53,14 @@ void Watchdog::run() {
   while (!stop_.load(std::memory_order_acquire)) {
     if (logic_.observe(ticks_.load(std::memory_order_acquire), clock_.now_ns())) {
       tripped_.store(true, std::memory_order_release);
-      if (estop_ != nullptr) estop_->engage();
+      int whole = 0;
+      while (estop_ != nullptr && whole < kConfirmRounds && stop_rounds_.load() < kMaxRounds) {
+        const int failed = estop_->engage();
+        stop_rounds_.fetch_add(1);
+        stop_failed_frames_.fetch_add(failed);
+        if (failed == 0) ++whole;
+        if (whole < kConfirmRounds) clock_.sleep_until_ns(clock_.now_ns() + poll_ns_);
+      }
     }
     next += poll_ns_;
     clock_.sleep_until_ns(next);

@@ -30,7 +30,8 @@ class WatchdogLogic {
 class EmergencyStop {
  public:
   virtual ~EmergencyStop() = default;
-  virtual void engage() = 0;
+  // Returns how many of its frames could not be sent (0: all went out).
+  virtual int engage() = 0;
 };
 
 // Watches `ticks` from its own thread. The loop increments it after every tick.
@@ -50,6 +51,13 @@ class Watchdog {
   std::uint64_t trips() const { return tripped() ? 1 : 0; }
   // What the loop polls to learn that the watchdog fired (it latches a fault then).
   const std::atomic<bool>& tripped_flag() const { return tripped_; }
+  // After a trip the stop is sent in rounds (poll period apart) until kConfirmRounds rounds went
+  // out whole, or kMaxRounds: one lost frame on the wire or a full queue does not leave a drive
+  // running. What it took is counted here.
+  static constexpr int kConfirmRounds = 3;
+  static constexpr int kMaxRounds = 50;
+  int stop_rounds() const { return stop_rounds_.load(); }
+  int stop_failed_frames() const { return stop_failed_frames_.load(); }
 
  private:
   void run();
@@ -62,6 +70,7 @@ class Watchdog {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> tripped_{false};
+  std::atomic<int> stop_rounds_{0}, stop_failed_frames_{0};
   int fifo_priority_ = 0;
 };
 

@@ -421,13 +421,17 @@ hal::Status CanopenWheelBase::write(const hal::WheelCommand& cmd) {
   return failures > 0 ? hal::Status::failed : status;
 }
 
-void CanopenWheelBase::send_quick_stop_all(hal::CanBus& bus, const MasterConfig& config) {
-  for (std::uint8_t node : config.node_ids) bus.send(encode_rpdo1(node, {cw::kQuickStop, 0}));
-  bus.send(encode_sync());
+int CanopenWheelBase::send_quick_stop_all(hal::CanBus& bus, const MasterConfig& config) {
+  int failed = 0;
+  for (std::uint8_t node : config.node_ids) {
+    if (bus.send(encode_rpdo1(node, {cw::kQuickStop, 0})) != hal::SendResult::sent) ++failed;
+  }
+  if (bus.send(encode_sync()) != hal::SendResult::sent) ++failed;
+  return failed;
 }
 
-void CanopenWheelBase::send_nmt_stop_all(hal::CanBus& bus) {
-  bus.send(encode_nmt(NmtCommand::stop, 0));
+int CanopenWheelBase::send_nmt_stop_all(hal::CanBus& bus) {
+  return bus.send(encode_nmt(NmtCommand::stop, 0)) == hal::SendResult::sent ? 0 : 1;
 }
 
 }  // namespace tandem::canopen

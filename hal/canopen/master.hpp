@@ -100,8 +100,9 @@ class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
 
   // Emergency paths (see the thread note above). Quick stop: RPDO cw 0x0002 + velocity 0 to
   // every drive, then SYNC so that synchronous drives apply it at once.
-  static void send_quick_stop_all(hal::CanBus& bus, const MasterConfig& config);
-  static void send_nmt_stop_all(hal::CanBus& bus);
+  // Both return how many frames could not be sent.
+  static int send_quick_stop_all(hal::CanBus& bus, const MasterConfig& config);
+  static int send_nmt_stop_all(hal::CanBus& bus);
   void send_quick_stop_all() const { send_quick_stop_all(bus_, config_); }
   void send_nmt_stop_all() const { send_nmt_stop_all(bus_); }
 

@@ -50,7 +50,9 @@ struct SimCanBusConfig {
   int max_endpoints = 8;
   std::size_t tx_capacity = 64;   // frames on the wire per endpoint
   std::size_t rx_capacity = 256;  // receive queue per endpoint
-  std::size_t inject_capacity = 16;  // injection ring; rounded up to a power of two
+  // Injection ring; rounded up to a power of two. Room for the watchdog's whole stop (3 rounds
+  // of 6 frames) while simulated time stands still in a stalled tick.
+  std::size_t inject_capacity = 64;
   std::uint64_t seed = 1;
 };
 

@@ -225,7 +225,8 @@ int drives_enabled(sim::SimRobot& r) {
 // The loop stalls (a tick blocks in wall time): the watchdog thread trips after its lockstep
 // timeout (150 ms here) and posts the quick-stop/NMT stop frames into the sim bus's injection
 // port itself. Checked from inside the stall, before the loop runs another line of its own:
-// the six frames (4 quick-stop RPDOs, SYNC, NMT stop) are already on the bus, the controller
+// the stop's three rounds of six frames (4 quick-stop RPDOs, SYNC, NMT stop) are already on
+// the bus, the controller
 // endpoint sent nothing meanwhile, and the drives are still enabled because simulated time is
 // frozen. When time moves again the drives stop, and the stalled tick latches the fault.
 TEST(FaultInjection, StalledLoopTripsWatchdog) {
@@ -246,7 +247,7 @@ TEST(FaultInjection, StalledLoopTripsWatchdog) {
     // Stall until the watchdog has tripped and had time to post (bounded: 3 s of wall time).
     const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(3);
     while (std::chrono::steady_clock::now() < give_up &&
-           !(s.watchdog()->tripped() && r.can_network().posted() >= 6)) {
+           !(s.watchdog()->tripped() && r.can_network().posted() >= 18)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));  // nothing more should come
@@ -263,13 +264,15 @@ TEST(FaultInjection, StalledLoopTripsWatchdog) {
   EXPECT_TRUE(sys->watchdog()->tripped());
   // Inside the stall: the stop is on the bus, and it came from the watchdog's port.
   EXPECT_TRUE(g_stall.tripped);
-  EXPECT_EQ(g_stall.posted, 6u);
+  EXPECT_EQ(g_stall.posted, 18u);  // Watchdog::kConfirmRounds rounds, each sent whole
+  EXPECT_EQ(sys->watchdog()->stop_rounds(), Watchdog::kConfirmRounds);
+  EXPECT_EQ(sys->watchdog()->stop_failed_frames(), 0);
   EXPECT_EQ(g_stall.controller_tx, g_stall.controller_tx_before);
   EXPECT_EQ(g_stall.sim_time_after_ns, g_stall.sim_time_before_ns);
   EXPECT_EQ(g_stall.drives_enabled, 4);
   EXPECT_EQ(g_stall.drives_enabled_two_ticks_later, 0);
-  // After: the bus took all six onto the wire (as the controller's frames) and the drives obeyed.
-  EXPECT_EQ(robot_of(*sys).can_network().stats().injected, 6u);
+  // After: the bus took all of them onto the wire (as the controller's frames), drives obeyed.
+  EXPECT_EQ(robot_of(*sys).can_network().stats().injected, 18u);
   EXPECT_EQ(robot_of(*sys).can_network().post_rejected(), 0u);
   std::uint64_t tick = 0;
   ASSERT_TRUE(has_fault(*sys, kWatchdogFault, &tick)) << fault_list(*sys);

@@ -46,7 +46,8 @@ TEST(WatchdogLogic, ProgressResetsTheTimer) {
 namespace {
 struct CountingStop final : tandem::app::EmergencyStop {
   std::atomic<int> engaged{0};
-  void engage() override { engaged.fetch_add(1); }
+  int fail_first = 0;  // rounds whose frames do not all go out (2 of them lost)
+  int engage() override { return engaged.fetch_add(1) < fail_first ? 2 : 0; }
 };
 }  // namespace
 
@@ -65,5 +66,26 @@ TEST(Watchdog, ThreadTripsWhenCounterStalls) {
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // stall
   EXPECT_TRUE(dog.tripped());
   dog.stop();
-  EXPECT_EQ(estop.engaged.load(), 1);
+  EXPECT_EQ(estop.engaged.load(), tandem::app::Watchdog::kConfirmRounds);
+  EXPECT_EQ(dog.stop_failed_frames(), 0);
+}
+
+// A stop whose frames do not all go out is repeated until three rounds went out whole, and the
+// lost frames are counted.
+TEST(Watchdog, StopIsRepeatedUntilItGoesOutWhole) {
+  tandem::app::PosixClock clock;
+  std::atomic<std::uint64_t> ticks{0};
+  CountingStop estop;
+  estop.fail_first = 4;
+  tandem::app::Watchdog dog(ticks, clock, 20'000'000, 1'000'000, &estop);
+  dog.start();
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (dog.stop_rounds() < 7 && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  dog.stop();
+  EXPECT_TRUE(dog.tripped());
+  EXPECT_EQ(dog.stop_rounds(), 4 + tandem::app::Watchdog::kConfirmRounds);
+  EXPECT_EQ(dog.stop_failed_frames(), 8);
 }
