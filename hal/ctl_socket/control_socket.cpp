@@ -109,6 +109,7 @@ bool ControlSocket::start(std::string& error) {
     stop();
     return false;
   }
+  bound_ = true;  // from here on the file is ours to remove
   gid_t gid = static_cast<gid_t>(-1);
   if (!options_.group.empty()) {
     std::vector<char> buf(16384);
@@ -148,11 +149,14 @@ void ControlSocket::stop() {
     if (*fd >= 0) ::close(*fd);
     *fd = -1;
   }
-  if (!options_.path.empty()) {
+  // Only a file this object bound: a start() refused because another firmware listens there
+  // must not take that firmware's socket away.
+  if (bound_) {
     struct stat st {};
     if (::lstat(options_.path.c_str(), &st) == 0 && S_ISSOCK(st.st_mode)) {
       ::unlink(options_.path.c_str());
     }
+    bound_ = false;
   }
 }
 

@@ -54,6 +54,7 @@ class ControlSocket final : public hal::OperatorInput {
 
   ControlSocketOptions options_;
   int listen_fd_ = -1;
+  bool bound_ = false;  // the socket file was created by this object
   int wake_fd_[2] = {-1, -1};  // stop() writes here to end the accept wait
   std::thread thread_;
   // Mailbox: one word, (sequence << 8) | command, 0 = empty. The loop takes it with an exchange;

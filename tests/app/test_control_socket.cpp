@@ -115,9 +115,13 @@ TEST(ControlSocket, StartUpErrorsNameThePath) {
   o.path = sock_path("twice");
   ctlsock::ControlSocket first(o);
   ASSERT_TRUE(first.start(error)) << error;
-  ctlsock::ControlSocket second(o);
-  EXPECT_FALSE(second.start(error));
-  EXPECT_NE(error.find("another firmware is listening"), std::string::npos) << error;
+  {
+    ctlsock::ControlSocket second(o);
+    EXPECT_FALSE(second.start(error));
+    EXPECT_NE(error.find("another firmware is listening"), std::string::npos) << error;
+  }
+  std::string reply;  // the refused one, gone, left the first one's socket in place
+  EXPECT_TRUE(ctlsock::request(o.path, "status", reply, error)) << error;
 
   // A regular file where the socket should be is never deleted.
   const std::string file = sock_path("file");
