@@ -6,6 +6,7 @@
 #include "app/tick.hpp"
 #include "app/watchdog.hpp"
 #include "hal/arm_joints.hpp"
+#include "hal/canopen/master.hpp"
 #include "hal/clock.hpp"
 #include "hal/wheel_base.hpp"
 
@@ -31,6 +32,9 @@ class RobotBackend {
   virtual const ReferenceVelocity* reference() const { return nullptr; }
   // After the loop: drives disabled and stopped (NMT), nothing left moving.
   virtual void shutdown() = 0;
+  // The CANopen master of the wheel bus, for another node on that bus (the operator's panel);
+  // nullptr when there is none to share.
+  virtual canopen::CanopenWheelBase* wheel_bus_master() { return nullptr; }
   // Simulation: the run's natural length and how far the table ended from the plan's goal.
   virtual double plan_duration_s() const { return 0.0; }
   virtual bool goal_error_m(double& out) const {

@@ -353,6 +353,8 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.number("disarm_at_s", c.operator_input.disarm_at_s, 0.0, 86400.0);
     r.string("socket_path", c.operator_input.socket_path);
     r.string("socket_group", c.operator_input.socket_group);
+    r.integer("panel_node_id", c.operator_input.panel_node_id, 0, 127);
+    r.integer("panel_timeout_ms", c.operator_input.panel_timeout_ms, 20, 10'000);
     r.finish();
   }
   {
@@ -480,6 +482,17 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
     errors.push_back(f +
                      ": 'operator.input': expected socket with backend socketcan (a "
                      "scripted operator arms by itself; only a simulation may), got scripted");
+  }
+  if (c.operator_input.panel_node_id != 0) {
+    bool clash = false;
+    for (int n : c.can.node_ids) clash = clash || n == c.operator_input.panel_node_id;
+    if (c.backend != Backend::socketcan || c.operator_input.input != OperatorKind::socket ||
+        clash) {
+      errors.push_back(f +
+                       ": 'operator.panel_node_id': expected 0 unless backend is socketcan "
+                       "with operator.input socket, and an id no drive uses, got " +
+                       std::to_string(c.operator_input.panel_node_id));
+    }
   }
   if (c.operator_input.input == OperatorKind::socket && c.operator_input.socket_path.empty()) {
     errors.push_back(f +

@@ -94,6 +94,10 @@ struct OperatorConfig {
   double disarm_at_s = 0.0;  // scripted; 0 = never
   std::string socket_path = "/run/tandem/ctl.sock";
   std::string socket_group;  // "" = the process's own group
+  // The operator's panel on the wheel bus (hal/canopen/input_node.hpp: e-stop, enable, arm,
+  // reset, disarm), next to the socket; 0 = none. Socketcan backend only.
+  int panel_node_id = 0;
+  int panel_timeout_ms = 200;  // its heartbeat and TPDO1 (50 ms each) older than this: lost
 };
 const char* to_string(OperatorKind k);
 

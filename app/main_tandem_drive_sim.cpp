@@ -7,6 +7,10 @@
 //   SPEC: emcy:NODE:CODE@SECONDS   fault with that EMCY code (hex 0x2310 or decimal)
 //         kill:NODE@SECONDS        the node stops answering (no frames in or out)
 //         noheartbeat:NODE@SECONDS the node stops its heartbeat producer
+//   --panel ID --panel-file FILE: also the operator's panel (hal/canopen/input_node.hpp) as node
+//         ID; its input byte (e-stop released 0x01, enable 0x02, arm 0x04, reset 0x08, disarm
+//         0x10) is read from FILE (a number, e.g. 3) every 20 ms, so a script presses buttons
+//         by writing the file. --nodes may be empty (a panel alone, in its own process).
 //
 // Output (stdout, one line each, for scripts): `drive-sim ready`, every drive state or NMT
 // change `drive t=S node=N nmt=... state=... velocity_radps=V`, and at exit one
@@ -26,6 +30,7 @@
 
 #include "app/posix_clock.hpp"
 #include "hal/canopen/drive_emulator.hpp"
+#include "hal/canopen/input_node.hpp"
 #include "hal/socketcan/canopen_ids.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 
@@ -104,12 +109,25 @@ struct Args {
   double duration_s = 0.0;  // 0 = until a signal
   std::int64_t step_ns = 1'000'000;  // dynamics and timers between frames
   std::vector<Fault> faults;
+  int panel = 0;  // node id of the operator's panel; 0 = none
+  std::string panel_file;
 };
+
+// The panel's input byte from the file a script writes; the last value when it cannot be read.
+std::uint8_t read_panel(const std::string& path, std::uint8_t last) {
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) return last;
+  long v = 0;
+  const bool ok = std::fscanf(f, "%li", &v) == 1 && v >= 0 && v <= 255;
+  std::fclose(f);
+  return ok ? static_cast<std::uint8_t>(v) : last;
+}
 
 int usage(const std::string& msg) {
   std::fprintf(stderr,
                "tandem-drive-sim: %s\nusage: tandem-drive-sim --can IFACE --nodes 1,2,3,4 "
-               "[--duration S] [--step-ms MS] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]...\n",
+               "[--duration S] [--step-ms MS] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]... "
+               "[--panel ID --panel-file FILE]\n",
                msg.c_str());
   return 2;
 }
@@ -150,6 +168,12 @@ int main(int argc, char** argv) {
       long ms = 0;
       if (!parse_int(v, 1, 100, ms)) return usage("--step-ms " + v + ": expected 1..100");
       a.step_ns = ms * 1'000'000;
+    } else if (k == "--panel") {
+      long id = 0;
+      if (!parse_int(v, 1, 127, id)) return usage("--panel " + v + ": expected a node id 1..127");
+      a.panel = static_cast<int>(id);
+    } else if (k == "--panel-file") {
+      a.panel_file = v;
     } else if (k == "--fault") {
       Fault f;
       std::string error;
@@ -159,7 +183,10 @@ int main(int argc, char** argv) {
       return usage("unknown option " + k);
     }
   }
-  if (a.iface.empty() || a.nodes.empty()) return usage("--can and --nodes are required");
+  if (a.iface.empty() || (a.nodes.empty() && a.panel == 0)) {
+    return usage("--can and --nodes (or --panel) are required");
+  }
+  if ((a.panel != 0) != !a.panel_file.empty()) return usage("--panel and --panel-file go together");
 
   socketcan::SocketCanOptions o;
   o.interface = a.iface;
@@ -173,6 +200,10 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<canopen::DriveEmulator>> drives;
   for (std::uint8_t n : a.nodes) drives.push_back(std::make_unique<canopen::DriveEmulator>(n, *bus));
   std::vector<Seen> seen(drives.size());
+  std::unique_ptr<canopen::InputNodeEmulator> panel;
+  if (a.panel != 0)
+    panel = std::make_unique<canopen::InputNodeEmulator>(static_cast<std::uint8_t>(a.panel), *bus);
+  std::int64_t next_panel_read = 0;
 
   struct sigaction sa{};
   sa.sa_handler = on_signal;
@@ -225,11 +256,25 @@ int main(int argc, char** argv) {
         d->advance_to(t - t0);
         d->on_frame(f, t - t0);
       }
+      if (panel) panel->on_frame(f, t - t0);
       last_ns = t;
     }
     const std::int64_t t = clock.now_ns();
     if (t > last_ns) last_ns = t;
     for (auto& d : drives) d->advance_to(last_ns - t0);
+    if (panel) {
+      if (last_ns >= next_panel_read) {
+        next_panel_read = last_ns + 20'000'000;
+        const std::uint8_t before = panel->inputs();
+        panel->set_inputs(read_panel(a.panel_file, before), last_ns - t0);
+        if (panel->inputs() != before) {
+          std::printf("panel t=%.3f node=%d inputs=0x%02X\n", rel(last_ns), a.panel,
+                      panel->inputs());
+          std::fflush(stdout);
+        }
+      }
+      panel->advance_to(last_ns - t0);
+    }
     bus->poll_link();
     socketcan::BusEvent e;
     while (bus->next_event(e)) {

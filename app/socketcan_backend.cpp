@@ -53,6 +53,7 @@ class SocketCanBackend final : public RobotBackend {
     return true;
   }
   EmergencyStop& emergency_stop() override { return estop_; }
+  canopen::CanopenWheelBase* wheel_bus_master() override { return &master_; }
 
   void before_tick() override {
     // Arms: physics up to now. Nothing holds the other end; the only external torque is the
@@ -161,6 +162,10 @@ std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realt
   socketcan::SocketCanOptions o;
   o.interface = c.can.interface;
   o.rx_ids = socketcan::master_rx_ids(nodes);
+  if (const int p = c.operator_input.panel_node_id; p != 0) {  // the operator's panel
+    o.rx_ids.push_back(canopen::kCobTpdo1 + static_cast<std::uint32_t>(p));
+    o.rx_ids.push_back(canopen::kCobHeartbeat + static_cast<std::uint32_t>(p));
+  }
   auto bus = socketcan::SocketCanBus::open(o, error);
   if (!bus) {
     error = c.source + ": 'can.interface': " + error;

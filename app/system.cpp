@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "app/operator_pair.hpp"
+#include "hal/canopen/input_node.hpp"
 #include "hal/sim/scripted_operator.hpp"
 
 namespace tandem::app {
@@ -55,13 +57,28 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
     ctlsock::ControlSocketOptions so;
     so.path = oc.socket_path;
     so.group = oc.socket_group;
-    auto sock = std::make_unique<ctlsock::ControlSocket>(so);
-    s->socket_ = sock.get();
-    s->operator_ = std::move(sock);
+    s->socket_ = std::make_unique<ctlsock::ControlSocket>(so);
+    s->operator_ = s->socket_.get();
+    if (oc.panel_node_id != 0) {
+      canopen::CanopenWheelBase* master = b.wheel_bus_master();
+      if (master == nullptr) {
+        error = c.source + ": 'operator.panel_node_id': backend " + b.name() +
+                " has no CAN bus to share with a panel";
+        return nullptr;
+      }
+      canopen::InputNodeConfig pc;
+      pc.node_id = static_cast<std::uint8_t>(oc.panel_node_id);
+      pc.heartbeat_timeout_ns = pc.tpdo_timeout_ns = std::int64_t{oc.panel_timeout_ms} * 1'000'000;
+      auto panel = std::make_unique<canopen::CanInputNode>(b.loop_clock(), pc);
+      master->set_foreign_sink(panel.get());
+      s->other_input_ = std::make_unique<OperatorPair>(std::move(panel), *s->socket_);
+      s->operator_ = s->other_input_.get();
+    }
   } else {
-    s->operator_ = std::make_unique<sim::ScriptedOperator>(
+    s->other_input_ = std::make_unique<sim::ScriptedOperator>(
         b.loop_clock(), static_cast<std::int64_t>(std::llround(oc.arm_at_s * 1e9)),
         static_cast<std::int64_t>(std::llround(oc.disarm_at_s * 1e9)));
+    s->operator_ = s->other_input_.get();
   }
   s->runner_ = std::make_unique<Runner>(b.loop_clock(), s->wall_, c.loop.period_ns);
   s->log_ = std::make_unique<TelemetryLogger>(static_cast<std::size_t>(c.telemetry.ring_rows),
@@ -89,7 +106,7 @@ void System::build_tick(est::Predictor* predictor) {
   tick_->set_guard(predictor_.guard);
   tick_->set_telemetry(log_.get());
   if (watchdog_) tick_->set_watchdog_flag(&watchdog_->tripped_flag());
-  tick_->set_operator(operator_.get());
+  tick_->set_operator(operator_);
 }
 
 System::~System() { finish(); }
@@ -99,7 +116,7 @@ void System::replace_predictor_for_test(est::Predictor* p) { build_tick(p); }
 bool System::start(std::string& error) {
   if (!log_->start(config_.telemetry.log_path, error)) return false;
   // The control socket first: `tandem ctl status` answers while the drives boot.
-  if (socket_ != nullptr && !socket_->start(error)) return false;
+  if (socket_ && !socket_->start(error)) return false;
   return backend_->start(error);
 }
 
@@ -123,7 +140,7 @@ void System::finish() {
   finished_run_ = true;
   if (watchdog_) watchdog_->stop();
   if (backend_) backend_->shutdown();
-  if (socket_ != nullptr) socket_->stop();
+  if (socket_) socket_->stop();
   if (log_) log_->stop();
 }
 

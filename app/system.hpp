@@ -60,7 +60,7 @@ class System final : private Periodic {
   const Watchdog* watchdog() const { return watchdog_.get(); }
   hal::OperatorInput& operator_input() { return *operator_; }
   // The control socket when operator.input is socket (its path is live after start()).
-  ctlsock::ControlSocket* control_socket() { return socket_; }
+  ctlsock::ControlSocket* control_socket() { return socket_.get(); }
   std::uint64_t max_ticks() const { return max_ticks_; }
   std::uint64_t duration_ticks() const { return duration_ticks_; }
   const std::string& model_description() const { return predictor_.model_description; }
@@ -82,8 +82,9 @@ class System final : private Periodic {
   std::unique_ptr<Runner> runner_;
   std::unique_ptr<TelemetryLogger> log_;
   std::unique_ptr<Watchdog> watchdog_;
-  std::unique_ptr<hal::OperatorInput> operator_;
-  ctlsock::ControlSocket* socket_ = nullptr;  // = operator_ when it is the control socket
+  std::unique_ptr<ctlsock::ControlSocket> socket_;   // operator.input socket
+  std::unique_ptr<hal::OperatorInput> other_input_;  // the scripted operator, or panel + socket
+  hal::OperatorInput* operator_ = nullptr;           // what the tick reads: one of the two
   TickHook* hook_ = nullptr;
   std::uint64_t duration_ticks_ = 0;
   std::uint64_t max_ticks_ = 0;

@@ -15,6 +15,8 @@ operator:
   input: socket
   socket_path: /run/tandem/ctl.sock
   socket_group: tandem
+  panel_node_id: 0           # the operator's panel on can0 (CiA 401-style: e-stop, enable, arm,
+  panel_timeout_ms: 200      # reset, disarm; hal/canopen/input_node.hpp); 0 = none
 
 can:
   interface: can0

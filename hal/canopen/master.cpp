@@ -134,6 +134,7 @@ void CanopenWheelBase::on_frame(const hal::CanFrame& f) {
                          c.kind == FrameKind::heartbeat || c.kind == FrameKind::emcy;
   if (!per_drive || w < 0) {
     ++counters_.unknown;  // other traffic, late SDO answers, nodes we do not own
+    if (foreign_ != nullptr) foreign_->on_frame(f);  // e.g. the operator's input node
     return;
   }
   Drive& d = drives_[static_cast<std::size_t>(w)];

@@ -89,6 +89,10 @@ struct MasterCounters {
 
 class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
  public:
+  // Frames on this bus that are not the drives' go here too, on the loop thread, inside read():
+  // another node on the same bus (the operator's panel) without a second reader. Set-up only.
+  void set_foreign_sink(FrameSink* sink) { foreign_ = sink; }
+
   CanopenWheelBase(hal::CanBus& bus, hal::Clock& clock, const MasterConfig& config = {});
 
   // Blocking start-up; false with a message in `error` on failure.
@@ -138,6 +142,7 @@ class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
   bool wait_for(std::int64_t timeout_ns, bool (CanopenWheelBase::*done)() const);
   bool all_booted() const;
   void drain_bounded();  // the loop's: at most max_rx_frames_per_read
+  FrameSink* foreign_ = nullptr;
   bool all_operational() const;
   bool configure_drive(int wheel, std::string& error);
   void send_counted(const hal::CanFrame& f, int& failures);

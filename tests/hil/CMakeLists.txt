@@ -31,4 +31,4 @@ add_test(NAME hil_vcan
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_hil.sh --bin ${CMAKE_BINARY_DIR}/bin
                  --config ${PROJECT_SOURCE_DIR}/config/vcan.yaml --work ${CMAKE_BINARY_DIR}/hil/work
                  ${_hil_native})
-set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 330 SKIP_RETURN_CODE 77)
+set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 600 SKIP_RETURN_CODE 77)

@@ -94,6 +94,11 @@ widen predictor float constant_velocity
 # 3 s to 9 s after start-up (ramped over 0.5 s; the run lasts at least 10 s), well after the
 # drives are enabled and before the end-of-run stop ramp. Only the nominal scenario runs it: the
 # fault scenarios judge their reactions from rest, as before.
+# The panel scenario's config: the operator's panel as CANopen node 10 next to the socket, its
+# timeout widened for TCG like the heartbeat consumer.
+grep -q '^  socket_group: ' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no operator.socket_group line to add the panel after" >&2; exit 2; }
+sed -e 's/^  socket_group: .*/&\n  panel_node_id: 10\n  panel_timeout_ms: 2000/' \
+  "$root/config/vcan-tcg.yaml" > "$root/config/vcan-tcg-panel.yaml"
 grep -q '^hil_push:' "$root/config/vcan-tcg.yaml" && { echo "run_hil.sh: $config: has a hil_push block already (the harness adds its own)" >&2; exit 2; }
 cp "$root/config/vcan-tcg.yaml" "$root/config/vcan-tcg-push.yaml"
 cat >> "$root/config/vcan-tcg-push.yaml" <<'PUSH'
@@ -129,7 +134,7 @@ start=$(date +%s)
 # One vCPU: with two, the guest kernel finds the TCG TSCs unsynchronised and falls back to the
 # emulated HPET, and the two vCPU threads wait on each other on a loaded host; the firmware then
 # saw wake-up delays of up to 2.5 s (load average 7), against at most 73 ms with one vCPU.
-timeout 280 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 512 -nographic -no-reboot -net none \
+timeout 540 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 512 -nographic -no-reboot -net none \
   -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
   -append "console=ttyS0 quiet panic=-1" > "$console" 2>&1
 qrc=$?

@@ -8,7 +8,7 @@
 # matter, a candump capture decoded independently (tandem-candump-check).
 # One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
 # Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
-# controller_killed, error_frames, link_down, operator, sigstop.
+# controller_killed, error_frames, link_down, operator, sigstop, panel.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -370,5 +370,54 @@ if want sigstop; then
   [ "$(jget $L/stop.json safety_state)" = fault ] || no "state_$(jget $L/stop.json safety_state)"
   result sigstop $ok "stopped_by=drive_heartbeat_consumer latency_ms=$lat limit_ms=$((CONSUMER_MS + SLACK_MS)) emcy_drives=$n_emcy $(summary stop) failed=[$why]" \
     $L/stop.err $L/stop.json $L/stop.d.log
+fi
+# ------------------ the operator's panel on the bus (CiA 401-style node 10, served by a second
+# tandem-drive-sim that reads its buttons from a file): arm, e-stop, reset, dead-man, a lost panel.
+if want panel; then
+  P=config/vcan-tcg-panel.yaml
+  echo 3 > $L/panel.in  # e-stop released (bit 0), enable held (bit 1)
+  start_drives $L/pan.d.log
+  tandem-drive-sim --step-ms 2 --can vcan0 --panel 10 --panel-file $L/panel.in > $L/pan.p.log 2>&1 &
+  PANEL=$!
+  tandem run --config $P --duration 60 --quiet --summary-json $L/pan.json > $L/pan.out 2> $L/pan.err &
+  T=$!
+  until_st() {  # SUBSTRING: poll the socket's status (30 s)
+    i=0
+    while [ $i -lt 300 ]; do
+      tandem ctl --config $P status > $L/pan.status 2>&1 && grep -q "$1" $L/pan.status && return 0
+      sleep 0.1; i=$((i + 1))
+    done
+    return 1
+  }
+  press() { echo $((3 | $1)) > $L/panel.in; sleep 0.4; echo 3 > $L/panel.in; sleep 0.4; }  # BIT
+  enables() { grep -c 'state=operation enabled' $L/pan.d.log; }
+  ok=1; why=""
+  no() { ok=0; why="$why $1"; }
+  until_st 'state=ready' || no ready
+  [ "$(enables)" = 0 ] || no enabled_before_arm
+  press 4
+  running $L/pan.d.log || no arm_button
+  echo 2 > $L/panel.in  # e-stop pressed: the NC contact opens
+  until_st 'first_fault=operator_estop' || no estop
+  echo 3 > $L/panel.in
+  press 8
+  until_st 'state=ready' || no reset_button
+  press 4
+  until_st 'state=armed' || no rearm
+  echo 1 > $L/panel.in  # enable released: the dead-man disarms
+  until_st 'state=ready' || no deadman
+  echo 3 > $L/panel.in
+  press 4
+  until_st 'state=armed' || no arm_after_deadman
+  kill -KILL $PANEL; wait $PANEL 2>/dev/null
+  until_st 'state=fault' || no panel_lost
+  kill -TERM $T
+  wait $T
+  stop_drives
+  grep -q 'operator_input_lost' $L/pan.json || no no_input_lost_fault
+  grep -q '"faults_cleared": \["operator_estop @' $L/pan.json || no faults_cleared
+  grep -q '"arms": 3, "disarms": 0, "resets": 1' $L/pan.json || no operator_counts
+  [ "$(enables)" -ge 12 ] || no "enables=$(enables)"
+  result panel $ok "$(summary pan) enables=$(enables) failed=[$why]" $L/pan.err $L/pan.json $L/pan.p.log $L/pan.status
 fi
 echo "HIL-DONE"
