@@ -283,12 +283,17 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     MapReader r = top.section("watchdog");
     r.boolean("enabled", c.watchdog.enabled);
     r.integer("missed_periods", c.watchdog.missed_periods, 1, 1000);
-    std::int64_t poll_us = c.watchdog.poll_period_ns / 1000;
-    r.integer("poll_period_us", poll_us, 100, 1'000'000);
-    c.watchdog.poll_period_ns = poll_us * 1000;
-    std::int64_t lockstep_ms = c.watchdog.lockstep_timeout_ns / 1'000'000;
-    r.integer("lockstep_timeout_ms", lockstep_ms, 10, 600'000);
-    c.watchdog.lockstep_timeout_ns = lockstep_ms * 1'000'000;
+    std::int64_t retry_us = c.watchdog.stop_retry_ns / 1000;
+    r.integer("stop_retry_us", retry_us, 100, 1'000'000);
+    c.watchdog.stop_retry_ns = retry_us * 1000;
+    const auto millis = [&r](const char* key, std::int64_t& ns, std::int64_t lo, std::int64_t hi) {
+      std::int64_t ms = ns / 1'000'000;
+      r.integer(key, ms, lo, hi);
+      ns = ms * 1'000'000;
+    };
+    millis("lockstep_timeout_ms", c.watchdog.lockstep_timeout_ns, 10, 600'000);
+    millis("startup_timeout_ms", c.watchdog.startup_timeout_ns, 100, 600'000);
+    millis("shutdown_timeout_ms", c.watchdog.shutdown_timeout_ns, 100, 600'000);
     r.finish();
   }
   {

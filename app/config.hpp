@@ -40,9 +40,13 @@ struct LoopConfig {
 
 struct WatchdogConfig {
   bool enabled = true;
-  int missed_periods = 3;                       // real-time runs: trip after this many periods
-  std::int64_t poll_period_ns = 1'000'000;      // how often the watchdog thread looks
+  int missed_periods = 3;                            // real-time runs: trip after this many periods
   std::int64_t lockstep_timeout_ns = 2'000'000'000;  // lockstep runs: wall time without a tick
+  std::int64_t stop_retry_ns = 1'000'000;            // after a trip: between rounds of stop frames
+  // The blocking phases around the loop: CAN boot-up and SDO configuration (with their retries),
+  // and the drives' disable and NMT stop at the end.
+  std::int64_t startup_timeout_ns = 30'000'000'000;
+  std::int64_t shutdown_timeout_ns = 5'000'000'000;
 };
 
 struct TelemetryConfig {

@@ -21,6 +21,7 @@ void Runner::run(Periodic& p, const std::atomic<bool>& stop, std::uint64_t max_t
     stats_.wakeup_latency.record_ns(t.wakeup_latency_ns);
     ++stats_.ticks;
     counter_.store(stats_.ticks, std::memory_order_release);
+    last_end_ns_.store(wall_end, std::memory_order_release);
 
     deadline += period_ns_;
     t.skipped_periods = 0;

@@ -47,8 +47,11 @@ class Runner {
   // Runs until `stop` is set, p.finished(), or max_ticks ticks (0 = no limit).
   void run(Periodic& p, const std::atomic<bool>& stop, std::uint64_t max_ticks = 0);
 
-  // Incremented after every tick; the watchdog watches it.
+  // Incremented after every tick (status line, systemd watchdog).
   const std::atomic<std::uint64_t>& tick_counter() const { return counter_; }
+  // Wall-clock time at the end of the last tick (0 before the first): the in-process watchdog
+  // sleeps until this plus its timeout.
+  const std::atomic<std::int64_t>& last_tick_end_ns() const { return last_end_ns_; }
   const RunnerStats& stats() const { return stats_; }
   std::int64_t period_ns() const { return period_ns_; }
 
@@ -57,6 +60,7 @@ class Runner {
   hal::Clock& wall_;
   std::int64_t period_ns_;
   std::atomic<std::uint64_t> counter_{0};
+  std::atomic<std::int64_t> last_end_ns_{0};
   RunnerStats stats_;
 };
 

@@ -79,7 +79,9 @@ std::string to_json(const RunSummary& s) {
     << "  \"skipped_periods\": " << s.skipped_periods << ",\n"
     << "  \"watchdog_trips\": " << s.watchdog_trips << ",\n"
     << "  \"watchdog_stop\": {\"rounds\": " << s.watchdog_stop_rounds
-    << ", \"failed_frames\": " << s.watchdog_stop_failed_frames << "},\n"
+    << ", \"failed_frames\": " << s.watchdog_stop_failed_frames << ", \"trip_phase\": "
+    << (s.watchdog_trip_phase.empty() ? "null" : quoted(s.watchdog_trip_phase))
+    << ", \"wakeups\": " << s.watchdog_wakeups << "},\n"
     << "  \"tick_compute_us\": " << timing(s.tick_compute_us) << ",\n"
     << "  \"wakeup_latency_us\": " << timing(s.wakeup_latency_us) << ",\n"
     << "  \"safety_state\": " << quoted(s.safety_state) << ",\n"

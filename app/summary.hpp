@@ -22,6 +22,8 @@ struct RunSummary {
   std::uint64_t watchdog_trips = 0;
   int watchdog_stop_rounds = 0;         // stop rounds sent after the trip
   int watchdog_stop_failed_frames = 0;  // of their frames, not sent
+  std::string watchdog_trip_phase;      // startup, loop or shutdown; "" = no trip
+  std::uint64_t watchdog_wakeups = 0;   // how often its thread woke (it sleeps to deadlines)
   TimingSummary tick_compute_us;
   TimingSummary wakeup_latency_us;
   std::string safety_state;

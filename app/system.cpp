@@ -84,11 +84,13 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
   s->log_ = std::make_unique<TelemetryLogger>(static_cast<std::size_t>(c.telemetry.ring_rows),
                                               c.telemetry.on_full);
   if (c.watchdog.enabled) {
-    const std::int64_t timeout = b.lockstep()
-                                     ? c.watchdog.lockstep_timeout_ns
-                                     : c.watchdog.missed_periods * c.loop.period_ns;
-    s->watchdog_ = std::make_unique<Watchdog>(s->runner_->tick_counter(), s->wall_, timeout,
-                                              c.watchdog.poll_period_ns, &b.emergency_stop());
+    WatchdogTimeouts t;
+    t.loop_ns = b.lockstep() ? c.watchdog.lockstep_timeout_ns
+                             : c.watchdog.missed_periods * c.loop.period_ns;
+    t.startup_ns = c.watchdog.startup_timeout_ns;
+    t.shutdown_ns = c.watchdog.shutdown_timeout_ns;
+    s->watchdog_ = std::make_unique<Watchdog>(s->runner_->last_tick_end_ns(), s->wall_, t,
+                                              c.watchdog.stop_retry_ns, &b.emergency_stop());
   }
   s->build_tick(s->predictor_.predictor.get());
   return s;
@@ -114,10 +116,20 @@ System::~System() { finish(); }
 void System::replace_predictor_for_test(est::Predictor* p) { build_tick(p); }
 
 bool System::start(std::string& error) {
+  // From here on a hang anywhere (a bus that never answers an SDO) is the watchdog's; it runs on
+  // the loop's priority + 1 later (set in run(): this thread is not real-time yet).
+  if (watchdog_) watchdog_->start(WatchdogPhase::startup);
   if (!log_->start(config_.telemetry.log_path, error)) return false;
   // The control socket first: `tandem ctl status` answers while the drives boot.
   if (socket_ && !socket_->start(error)) return false;
-  return backend_->start(error);
+  if (!backend_->start(error)) return false;
+  if (watchdog_ && watchdog_->tripped()) {
+    error = config_.source + ": start-up took longer than 'watchdog.startup_timeout_ms' (" +
+            std::to_string(config_.watchdog.startup_timeout_ns / 1'000'000) +
+            " ms); the watchdog stopped the drives";
+    return false;
+  }
+  return true;
 }
 
 void System::step(const TickTiming& t) {
@@ -130,18 +142,29 @@ bool System::finished() const { return tick_->finished(); }
 
 void System::run(const std::atomic<bool>& stop) {
   const int loop_priority = config_.loop.realtime == RealtimePolicy::off ? 0 : config_.loop.sched_fifo_priority;
-  if (watchdog_) watchdog_->start(loop_priority > 0 ? (loop_priority < 99 ? loop_priority + 1 : 99) : 0);
+  if (watchdog_) {
+    // A fresh thread at the loop's priority + 1: a loop spinning at its own priority on the
+    // same CPU cannot starve it, and it wakes only for the loop's deadline.
+    const bool tripped = watchdog_->tripped();
+    watchdog_->stop();
+    if (!tripped)
+      watchdog_->start(WatchdogPhase::loop,
+                       loop_priority > 0 ? std::min(loop_priority + 1, 99) : 0);
+  }
   runner_->run(*this, stop, max_ticks_);
-  if (watchdog_) watchdog_->stop();
+  if (watchdog_) watchdog_->enter(WatchdogPhase::shutdown);
 }
 
 void System::finish() {
   if (finished_run_) return;
   finished_run_ = true;
-  if (watchdog_) watchdog_->stop();
+  // Shutdown blocks on the bus too (disable, NMT stop): still watched, with its own budget.
+  if (watchdog_ && watchdog_->phase() != WatchdogPhase::idle)
+    watchdog_->enter(WatchdogPhase::shutdown);
   if (backend_) backend_->shutdown();
   if (socket_) socket_->stop();
   if (log_) log_->stop();
+  if (watchdog_) watchdog_->stop();
 }
 
 RunSummary System::summary() const {
@@ -159,6 +182,9 @@ RunSummary System::summary() const {
   s.watchdog_trips = watchdog_ ? watchdog_->trips() : 0;
   s.watchdog_stop_rounds = watchdog_ ? watchdog_->stop_rounds() : 0;
   s.watchdog_stop_failed_frames = watchdog_ ? watchdog_->stop_failed_frames() : 0;
+  s.watchdog_trip_phase =
+      watchdog_ && watchdog_->tripped() ? to_string(watchdog_->trip_phase()) : "";
+  s.watchdog_wakeups = watchdog_ ? watchdog_->wakeups() : 0;
   s.tick_compute_us = summarize(rs.compute);
   s.wakeup_latency_us = summarize(rs.wakeup_latency);
   s.safety_state = ctrl::to_string(safety_->state());

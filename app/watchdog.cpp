@@ -3,39 +3,104 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include <algorithm>
+#include <chrono>
+#include <limits>
+
 namespace tandem::app {
 
-bool WatchdogLogic::observe(std::uint64_t tick_count, std::int64_t now_ns) {
-  if (!started_ || tick_count != last_count_) {
-    started_ = true;
-    last_count_ = tick_count;
-    last_change_ns_ = now_ns;
-    return false;
+const char* to_string(WatchdogPhase p) {
+  switch (p) {
+    case WatchdogPhase::idle:
+      return "idle";
+    case WatchdogPhase::startup:
+      return "startup";
+    case WatchdogPhase::loop:
+      return "loop";
+    case WatchdogPhase::shutdown:
+      return "shutdown";
   }
-  if (tripped_) return false;
-  if (now_ns - last_change_ns_ > timeout_ns_) {
-    tripped_ = true;
-    return true;
-  }
-  return false;
+  return "?";
 }
 
-Watchdog::Watchdog(const std::atomic<std::uint64_t>& ticks, hal::Clock& wall_clock,
-                   std::int64_t timeout_ns, std::int64_t poll_ns, EmergencyStop* estop)
-    : ticks_(ticks), clock_(wall_clock), logic_(timeout_ns), poll_ns_(poll_ns), estop_(estop) {}
+std::int64_t WatchdogLogic::deadline_ns(WatchdogPhase phase, std::int64_t entered_ns,
+                                        std::int64_t last_tick_end_ns) const {
+  switch (phase) {
+    case WatchdogPhase::idle:
+      break;
+    case WatchdogPhase::startup:
+      return entered_ns + t_.startup_ns;
+    case WatchdogPhase::loop:
+      return std::max(entered_ns, last_tick_end_ns) + t_.loop_ns;
+    case WatchdogPhase::shutdown:
+      return entered_ns + t_.shutdown_ns;
+  }
+  return std::numeric_limits<std::int64_t>::max();
+}
+
+Watchdog::Watchdog(const std::atomic<std::int64_t>& last_tick_end_ns, hal::Clock& wall_clock,
+                   const WatchdogTimeouts& timeouts, std::int64_t stop_retry_ns,
+                   EmergencyStop* estop)
+    : last_tick_end_ns_(last_tick_end_ns),
+      clock_(wall_clock),
+      logic_(timeouts),
+      stop_retry_ns_(stop_retry_ns),
+      estop_(estop) {}
 
 Watchdog::~Watchdog() { stop(); }
 
-void Watchdog::start(int fifo_priority) {
+void Watchdog::start(WatchdogPhase phase, int fifo_priority) {
+  if (thread_.joinable()) return;
   fifo_priority_ = fifo_priority;
   stop_.store(false, std::memory_order_release);
+  enter(phase);
   thread_ = std::thread([this] { run(); });
+}
+
+void Watchdog::enter(WatchdogPhase phase) {
+  // Entered time first: the thread reads the phase, then the time that belongs to it.
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    entered_ns_.store(clock_.now_ns(), std::memory_order_release);
+    phase_.store(static_cast<int>(phase), std::memory_order_release);
+  }
+  wake_.notify_all();
+}
+
+void Watchdog::sleep_until(std::int64_t wall_ns) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const int phase = phase_.load();
+  const std::int64_t entered = entered_ns_.load();
+  const std::int64_t wait_ns = wall_ns - clock_.now_ns();
+  if (wait_ns <= 0 || stop_.load()) return;
+  wake_.wait_for(lock, std::chrono::nanoseconds(wait_ns), [&] {
+    return stop_.load() || phase_.load() != phase || entered_ns_.load() != entered;
+  });
 }
 
 void Watchdog::stop() {
   if (!thread_.joinable()) return;
-  stop_.store(true, std::memory_order_release);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_.store(true, std::memory_order_release);
+  }
+  wake_.notify_all();
   thread_.join();
+  phase_.store(static_cast<int>(WatchdogPhase::idle));
+}
+
+void Watchdog::trip(WatchdogPhase phase) {
+  trip_phase_.store(static_cast<int>(phase));
+  tripped_.store(true, std::memory_order_release);
+  int whole = 0;
+  // Not cut short by stop(): the rounds are the point (at most kMaxRounds x stop_retry_ns).
+  while (estop_ != nullptr && whole < kConfirmRounds && stop_rounds_.load() < kMaxRounds) {
+    const int failed = estop_->engage();
+    stop_rounds_.fetch_add(1);
+    stop_failed_frames_.fetch_add(failed);
+    if (failed == 0) ++whole;
+    if (whole < kConfirmRounds) clock_.sleep_until_ns(clock_.now_ns() + stop_retry_ns_);
+  }
 }
 
 void Watchdog::run() {
@@ -49,21 +114,20 @@ void Watchdog::run() {
     for (int c = 0; c < CPU_SETSIZE; ++c) CPU_SET(static_cast<unsigned>(c), &all);
     pthread_setaffinity_np(pthread_self(), sizeof all, &all);
   }
-  std::int64_t next = clock_.now_ns();
   while (!stop_.load(std::memory_order_acquire)) {
-    if (logic_.observe(ticks_.load(std::memory_order_acquire), clock_.now_ns())) {
-      tripped_.store(true, std::memory_order_release);
-      int whole = 0;
-      while (estop_ != nullptr && whole < kConfirmRounds && stop_rounds_.load() < kMaxRounds) {
-        const int failed = estop_->engage();
-        stop_rounds_.fetch_add(1);
-        stop_failed_frames_.fetch_add(failed);
-        if (failed == 0) ++whole;
-        if (whole < kConfirmRounds) clock_.sleep_until_ns(clock_.now_ns() + poll_ns_);
-      }
+    const auto phase = static_cast<WatchdogPhase>(phase_.load(std::memory_order_acquire));
+    const std::int64_t entered = entered_ns_.load(std::memory_order_acquire);
+    const std::int64_t deadline =
+        logic_.deadline_ns(phase, entered, last_tick_end_ns_.load(std::memory_order_acquire));
+    const std::int64_t now = clock_.now_ns();
+    if (!tripped() && now > deadline) {
+      trip(phase);
+      continue;
     }
-    next += poll_ns_;
-    clock_.sleep_until_ns(next);
+    // After a trip there is nothing left to decide: asleep until stopped.
+    constexpr std::int64_t kFar = std::numeric_limits<std::int64_t>::max() / 2;  // no overflow
+    sleep_until(tripped() ? kFar : std::min(deadline, kFar) + 1);
+    wakeups_.fetch_add(1, std::memory_order_relaxed);
   }
 }
 

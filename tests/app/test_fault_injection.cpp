@@ -282,3 +282,26 @@ TEST(FaultInjection, StalledLoopTripsWatchdog) {
   EXPECT_LT(std::hypot(tw.vx_mps, tw.vy_mps), 0.01);
   EXPECT_EQ(drives_enabled(robot_of(*sys)), 0);
 }
+
+// The watchdog covers the blocking phases around the loop, not only the loop: it is already
+// watching once start-up has run, watches the loop while it ticks, the shutdown after it, and
+// is gone only when shutdown is over. A clean run never trips it.
+TEST(FaultInjection, WatchdogWatchesStartupLoopAndShutdown) {
+  Config c = sim_config("forward", 0.5);
+  auto sys = make_system(c);
+  ASSERT_TRUE(sys);
+  ASSERT_NE(sys->watchdog(), nullptr);
+  EXPECT_EQ(sys->watchdog()->phase(), WatchdogPhase::startup);
+  static WatchdogPhase during;
+  during = WatchdogPhase::idle;
+  AtTick hook(*sys, 10, 1, [](System& s, const TickTiming&) { during = s.watchdog()->phase(); });
+  sys->set_hook(&hook);
+  std::atomic<bool> stop{false};
+  sys->run(stop);
+  EXPECT_EQ(during, WatchdogPhase::loop);
+  EXPECT_EQ(sys->watchdog()->phase(), WatchdogPhase::shutdown);
+  sys->finish();
+  EXPECT_EQ(sys->watchdog()->phase(), WatchdogPhase::idle);
+  EXPECT_FALSE(sys->watchdog()->tripped());
+  EXPECT_EQ(sys->summary().watchdog_trip_phase, "");
+}

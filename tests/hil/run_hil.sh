@@ -80,7 +80,7 @@ widen() {  # KEY FROM TO: exactly one line `KEY: FROM` must exist
 cp "$config" "$root/config/vcan-tcg.yaml"
 widen heartbeat_consumer_ms 100 2000
 widen missed_periods 3 400
-widen poll_period_us 1000 5000
+widen stop_retry_us 1000 5000
 widen max_joint_age_ms 20 1000
 widen max_base_age_ms 20 1000
 widen max_tpdo_age_ms 20 1000

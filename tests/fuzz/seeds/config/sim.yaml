@@ -13,8 +13,10 @@ loop:
 watchdog:
   enabled: true
   missed_periods: 3          # real-time runs: trip after 3 missed periods (15 ms)
-  poll_period_us: 1000
   lockstep_timeout_ms: 2000  # lockstep runs: wall time without a tick before tripping
+  startup_timeout_ms: 30000  # CAN boot-up + SDO configuration, retries included
+  shutdown_timeout_ms: 5000  # drives disabled + NMT stop at the end
+  stop_retry_us: 1000        # after a trip: between rounds of stop frames (until 3 go out whole)
 
 telemetry:
   log: ""                    # CSV path; "" = no log (tandem run --log FILE overrides)
