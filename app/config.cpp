@@ -294,6 +294,8 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     millis("lockstep_timeout_ms", c.watchdog.lockstep_timeout_ns, 10, 600'000);
     millis("startup_timeout_ms", c.watchdog.startup_timeout_ns, 100, 600'000);
     millis("shutdown_timeout_ms", c.watchdog.shutdown_timeout_ns, 100, 600'000);
+    r.string("device", c.watchdog.device);
+    r.integer("device_timeout_s", c.watchdog.device_timeout_s, 1, 3600);
     r.finish();
   }
   {
@@ -537,6 +539,18 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
                      std::to_string(c.control.max_speed_mps));
   }
   // The modules' own checks (relations between their fields), reported under their section.
+  if (!c.watchdog.device.empty() && !c.watchdog.enabled) {
+    // The device is fed on the in-process watchdog's word; without it nothing would withhold.
+    errors.push_back(f +
+                     ": 'watchdog.device': expected \"\" when watchdog.enabled is false, got \"" +
+                     c.watchdog.device + "\"");
+  }
+  if (!c.watchdog.device.empty() && c.watchdog.device_timeout_s * 1000LL <=
+                                        c.watchdog.missed_periods * c.loop.period_ns / 1'000'000) {
+    errors.push_back(f +
+                     ": 'watchdog.device_timeout_s': expected longer than the loop's watchdog "
+                     "timeout (missed_periods x period)");
+  }
   if (const char* e = ctrl::validate(c.estimator)) errors.push_back(f + ": robot/estimator: " + e);
   if (const char* e = ctrl::validate(c.control)) errors.push_back(f + ": control." + e);
   if (const char* e = ctrl::validate(c.safety)) errors.push_back(f + ": safety." + e);

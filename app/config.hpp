@@ -47,6 +47,10 @@ struct WatchdogConfig {
   // and the drives' disable and NMT stop at the end.
   std::int64_t startup_timeout_ns = 30'000'000'000;
   std::int64_t shutdown_timeout_ns = 5'000'000'000;
+  // The Linux watchdog device ("" = none): the machine resets device_timeout_s after the process
+  // stops feeding it (app/watchdog_device.hpp).
+  std::string device;
+  int device_timeout_s = 5;
 };
 
 struct TelemetryConfig {

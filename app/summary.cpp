@@ -10,6 +10,16 @@ namespace tandem::app {
 
 namespace {
 
+std::string quoted(const std::string& s);
+
+std::string device(const RunSummary::WatchdogDevice& d) {
+  if (d.path.empty()) return "null";
+  return "{\"path\": " + quoted(d.path) + ", \"identity\": " + quoted(d.identity) +
+         ", \"timeout_s\": " + std::to_string(d.timeout_s) +
+         ", \"feeds\": " + std::to_string(d.feeds) +
+         ", \"withheld\": " + std::to_string(d.withheld) + "}";
+}
+
 std::string quoted(const std::string& s) {
   std::string out = "\"";
   for (char ch : s) {
@@ -82,6 +92,7 @@ std::string to_json(const RunSummary& s) {
     << ", \"failed_frames\": " << s.watchdog_stop_failed_frames << ", \"trip_phase\": "
     << (s.watchdog_trip_phase.empty() ? "null" : quoted(s.watchdog_trip_phase))
     << ", \"wakeups\": " << s.watchdog_wakeups << "},\n"
+    << "  \"watchdog_device\": " << device(s.watchdog_device) << ",\n"
     << "  \"tick_compute_us\": " << timing(s.tick_compute_us) << ",\n"
     << "  \"wakeup_latency_us\": " << timing(s.wakeup_latency_us) << ",\n"
     << "  \"safety_state\": " << quoted(s.safety_state) << ",\n"

@@ -24,6 +24,12 @@ struct RunSummary {
   int watchdog_stop_failed_frames = 0;  // of their frames, not sent
   std::string watchdog_trip_phase;      // startup, loop or shutdown; "" = no trip
   std::uint64_t watchdog_wakeups = 0;   // how often its thread woke (it sleeps to deadlines)
+  struct WatchdogDevice {
+    std::string path;  // "" = not used
+    std::string identity;
+    int timeout_s = 0;
+    std::uint64_t feeds = 0, withheld = 0;
+  } watchdog_device;
   TimingSummary tick_compute_us;
   TimingSummary wakeup_latency_us;
   std::string safety_state;

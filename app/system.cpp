@@ -91,6 +91,11 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
     t.shutdown_ns = c.watchdog.shutdown_timeout_ns;
     s->watchdog_ = std::make_unique<Watchdog>(s->runner_->last_tick_end_ns(), s->wall_, t,
                                               c.watchdog.stop_retry_ns, &b.emergency_stop());
+    if (!c.watchdog.device.empty()) {
+      s->device_watchdog_ = std::make_unique<DeviceWatchdog>(
+          make_linux_watchdog(), c.watchdog.device, c.watchdog.device_timeout_s,
+          s->runner_->tick_counter(), *s->watchdog_);
+    }
   }
   s->build_tick(s->predictor_.predictor.get());
   return s;
@@ -119,6 +124,10 @@ bool System::start(std::string& error) {
   // From here on a hang anywhere (a bus that never answers an SDO) is the watchdog's; it runs on
   // the loop's priority + 1 later (set in run(): this thread is not real-time yet).
   if (watchdog_) watchdog_->start(WatchdogPhase::startup);
+  if (device_watchdog_ && !device_watchdog_->start(error)) {
+    error = config_.source + ": 'watchdog.device': " + error;
+    return false;
+  }
   if (!log_->start(config_.telemetry.log_path, error)) return false;
   // The control socket first: `tandem ctl status` answers while the drives boot.
   if (socket_ && !socket_->start(error)) return false;
@@ -164,6 +173,8 @@ void System::finish() {
   if (backend_) backend_->shutdown();
   if (socket_) socket_->stop();
   if (log_) log_->stop();
+  // Orderly: the drives are stopped. The device is disarmed before the watchdog it listens to.
+  if (device_watchdog_) device_watchdog_->stop();
   if (watchdog_) watchdog_->stop();
 }
 
@@ -185,6 +196,10 @@ RunSummary System::summary() const {
   s.watchdog_trip_phase =
       watchdog_ && watchdog_->tripped() ? to_string(watchdog_->trip_phase()) : "";
   s.watchdog_wakeups = watchdog_ ? watchdog_->wakeups() : 0;
+  if (device_watchdog_) {
+    const DeviceWatchdogStats d = device_watchdog_->stats();
+    s.watchdog_device = {c.watchdog.device, d.identity, d.timeout_s, d.feeds, d.withheld};
+  }
   s.tick_compute_us = summarize(rs.compute);
   s.wakeup_latency_us = summarize(rs.wakeup_latency);
   s.safety_state = ctrl::to_string(safety_->state());

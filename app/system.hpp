@@ -13,6 +13,7 @@
 #include "app/telemetry.hpp"
 #include "app/tick.hpp"
 #include "app/watchdog.hpp"
+#include "app/watchdog_device.hpp"
 #include "control/controller.hpp"
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
@@ -58,6 +59,7 @@ class System final : private Periodic {
   void replace_predictor_for_test(est::Predictor* p);
   const TelemetryLogger& telemetry() const { return *log_; }
   const Watchdog* watchdog() const { return watchdog_.get(); }
+  const DeviceWatchdog* device_watchdog() const { return device_watchdog_.get(); }
   hal::OperatorInput& operator_input() { return *operator_; }
   // The control socket when operator.input is socket (its path is live after start()).
   ctlsock::ControlSocket* control_socket() { return socket_.get(); }
@@ -82,6 +84,7 @@ class System final : private Periodic {
   std::unique_ptr<Runner> runner_;
   std::unique_ptr<TelemetryLogger> log_;
   std::unique_ptr<Watchdog> watchdog_;
+  std::unique_ptr<DeviceWatchdog> device_watchdog_;  // after watchdog_: fed on its word
   std::unique_ptr<ctlsock::ControlSocket> socket_;   // operator.input socket
   std::unique_ptr<hal::OperatorInput> other_input_;  // the scripted operator, or panel + socket
   hal::OperatorInput* operator_ = nullptr;           // what the tick reads: one of the two

@@ -40,6 +40,8 @@ watchdog:
   lockstep_timeout_ms: 2000  # lockstep runs: wall time without a tick before tripping
   startup_timeout_ms: 30000  # CAN boot-up + SDO configuration, retries included
   shutdown_timeout_ms: 5000  # drives disabled + NMT stop at the end
+  device: /dev/watchdog      # the kernel's watchdog: resets the machine 5 s after the feeding stops
+  device_timeout_s: 5        # (a hardware driver, or `modprobe softdog`; see docs/deployment.md)
   stop_retry_us: 1000        # after a trip: between rounds of stop frames (until 3 go out whole)
 
 telemetry:

@@ -257,12 +257,18 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   out_.saturated = k < 1.0;
   want = BaseTwist{k * want.vx_mps, k * want.vy_mps, k * want.wz_radps};
 
-  // The acceleration limits likewise scale the whole change of the twist.
+  // The acceleration limits likewise scale the whole change of the twist, over the time that
+  // really passed since the last command: the periods the estimator bridged after a late tick
+  // (the wheels held the old set-point meanwhile). After a gap too long to bridge (history
+  // reset) or before any sample, one period: the conservative choice.
+  const int periods =
+      !estimate.history_reset && estimate.new_samples > 1 ? estimate.new_samples : 1;
+  const double dt_s = periods * config_.period_s;
   const double ddx = want.vx_mps - last_cmd_.vx_mps;
   const double ddy = want.vy_mps - last_cmd_.vy_mps;
   const double ddw = want.wz_radps - last_cmd_.wz_radps;
-  const double r = std::min(fit(std::hypot(ddx, ddy), config_.max_accel_mps2 * config_.period_s),
-                            fit(std::fabs(ddw), config_.max_yaw_accel_radps2 * config_.period_s));
+  const double r = std::min(fit(std::hypot(ddx, ddy), config_.max_accel_mps2 * dt_s),
+                            fit(std::fabs(ddw), config_.max_yaw_accel_radps2 * dt_s));
   out_.rate_limited = r < 1.0;
   last_cmd_ = BaseTwist{last_cmd_.vx_mps + r * ddx, last_cmd_.vy_mps + r * ddy,
                         last_cmd_.wz_radps + r * ddw};

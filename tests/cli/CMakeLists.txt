@@ -1,7 +1,8 @@
 # Tests of the `tandem` binary itself: arguments, exit codes, messages, summary JSON, signals.
 # One ctest per case so a failure names what broke.
 set(_cases help no_args missing_config bad_duration bad_mode bad_seed unknown_option bad_task
-    check_ok check_bad run_summary leader_trial leader_trial_bad sigint sigterm realtime ctl sd_notify)
+    check_ok check_bad run_summary leader_trial leader_trial_bad sigint sigterm realtime ctl sd_notify
+    watchdog_device)
 foreach(_c ${_cases})
   add_test(NAME cli_${_c}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:tandem> ${_c}

@@ -214,6 +214,17 @@ sys.exit(0 if ok else 1)
 PY
     # Not under systemd: nothing is sent and nothing fails.
     expect_rc "$(run run --config config/sim.yaml --duration 1 --quiet)" 0 ;;
+  watchdog_device)
+    # A watchdog device that is not one: start-up refuses, naming the config field, the device
+    # and what failed, before any drive is touched.
+    sed -e 's|^  shutdown_timeout_ms: .*|&\n  device: /dev/null|' config/sim.yaml > "$tmp/wd.yaml"
+    grep -q '^  device: /dev/null' "$tmp/wd.yaml" || fail "could not add watchdog.device"
+    expect_rc "$(run run --config "$tmp/wd.yaml" --duration 1 --quiet)" 1
+    expect_err "start-up failed: $tmp/wd.yaml: 'watchdog.device': /dev/null: setting the timeout to 5 s failed"
+    # Without the in-process watchdog there is nothing to withhold the feed: refused.
+    sed -e 's|^  enabled: true|  enabled: false|' "$tmp/wd.yaml" > "$tmp/wd-off.yaml"
+    expect_rc "$(run check-config "$tmp/wd-off.yaml")" 2
+    expect_err "'watchdog.device': expected \"\" when watchdog.enabled is false" ;;
   *) fail "unknown case" ;;
 esac
 echo "ok [$case_name]"

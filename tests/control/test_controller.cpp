@@ -141,6 +141,27 @@ TEST(Controller, RateLimiterContinuesFromWhatWasCommanded) {
   EXPECT_NEAR(std::hypot(next.twist_cmd.vx_mps, next.twist_cmd.vy_mps), 2 * step, 1e-12);
 }
 
+// A late tick: the estimator bridged 3 periods, so the change allowed is 3 periods' worth
+// (the acceleration, not the per-tick step, is what is limited). After a gap it could not bridge
+// (history reset) the limiter allows one period only.
+TEST(Controller, RateLimitUsesTheTimeThatPassed) {
+  ControllerConfig c = config();
+  const double step = c.max_accel_mps2 * c.period_s;
+  StateEstimate e = estimate_with(0.1, -0.05);
+  Controller late(c);
+  e.new_samples = 3;
+  const ControlOutput& a = late.step(e, kNoPrediction, 0);
+  EXPECT_NEAR(std::hypot(a.twist_cmd.vx_mps, a.twist_cmd.vy_mps), 3 * step, 1e-12);
+  e.new_samples = 1;
+  const ControlOutput& b = late.step(e, kNoPrediction, 0);
+  EXPECT_NEAR(std::hypot(b.twist_cmd.vx_mps, b.twist_cmd.vy_mps), 4 * step, 1e-12);
+  Controller reset(c);
+  e.new_samples = 1;
+  e.history_reset = true;
+  const ControlOutput& r = reset.step(e, kNoPrediction, 0);
+  EXPECT_NEAR(std::hypot(r.twist_cmd.vx_mps, r.twist_cmd.vy_mps), step, 1e-12);
+}
+
 TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
   ControllerConfig c = config();
   c.max_wheel_speed_radps = 100.0;  // only the speed and yaw-rate limits here

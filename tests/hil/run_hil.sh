@@ -109,9 +109,17 @@ hil_push:                    # added by tests/hil/run_hil.sh for the nominal sce
   stop_s: 9.0
   ramp_s: 0.5
 PUSH
+# The sigstop scenario's config: the nominal push plus the Linux watchdog device (softdog in the
+# guest, loaded with soft_noboot=1 so it logs instead of rebooting the guest), 3 s: after the
+# drives' heartbeat consumer (2 s here), so the capture shows both layers in order.
+grep -q '^  shutdown_timeout_ms: ' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no watchdog.shutdown_timeout_ms line to add the device after" >&2; exit 2; }
+sed -e 's/^  shutdown_timeout_ms: .*/&\n  device: \/dev\/watchdog\n  device_timeout_s: 3/' \
+  "$root/config/vcan-tcg-push.yaml" > "$root/config/vcan-tcg-sigstop.yaml"
 [ -e "$root/lib64/ld-linux-x86-64.so.2" ] || { mkdir -p "$root/lib64"; cp -L /lib64/ld-linux-x86-64.so.2 "$root/lib64/"; }
 m=/lib/modules/$kver/kernel
-for ko in drivers/net/can/dev/can-dev.ko net/can/can.ko net/can/can-raw.ko drivers/net/can/vcan.ko; do
+for ko in drivers/net/can/dev/can-dev.ko net/can/can.ko net/can/can-raw.ko drivers/net/can/vcan.ko \
+          drivers/watchdog/watchdog.ko drivers/watchdog/softdog.ko; do
+  [ -f "$m/$ko" ] || { echo "run_hil.sh: $m/$ko missing (the kernel's modules)" >&2; exit 1; }
   cp "$m/$ko" "$root/lib/can/"
 done
 cp "$scenarios" "$root/bin/scenarios.sh"
@@ -119,7 +127,8 @@ cat > "$root/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
 mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
-for m in can-dev can can-raw vcan; do insmod /lib/can/\$m.ko || echo "HIL-ERROR insmod \$m"; done
+for m in can-dev can can-raw vcan watchdog; do insmod /lib/can/\$m.ko || echo "HIL-ERROR insmod \$m"; done
+insmod /lib/can/softdog.ko soft_noboot=1 || echo "HIL-ERROR insmod softdog"
 ip link add dev vcan0 type vcan && ip link set up vcan0 || echo "HIL-ERROR vcan0"
 ifconfig vcan0 txqueuelen 1000
 echo; echo "HIL-BOOTED \$(uname -r)"

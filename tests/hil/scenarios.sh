@@ -345,8 +345,10 @@ if want sigstop; then
   candump -L vcan0 > $L/stop.can 2>&1 &
   DUMP=$!
   start_drives $L/stop.d.log
-  tandem_bg stop 30 config/vcan-tcg-push.yaml
+  tandem_bg stop 30 config/vcan-tcg-sigstop.yaml
   running $L/stop.d.log && sleep 5   # the push (from 3 s) has the wheels turning
+  dmesg -c > /dev/null 2>&1          # the kernel log from here on is this scenario's
+  stopped_at=$(cut -d' ' -f1 /proc/uptime)
   kill -STOP $T
   sleep $(( CONSUMER_MS / 1000 + 2 ))
   kill -CONT $T
@@ -374,8 +376,19 @@ if want sigstop; then
     [ "$(grep -c "node=$n .*state=operation enabled" $L/stop.d.log)" = 1 ] || no "node${n}_reenabled"
   done
   [ "$(jget $L/stop.json safety_state)" = fault ] || no "state_$(jget $L/stop.json safety_state)"
-  result sigstop $ok "stopped_by=drive_heartbeat_consumer latency_ms=$lat limit_ms=$((CONSUMER_MS + SLACK_MS)) emcy_drives=$n_emcy $(summary stop) failed=[$why]" \
-    $L/stop.err $L/stop.json $L/stop.d.log
+  # The next layer: the kernel's watchdog (softdog, 3 s), no longer fed once the process stopped.
+  # It fires within (3 - 3/4, 3] s of the stop (the last feed came up to a quarter before it).
+  dmesg > $L/stop.dmesg 2>&1
+  fired=$(sed -n 's/^\[ *\([0-9.]*\)\] softdog: Triggered - Reboot ignored.*/\1/p' $L/stop.dmesg | head -n 1)
+  wd_ms=$(awk -v a="$stopped_at" -v b="${fired:-0}" 'BEGIN { printf "%.0f", (b - a) * 1000 }')
+  [ -n "$fired" ] || no no_softdog
+  [ "${wd_ms:-0}" -ge $((2250 - SLACK_MS)) ] && [ "${wd_ms:-99999}" -le $((3000 + SLACK_MS)) ] || no "softdog_${wd_ms}ms"
+  dev_feeds=$(sed -n 's/.*"watchdog_device": {[^}]*"feeds": \([0-9]*\).*/\1/p' $L/stop.json)
+  dev_withheld=$(sed -n 's/.*"watchdog_device": {[^}]*"withheld": \([0-9]*\).*/\1/p' $L/stop.json)
+  [ "${dev_feeds:-0}" -ge 2 ] || no "device_feeds_${dev_feeds}"
+  [ "${dev_withheld:-0}" -ge 1 ] || no "device_withheld_${dev_withheld}"
+  result sigstop $ok "stopped_by=drive_heartbeat_consumer latency_ms=$lat limit_ms=$((CONSUMER_MS + SLACK_MS)) emcy_drives=$n_emcy softdog_ms=$wd_ms device_feeds=$dev_feeds withheld=$dev_withheld $(summary stop) failed=[$why]" \
+    $L/stop.err $L/stop.json $L/stop.d.log $L/stop.dmesg
 fi
 # ------------------ the operator's panel on the bus (CiA 401-style node 10, served by a second
 # tandem-drive-sim that reads its buttons from a file): arm, e-stop, reset, dead-man, a lost panel.

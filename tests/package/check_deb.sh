@@ -17,7 +17,8 @@ deb=$(ls "$work"/out/tandem_*_"$arch".deb 2>/dev/null | head -n 1)
 [[ $(dpkg-deb -f "$deb" Architecture) == "$arch" ]] || fail "architecture $(dpkg-deb -f "$deb" Architecture)"
 dpkg-deb -c "$deb" >"$work/files"
 for f in ./usr/bin/tandem ./lib/systemd/system/tandem.service ./etc/tandem/robot.yaml \
-         ./usr/share/tandem/models/default.tdm ./usr/share/doc/tandem/deployment.md; do
+         ./usr/share/tandem/models/default.tdm ./usr/share/doc/tandem/deployment.md \
+         ./lib/udev/rules.d/60-tandem-watchdog.rules; do
   grep -q " $f\$" "$work/files" || fail "missing $f"
 done
 # Nothing from the simulator's tools or the lab: the firmware and its files only.
@@ -38,6 +39,12 @@ readelf -h "$root/usr/bin/tandem" | grep -q "Machine:.*$want_machine" || fail "b
 cp -n /lib/systemd/system/*.target /lib/systemd/system/*.slice "$root/lib/systemd/system/" 2>/dev/null
 out=$(systemd-analyze verify --root="$root" "$root/lib/systemd/system/tandem.service" 2>&1); rc=$?
 [[ $rc == 0 && -z $out ]] || fail "systemd-analyze verify (rc $rc): $out"
+
+# The udev rules parse (udevadm verify exists from systemd 253 on; Debian 12 has 252: checked
+# where available).
+if udevadm verify --help >/dev/null 2>&1; then
+  out=$(udevadm verify "$root/lib/udev/rules.d/60-tandem-watchdog.rules" 2>&1) || fail "udevadm verify: $out"
+fi
 
 # The installed config, read by the installed binary, with the installed model path.
 cfg_out=$("${emulator[@]}" "$root/usr/bin/tandem" check-config "$root/etc/tandem/robot.yaml" 2>&1) || fail "check-config: $cfg_out"
