@@ -6,7 +6,7 @@ namespace tandem::app {
 
 const char* usage() {
   return "usage:\n"
-         "  tandem run --config FILE [--duration S] [--task NAME] [--seed N]\n"
+         "  tandem run --config FILE [--duration S|plan] [--task NAME] [--seed N]\n"
          "             [--mode follow|intent] [--leader-trial FILE.csv] [--log FILE]\n"
          "             [--summary-json FILE] [--realtime] [--quiet]\n"
          "  tandem check-config FILE\n"
@@ -135,8 +135,13 @@ ParsedArgs parse_args(const std::vector<std::string>& args) {
       o.config_path = v;
     } else if (a == "--duration") {
       double d = 0;
-      if (!parse_double(v, d) || d < 0 || d > 86400) {
-        p.error = "option --duration: expected seconds in [0, 86400] (0 = the task's whole plan), got '" + v + "'";
+      if (v == "plan") {
+        d = kDurationPlan;
+      } else if (!parse_double(v, d) || d < 0 || d > 86400) {
+        p.error =
+            "option --duration: expected seconds in [0, 86400] (0 = until SIGINT/SIGTERM) or "
+            "plan (the task's whole plan), got '" +
+            v + "'";
         return p;
       }
       o.duration_s = d;

@@ -86,6 +86,22 @@ class MapReader {
     integer(key, tmp, lo, hi);
     out = static_cast<int>(tmp);
   }
+  // Seconds in [0, 86400], or `plan` (kDurationPlan).
+  void duration(const char* key, double& out) {
+    const YAML::Node v = take(key);
+    if (!v) return;
+    const char* want = "seconds in [0, 86400] (0 = until SIGTERM) or plan (the task's whole plan)";
+    if (!v.IsScalar()) return error(v, key, want, describe(v));
+    const std::string s = v.Scalar();
+    double parsed = 0;
+    if (s == "plan") {
+      out = kDurationPlan;
+    } else if (parse_full(s, parsed) && std::isfinite(parsed) && parsed >= 0 && parsed <= 86400) {
+      out = parsed;
+    } else {
+      error(v, key, want, quote(s));
+    }
+  }
   void unsigned64(const char* key, std::uint64_t& out) {
     const YAML::Node v = take(key);
     if (!v) return;
@@ -310,7 +326,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     MapReader r = top.section("sim");
     r.unsigned64("seed", c.sim.seed);
     r.string("task", c.sim.task);
-    r.number("duration_s", c.sim.duration_s, 0.0, 86400.0);
+    r.duration("duration_s", c.sim.duration_s);
     std::int64_t substep_us = c.sim.substep_ns / 1000;
     r.integer("substep_us", substep_us, 10, 5000);
     c.sim.substep_ns = substep_us * 1000;
@@ -539,6 +555,11 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
                      std::to_string(c.control.max_speed_mps));
   }
   // The modules' own checks (relations between their fields), reported under their section.
+  if (c.sim.duration_s == kDurationPlan && c.backend != Backend::sim) {
+    errors.push_back(f +
+                     ": 'sim.duration_s': expected seconds (0 = until SIGTERM): plan needs "
+                     "backend sim (only a simulated task has a plan)");
+  }
   if (!c.watchdog.device.empty() && !c.watchdog.enabled) {
     // The device is fed on the in-process watchdog's word; without it nothing would withhold.
     errors.push_back(f +

@@ -62,9 +62,13 @@ struct TelemetryConfig {
   double status_period_s = 1.0;  // live status line period (wall time); 0 = off
 };
 
+inline constexpr double kDurationPlan = -1.0;  // sim.duration_s: plan
+
 struct SimConfig {
   std::uint64_t seed = 1;
   std::string task = "forward";
+  // Seconds of loop time; 0 = until SIGINT/SIGTERM (every backend); kDurationPlan = the
+  // simulated task's whole plan plus 1 s to settle (backend sim only).
   double duration_s = 20.0;
   std::int64_t substep_ns = 1'000'000;
   // A recorded trial (tools/data/FORMAT.md) the simulated leader follows instead of `task`'s

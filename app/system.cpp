@@ -37,10 +37,16 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
 
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   double duration_s = c.sim.duration_s;
-  // duration 0: the whole plan of a simulated task plus a second to settle; without a plan (real
-  // drives), until SIGINT/SIGTERM.
-  const double plan_s = s->backend_->plan_duration_s();
-  if (duration_s <= 0.0 && plan_s > 0.0) duration_s = plan_s + 1.0;
+  // plan: the whole plan of the simulated task plus a second to settle. 0: until SIGINT/SIGTERM.
+  if (duration_s == kDurationPlan) {
+    const double plan_s = s->backend_->plan_duration_s();
+    if (plan_s <= 0.0) {
+      error =
+          c.source + ": 'sim.duration_s': plan: backend " + s->backend_->name() + " has no plan";
+      return nullptr;
+    }
+    duration_s = plan_s + 1.0;
+  }
   s->duration_ticks_ =
       static_cast<std::uint64_t>(std::llround(std::max(duration_s, 0.0) / period_s));
   s->linger_ticks_ = static_cast<int>(std::lround(0.5 / period_s));

@@ -49,7 +49,7 @@ run_one() {
     extra=(--leader-trial "$what")
   fi
   local json=$out/runs/${name}_${mode}.json
-  if ! "$tandem" run --config "$config" --mode "$mode" --duration 0 "${extra[@]}" --quiet \
+  if ! "$tandem" run --config "$config" --mode "$mode" --duration plan "${extra[@]}" --quiet \
       --summary-json "$json" > "$out/runs/${name}_${mode}.log" 2>&1; then
     # A faulted run still writes its summary; a run that could not start leaves none.
     [[ -s $json ]] || { echo "compare_modes.sh: $name $mode did not run, see $out/runs/${name}_${mode}.log" >&2; return 1; }

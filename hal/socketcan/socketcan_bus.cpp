@@ -247,10 +247,15 @@ bool SocketCanBus::poll_link() {
     const unsigned flags = static_cast<unsigned short>(ifr.ifr_flags);
     up = (flags & IFF_UP) != 0 && (flags & IFF_RUNNING) != 0;
   }
-  const BusState s = state();
-  if (!up && s != BusState::down) {
+  // Decided on what the events have reported, not on state_: a send() from another thread (the
+  // watchdog) or earlier in this tick may have marked the link down without an event, and the
+  // link_down must still be recorded, also when the link came back before this poll.
+  if (!up && reported_ != BusState::down) {
     set_state(BusState::down, BusEventKind::link_down, 0);
-  } else if (up && s == BusState::down) {
+  } else if (up && reported_ != BusState::down && state() == BusState::down) {
+    set_state(BusState::down, BusEventKind::link_down, 0);  // down and up within one poll
+    set_state(BusState::error_active, BusEventKind::link_up, 0);
+  } else if (up && reported_ == BusState::down) {
     set_state(BusState::error_active, BusEventKind::link_up, 0);
   }
   return up;
@@ -263,8 +268,9 @@ void SocketCanBus::reset_bus_off() {
 void SocketCanBus::set_state(BusState to, BusEventKind kind, std::uint32_t error_class) {
   BusEvent e;
   e.kind = kind;
-  e.from = state();
+  e.from = reported_;
   e.to = to;
+  reported_ = to;
   e.error_class = error_class;
   e.time_ns = clock_ns(CLOCK_MONOTONIC);
   state_.store(to, std::memory_order_release);

@@ -85,6 +85,7 @@ class SocketCanBus final : public hal::CanBus {
   std::string interface_;
   int retries_;
   std::atomic<hal::BusState> state_{hal::BusState::error_active};
+  hal::BusState reported_ = hal::BusState::error_active;  // the last event's `to` (loop thread)
   std::atomic<std::uint64_t> tx_frames_{0}, tx_dropped_{0}, tx_queue_full_{0};
   std::uint64_t rx_frames_ = 0, rx_dropped_ = 0, error_frames_ = 0, error_budget_hits_ = 0;
   int max_skipped_ = 32;

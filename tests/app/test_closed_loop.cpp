@@ -44,7 +44,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 TEST_P(ClosedLoop, FollowsTheLeaderToTheGoal) {
   const Case c = GetParam();
-  Config config = sim_config(c.task, 0.0, c.mode);  // 0: the whole plan + 1 s
+  Config config = sim_config(c.task, kDurationPlan, c.mode);  // the whole plan + 1 s
   config.sim.seed = c.seed;
   auto sys = make_system(config);
   ASSERT_TRUE(sys);

@@ -4,6 +4,7 @@
 
 #include "app/config.hpp"
 
+using tandem::app::kDurationPlan;
 using tandem::app::load_config_file;
 using tandem::app::load_config_string;
 
@@ -329,4 +330,21 @@ TEST(Config, GuardKeysAreValidated) {
       << e;
   e = only_error("model:\n  guard: on\n");
   EXPECT_NE(e.find("'model.guard': expected a mapping"), std::string::npos) << e;
+}
+
+// duration: seconds, 0 = until SIGTERM on every backend, or `plan` (a simulated task's plan).
+TEST(Config, DurationSecondsZeroOrPlan) {
+  EXPECT_EQ(load_config_string("sim:\n  duration_s: plan\n", "t.yaml").config.sim.duration_s,
+            kDurationPlan);
+  EXPECT_EQ(load_config_string("sim:\n  duration_s: 0\n", "t.yaml").config.sim.duration_s, 0.0);
+  EXPECT_EQ(load_config_string("sim:\n  duration_s: 12.5\n", "t.yaml").config.sim.duration_s, 12.5);
+  EXPECT_NE(
+      only_error("sim:\n  duration_s: forever\n")
+          .find("t.yaml:2: 'sim.duration_s': expected seconds in [0, 86400] (0 = until SIGTERM) "
+                "or plan (the task's whole plan), got \"forever\""),
+      std::string::npos);
+  EXPECT_NE(
+      only_error("backend: socketcan\nsim:\n  duration_s: plan\n")
+          .find("'sim.duration_s': expected seconds (0 = until SIGTERM): plan needs backend sim"),
+      std::string::npos);
 }

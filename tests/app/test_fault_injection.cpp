@@ -75,10 +75,11 @@ void expect_fault_within(const Outcome& o, const char* name, std::uint64_t ticks
 
 }  // namespace
 
-// The whole plan (duration 0 = plan + 1 s): a run cut mid-walk would safe-stop under a leader
+// The whole plan (duration plan = plan + 1 s): a run cut mid-walk would safe-stop under a leader
 // who keeps walking, and the gripper displacement fault that follows is the monitor doing its job.
 TEST(FaultInjection, NoFaultWithoutInjection) {
-  const Outcome o = run_with([](System&, const TickTiming&) {}, "none", 1, sim_config("forward", 0.0));
+  const Outcome o =
+      run_with([](System&, const TickTiming&) {}, "none", 1, sim_config("forward", kDurationPlan));
   EXPECT_EQ(o.faults, "none");
   EXPECT_EQ(o.state, ctrl::SafetyState::safe_stop);
 }

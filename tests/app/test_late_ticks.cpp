@@ -47,9 +47,9 @@ struct Result {
 };
 
 Result run_stall(std::int64_t stall_ns) {
-  // The whole plan (duration 0): a run cut mid-walk ends in a displacement fault of its own
+  // The whole plan (duration plan): a run cut mid-walk ends in a displacement fault of its own
   // (the leader walks on while the base stops), which is not what this test is about.
-  Config c = sim_config("forward", 0.0, ctrl::ControlMode::intent);
+  Config c = sim_config("forward", kDurationPlan, ctrl::ControlMode::intent);
   c.safety.max_tpdo_age_ns = c.safety.max_base_age_ns = c.safety.max_joint_age_ns = 1'000'000'000;
   c.can.heartbeat_consumer_ms = 1000;  // the drives' own watch of the master's heartbeat
   auto sys = make_system(c);

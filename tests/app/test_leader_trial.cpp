@@ -176,7 +176,7 @@ TEST(LeaderTrial, ClosedLoopFollowsARecordedPath) {
   const std::string path = tmp_path("loop.csv");
   write_file(path, line.csv());
   for (ctrl::ControlMode mode : {ctrl::ControlMode::follow, ctrl::ControlMode::intent}) {
-    Config c = testing::sim_config("forward", 0.0, mode);
+    Config c = testing::sim_config("forward", kDurationPlan, mode);
     c.sim.leader_trial = path;
     auto sys = testing::make_system(c);
     ASSERT_TRUE(sys);
@@ -225,7 +225,7 @@ TEST(LeaderTrial, NoAllocationOnTheLoopThreadWhileFollowingARecording) {
   line.move_s = 6.0;  // 8 s trial: the run lasts 11.5 s
   const std::string path = tmp_path("alloc.csv");
   write_file(path, line.csv());
-  Config c = testing::sim_config("forward", 0.0, ctrl::ControlMode::intent);
+  Config c = testing::sim_config("forward", kDurationPlan, ctrl::ControlMode::intent);
   c.sim.leader_trial = path;
   auto sys = testing::make_system(c);
   ASSERT_TRUE(sys);

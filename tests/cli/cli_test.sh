@@ -24,7 +24,7 @@ case $case_name in
     expect_rc "$(run run --duration 1)" 2; expect_err "run: missing --config FILE" ;;
   bad_duration)
     expect_rc "$(run run --config config/sim.yaml --duration abc)" 2
-    expect_err "option --duration: expected seconds in [0, 86400] (0 = the task's whole plan), got 'abc'" ;;
+    expect_err "option --duration: expected seconds in [0, 86400] (0 = until SIGINT/SIGTERM) or plan (the task's whole plan), got 'abc'" ;;
   bad_mode)
     expect_rc "$(run run --config config/sim.yaml --mode lead)" 2
     expect_err "option --mode: expected follow or intent, got 'lead'" ;;
@@ -58,7 +58,7 @@ for i in range(601):
     t = i / 120.0; u = min(max((t - 1.0) / 3.0, 0.0), 1.0)
     print('%.5f,%.6f,%.6f,%.6f' % (3.0 + t, 0.2 + 0.6 * (10*u**3 - 15*u**4 + 6*u**5), 0.1, 0.8))
 " >"$tmp/trial.csv"
-    expect_rc "$(run run --config config/sim.yaml --leader-trial "$tmp/trial.csv" --duration 0 \
+    expect_rc "$(run run --config config/sim.yaml --leader-trial "$tmp/trial.csv" --duration plan \
       --mode follow --quiet --summary-json "$tmp/s.json")" 0
     expect_out "== tandem run: backend sim, task recorded, mode follow"
     expect_out "leader: recorded trial $tmp/trial.csv"
@@ -75,7 +75,7 @@ for i in range(601):
     expect_err "$tmp/none.csv:0: cannot open file" ;;
   run_summary)
     # Duration 0: the whole forward plan, so the stop happens with the table at rest.
-    expect_rc "$(run run --config config/sim.yaml --duration 0 --seed 5 --mode intent --quiet \
+    expect_rc "$(run run --config config/sim.yaml --duration plan --seed 5 --mode intent --quiet \
       --log "$tmp/log.csv" --summary-json "$tmp/s.json")" 0
     expect_out "== tandem run: backend sim, task forward, mode intent, seed 5"
     for k in ticks overruns watchdog_trips tick_compute_us wakeup_latency_us safety_state faults \
@@ -90,12 +90,12 @@ for i in range(601):
     json_check "$tmp/s.json" "s['log_rows'] == $rows" ;;
   sigint|sigterm)
     sig=INT; [[ $case_name == sigterm ]] && sig=TERM
-    # Lockstep with a long duration: still running when the signal arrives, and the run must
-    # end with a completed, fault-free stop. The signal is sent once the log shows the run past
+    # Lockstep with duration 0, which runs until the signal on every backend: the run must end
+    # with a completed, fault-free stop. The signal is sent once the log shows the run past
     # the task's plan (lateral_left: ~4,300 ticks), with the simulated leader at rest: a stop
     # while the leader walks on ends, by design, in a gripper displacement fault, and where the
     # signal lands would then depend on the machine's speed (ASan: ~1,400 ticks/s).
-    "$tandem" run --config config/sim.yaml --task lateral_left --duration 600 --quiet \
+    "$tandem" run --config config/sim.yaml --task lateral_left --duration 0 --quiet \
       --log "$tmp/log.csv" --summary-json "$tmp/s.json" >"$tmp/out" 2>"$tmp/err" &
     pid=$!
     for _ in $(seq 1200); do

@@ -23,6 +23,8 @@ endforeach()
 # such as AVX-512 are not guaranteed to run under QEMU's TCG, and the test skips (77) if they are.
 add_executable(tandem-candump-check ${CMAKE_CURRENT_SOURCE_DIR}/candump_check.cpp)
 set_target_properties(tandem-candump-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_executable(tandem-can-storm ${CMAKE_CURRENT_SOURCE_DIR}/can_storm.cpp)
+set_target_properties(tandem-can-storm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(_hil_native "")
 if(TANDEM_NATIVE_ARCH)
   set(_hil_native --native-arch)

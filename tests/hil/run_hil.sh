@@ -7,7 +7,8 @@
 # line per scenario and exits 0 when all pass, 1 when any fails, 77 (ctest skip) only when QEMU
 # or a bootable kernel is missing, or when the binaries were built for the host CPU.
 #
-#   tests/hil/run_hil.sh --bin BUILD/bin   (targets tandem, tandem-drive-sim, tandem-candump-check)
+#   tests/hil/run_hil.sh --bin BUILD/bin   (targets tandem, tandem-drive-sim, tandem-candump-check,
+#                                           tandem-can-storm)
 #                        [--config config/vcan.yaml] [--work DIR] [--only SCENARIO]
 #                        [--scenarios FILE] [--native-arch] [--install-deps]
 set -u
@@ -49,7 +50,7 @@ for t in candump cansend cangen; do
   command -v $t >/dev/null || { echo "run_hil.sh: $t missing (apt-get install can-utils)" >&2; exit 1; }
 done
 [ -x /bin/busybox ] && file -L /bin/busybox | grep -q static || { echo "run_hil.sh: /bin/busybox is not static (apt-get install busybox-static)" >&2; exit 1; }
-for b in tandem tandem-drive-sim tandem-candump-check; do
+for b in tandem tandem-drive-sim tandem-candump-check tandem-can-storm; do
   [ -x "$bin/$b" ] || { echo "run_hil.sh: $bin/$b not built (cmake --build ... --target $b)" >&2; exit 1; }
 done
 
@@ -65,7 +66,7 @@ copy_with_libs() {  # FILE -> /usr/bin, and its libraries at their own paths
   done
 }
 for t in candump cansend cangen; do copy_with_libs "$(command -v $t)"; done
-for b in tandem tandem-drive-sim tandem-candump-check; do copy_with_libs "$bin/$b"; done
+for b in tandem tandem-drive-sim tandem-candump-check tandem-can-storm; do copy_with_libs "$bin/$b"; done
 cp "$config" "$root/config/vcan.yaml"
 # The guest runs config/vcan.yaml with its timing tolerances widened and the MLP swapped for the
 # constant-velocity predictor: TCG on a shared 2-core host delays the loop by up to ~150 ms (one

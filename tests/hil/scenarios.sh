@@ -8,7 +8,7 @@
 # matter, a candump capture decoded independently (tandem-candump-check).
 # One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
 # Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
-# controller_killed, error_frames, link_down, operator, sigstop; panel on demand (--only panel).
+# controller_killed, error_frames, error_storm, link_down, operator, sigstop, panel.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -27,15 +27,30 @@ SYNC_TOL=1.0
 
 result() {  # NAME OK DETAIL LOGS...
   name=$1; ok=$2; detail=$3; shift 3
+  kill $TIMER 2>/dev/null
   if [ "$ok" = 1 ]; then echo "HIL-RESULT $name PASS $detail"; else
     echo "HIL-RESULT $name FAIL $detail"
     for f in "$@"; do echo "---- $f"; tail -n 25 "$f"; done
   fi
 }
-# The default set leaves out `panel` (run_hil.sh --only panel): it passed every run here (alone,
-# after sigstop, in the whole set, under stress-ng) but hung once in a clean-clone run, and
-# the guest's logs went with it; until that is understood it does not gate CI.
-want() { if [ -z "$ONLY" ]; then [ "$1" != panel ]; else [ "$ONLY" = "$1" ]; fi; }
+# Guest uptime in ms: every wait below is bounded in time, not in iterations (under TCG one
+# `tandem ctl` call can take most of a second, so 300 tries were once 5 minutes and the whole
+# guest ran out of time with its logs).
+now_ms() { awk '{ printf "%d", $1 * 1000 }' /proc/uptime; }
+# Each scenario runs under a timer (SCENARIO_S): when it fires it reports the scenario as failed
+# with every log the scenario wrote, then ends the scenario's processes so the script goes on.
+SCENARIO_S=150
+want() {
+  if [ -z "$ONLY" ]; then :; else [ "$ONLY" = "$1" ] || return 1; fi
+  touch $L/.scenario_start
+  ( sleep $SCENARIO_S
+    echo "HIL-RESULT $1 FAIL timeout after ${SCENARIO_S} s; its logs:"
+    for f in $(find $L -type f -newer $L/.scenario_start); do echo "---- $f"; tail -n 40 "$f"; done
+    ps
+    pkill -TERM -f tandem; pkill -TERM candump; sleep 3; pkill -KILL -f tandem; pkill -KILL candump ) &
+  TIMER=$!
+  return 0
+}
 
 start_drives() {  # LOG [NODES [ARGS...]]: one process for the drives (TCG has little CPU to spare)
   log=$1; nodes=${2:-1,2,3,4}; shift; [ $# -gt 0 ] && shift
@@ -53,12 +68,12 @@ tandem_bg() {  # PREFIX DURATION_S [CONFIG]: the firmware in the background, arm
 }
 # The operator: `tandem ctl arm` on the control socket until the firmware accepts it (it refuses
 # while the drives boot and the checks do not pass yet). Every answer goes to PREFIX.ctl.
-arm_firmware() {  # PREFIX CONFIG
-  i=0
-  while [ $i -lt 300 ]; do
+arm_firmware() {  # PREFIX CONFIG (30 s)
+  until_ms=$(( $(now_ms) + 30000 ))
+  while [ $(now_ms) -lt $until_ms ]; do
     tandem ctl --config $2 arm >> $L/$1.ctl 2>&1 && return 0
     kill -0 $T 2>/dev/null || return 1
-    sleep 0.1; i=$((i + 1))
+    sleep 0.1
   done
   return 1
 }
@@ -67,23 +82,24 @@ tandem_wait() {  # PREFIX
   echo "tandem rc=$?" >> $L/$1.err
 }
 running() {  # DRIVE-LOGS...: wait (up to 20 s) until the firmware ($T) enabled all four drives
-  i=0
-  while [ $i -lt 200 ]; do
+  until_ms=$(( $(now_ms) + 20000 ))
+  while [ $(now_ms) -lt $until_ms ]; do
     [ "$(cat "$@" | grep 'state=operation enabled' | cut -d' ' -f3 | sort -u | wc -l)" -ge 4 ] && return 0
     kill -0 $T 2>/dev/null || return 1
-    sleep 0.1; i=$((i + 1))
+    sleep 0.1
   done
   return 1
 }
 # The firmware's status on its control socket until the reply holds SUBSTRING (30 s); the last
 # reply is in PREFIX.status.
 until_status() {  # PREFIX CONFIG SUBSTRING (gives up at once when the firmware $T is gone)
-  i=0
-  while [ $i -lt 300 ]; do
+  until_ms=$(( $(now_ms) + 30000 ))
+  while [ $(now_ms) -lt $until_ms ]; do
     tandem ctl --config $2 status > $L/$1.status 2>&1 && grep -q "$3" $L/$1.status && return 0
     kill -0 $T 2>/dev/null || { echo "firmware exited" >> $L/$1.status; return 1; }
-    sleep 0.1; i=$((i + 1))
+    sleep 0.1
   done
+  echo "gave up after 30 s waiting for '$3'" >> $L/$1.status
   return 1
 }
 # A failed check of a scenario: ok=0, its name added to $why.
@@ -280,6 +296,31 @@ if want error_frames; then
   [ "$w" -ge 1 ] && [ "$b" -ge 1 ] && [ "$r" -ge 1 ] && [ "$efr" = 3 ] && \
     echo "$f" | grep -q '^base_read_failed @' && [ "$(jget $L/err.json safety_state)" = fault ] && ok=1
   result error_frames $ok "warning=$w bus_off=$b restarted=$r error_frames=$efr $(summary err)" $L/err.err $L/err.json
+fi
+
+# ------------- an error-frame storm (tandem-can-storm: 20000 bit-error frames as fast as vcan0
+# takes them) while the drives run: every receive() stops at its error-frame budget, so a tick's
+# work stays bounded; what the budget left for later is counted (error_budget_hits).
+if want error_storm; then
+  start_drives $L/storm.d.log
+  tandem_bg storm 10
+  running $L/storm.d.log && sleep 1
+  tandem-can-storm vcan0 20000 > $L/storm.gen.log 2>&1
+  tandem_wait storm
+  stop_drives
+  efr=$(counters storm error_frames); hits=$(counters storm error_budget_hits)
+  tmax=$(maxms $L/storm.json tick_compute_us)
+  ok=1; why=""
+  grep -q '^storm sent=20000 ' $L/storm.gen.log || no storm_not_sent
+  [ "${efr:-0}" -ge 1000 ] || no "error_frames_${efr}"
+  [ "${hits:-0}" -ge 1 ] || no "no_budget_hits"
+  # TCG: a nominal tick takes up to ~50 ms here; a tick draining the storm unbounded would not.
+  [ "${tmax:-9999}" -le 250 ] || no "tick_max_${tmax}ms"
+  [ "$(jget $L/storm.json watchdog_trips)" = 0 ] || no watchdog
+  [ -z "$(faults $L/storm.json)" ] || no "faults"
+  grep -q 'tandem rc=0' $L/storm.err || no rc
+  result error_storm $ok "$(cat $L/storm.gen.log) error_frames=$efr error_budget_hits=$hits $(summary storm) failed=[$why]" \
+    $L/storm.err $L/storm.json $L/storm.gen.log
 fi
 
 # ------------------------------- interface down and up again: detected, safe stop, recovery logged

@@ -27,7 +27,7 @@ telemetry:
 sim:
   seed: 1
   task: forward              # see hal/sim/dyad_motion.hpp (forward, lateral_left, hallway_left, ...)
-  duration_s: 0              # 0 = the whole task plan plus 1 s; tandem run --duration S overrides
+  duration_s: plan           # the whole task plan plus 1 s (0 = until SIGTERM); --duration S|plan overrides
   substep_us: 1000
 
 model:
