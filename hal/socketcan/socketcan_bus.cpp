@@ -185,7 +185,8 @@ bool SocketCanBus::receive(CanFrame& out) {
     if (n < 0) {
       const int err = errno;
       if (err == EINTR) continue;
-      if (link_gone(err)) set_state(BusState::down, BusEventKind::link_down, 0);
+      if (link_gone(err) && reported_ != BusState::down)
+        set_state(BusState::down, BusEventKind::link_down, 0);
       return false;
     }
     if (n != static_cast<ssize_t>(sizeof(k))) continue;  // CAN FD or truncated: not ours

@@ -337,7 +337,7 @@ if want link_down; then
   u=$(grep -c '^socketcan vcan0: link_up down -> error_active' $L/link.err)
   f=$(first_fault $L/link.json)
   ok=0
-  [ "$d" -ge 1 ] && [ "$u" -ge 1 ] && echo "$f" | grep -q '^base_read_failed @' && \
+  [ "$d" = 1 ] && [ "$u" = 1 ] && echo "$f" | grep -q '^base_read_failed @' && \
     [ "$(jget $L/link.json safety_state)" = fault ] && ok=1
   result link_down $ok "link_down=$d link_up=$u tx_failed=$(counters link tx_failed) $(summary link)" $L/link.err $L/link.json
 fi
