@@ -293,6 +293,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.integer("prefault_stack_kib", c.loop.prefault_stack_kib, 0, 65536);
     r.integer("max_bridged_gap_ms", c.loop.max_bridged_gap_ms, 1, 1000);
     r.boolean("flush_denormals", c.loop.flush_denormals);
+    r.integer("warm_up_us", c.loop.warm_up_us, 0, 2000);
     r.finish();
   }
   {
@@ -555,6 +556,11 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
                      std::to_string(c.control.max_speed_mps));
   }
   // The modules' own checks (relations between their fields), reported under their section.
+  if (std::int64_t{c.loop.warm_up_us} * 1000 >= c.loop.period_ns) {
+    errors.push_back(f + ": 'loop.warm_up_us': expected less than loop.period_us (" +
+                     std::to_string(c.loop.period_ns / 1000) + "), got " +
+                     std::to_string(c.loop.warm_up_us));
+  }
   if (c.sim.duration_s == kDurationPlan && c.backend != Backend::sim) {
     errors.push_back(f +
                      ": 'sim.duration_s': expected seconds (0 = until SIGTERM): plan needs "

@@ -33,6 +33,9 @@ struct LoopConfig {
   int cpu = -1;                  // -1 = no affinity
   int prefault_stack_kib = 0;    // touch this much stack before the loop starts
   bool flush_denormals = false;  // FTZ/DAZ on the loop thread (with realtime != off)
+  // Real-time runs: wake this long before each deadline and read the predictor's weights into
+  // the cache (0 = off; docs/timing.md measures what it buys).
+  int warm_up_us = 0;
   // A late tick up to this long after the previous one is bridged by the estimator (samples
   // interpolated); a longer gap restarts its filter and the predictor's window.
   int max_bridged_gap_ms = 50;

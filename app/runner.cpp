@@ -6,6 +6,10 @@ void Runner::run(Periodic& p, const std::atomic<bool>& stop, std::uint64_t max_t
   std::int64_t deadline = loop_.now_ns() + period_ns_;
   TickTiming t;
   while (!stop.load(std::memory_order_relaxed)) {
+    if (warm_up_ns_ > 0 && loop_.now_ns() < deadline - warm_up_ns_) {
+      loop_.sleep_until_ns(deadline - warm_up_ns_);
+      p.prepare();
+    }
     loop_.sleep_until_ns(deadline);
     const std::int64_t woke = loop_.now_ns();
     const std::int64_t wall_start = wall_.now_ns();

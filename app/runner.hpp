@@ -23,6 +23,9 @@ class Periodic {
   virtual void step(const TickTiming& t) = 0;
   // Asked after every tick; true ends the run (duration reached, safe stop finished ...).
   virtual bool finished() const = 0;
+  // With a warm-up: called that long before each deadline, to bring the tick's working set
+  // into the cache. Must be real-time safe and change no result.
+  virtual void prepare() {}
 };
 
 struct RunnerStats {
@@ -41,8 +44,11 @@ struct RunnerStats {
 // even when the loop clock is simulated.
 class Runner {
  public:
-  Runner(hal::Clock& loop_clock, hal::Clock& wall_clock, std::int64_t period_ns)
-      : loop_(loop_clock), wall_(wall_clock), period_ns_(period_ns) {}
+  // warm_up_ns > 0: wake that long before each deadline for Periodic::prepare(), then sleep on
+  // to the deadline (real-time runs; in lockstep it would only split the simulated sleep).
+  Runner(hal::Clock& loop_clock, hal::Clock& wall_clock, std::int64_t period_ns,
+         std::int64_t warm_up_ns = 0)
+      : loop_(loop_clock), wall_(wall_clock), period_ns_(period_ns), warm_up_ns_(warm_up_ns) {}
 
   // Runs until `stop` is set, p.finished(), or max_ticks ticks (0 = no limit).
   void run(Periodic& p, const std::atomic<bool>& stop, std::uint64_t max_ticks = 0);
@@ -59,6 +65,7 @@ class Runner {
   hal::Clock& loop_;
   hal::Clock& wall_;
   std::int64_t period_ns_;
+  std::int64_t warm_up_ns_;
   std::atomic<std::uint64_t> counter_{0};
   std::atomic<std::int64_t> last_end_ns_{0};
   RunnerStats stats_;

@@ -86,7 +86,8 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
         static_cast<std::int64_t>(std::llround(oc.disarm_at_s * 1e9)));
     s->operator_ = s->other_input_.get();
   }
-  s->runner_ = std::make_unique<Runner>(b.loop_clock(), s->wall_, c.loop.period_ns);
+  const std::int64_t warm_up_ns = b.lockstep() ? 0 : std::int64_t{c.loop.warm_up_us} * 1000;
+  s->runner_ = std::make_unique<Runner>(b.loop_clock(), s->wall_, c.loop.period_ns, warm_up_ns);
   s->log_ = std::make_unique<TelemetryLogger>(static_cast<std::size_t>(c.telemetry.ring_rows),
                                               c.telemetry.on_full);
   if (c.watchdog.enabled) {
@@ -155,6 +156,10 @@ void System::step(const TickTiming& t) {
 
 bool System::finished() const { return tick_->finished(); }
 
+void System::prepare() {
+  if (est::Predictor* p = predictor_.predictor.get()) p->prefetch();
+}
+
 void System::run(const std::atomic<bool>& stop) {
   const int loop_priority = config_.loop.realtime == RealtimePolicy::off ? 0 : config_.loop.sched_fifo_priority;
   if (watchdog_) {
@@ -162,9 +167,11 @@ void System::run(const std::atomic<bool>& stop) {
     // same CPU cannot starve it, and it wakes only for the loop's deadline.
     const bool tripped = watchdog_->tripped();
     watchdog_->stop();
-    if (!tripped)
-      watchdog_->start(WatchdogPhase::loop,
-                       loop_priority > 0 ? std::min(loop_priority + 1, 99) : 0);
+    const int avoid_cpu = config_.loop.realtime == RealtimePolicy::off ? -1 : config_.loop.cpu;
+    if (!tripped) {
+      watchdog_->start(WatchdogPhase::loop, loop_priority > 0 ? std::min(loop_priority + 1, 99) : 0,
+                       avoid_cpu);
+    }
   }
   runner_->run(*this, stop, max_ticks_);
   if (watchdog_) watchdog_->enter(WatchdogPhase::shutdown);

@@ -71,6 +71,7 @@ class System final : private Periodic {
   explicit System(const Config& config) : config_(config) {}
   void step(const TickTiming& t) override;
   bool finished() const override;
+  void prepare() override;
   void build_tick(est::Predictor* predictor);
 
   Config config_;

@@ -2,6 +2,7 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -49,9 +50,10 @@ Watchdog::Watchdog(const std::atomic<std::int64_t>& last_tick_end_ns, hal::Clock
 
 Watchdog::~Watchdog() { stop(); }
 
-void Watchdog::start(WatchdogPhase phase, int fifo_priority) {
+void Watchdog::start(WatchdogPhase phase, int fifo_priority, int avoid_cpu) {
   if (thread_.joinable()) return;
   fifo_priority_ = fifo_priority;
+  avoid_cpu_ = avoid_cpu;
   stop_.store(false, std::memory_order_release);
   enter(phase);
   thread_ = std::thread([this] { run(); });
@@ -104,16 +106,20 @@ void Watchdog::trip(WatchdogPhase phase) {
 }
 
 void Watchdog::run() {
+  // Best effort: the loop already reported whether real-time scheduling is available.
   if (fifo_priority_ > 0) {
-    // Best effort: the loop already reported whether real-time scheduling is available.
     sched_param sp{};
     sp.sched_priority = fifo_priority_;
     pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
-    cpu_set_t all;
-    CPU_ZERO(&all);
-    for (int c = 0; c < CPU_SETSIZE; ++c) CPU_SET(static_cast<unsigned>(c), &all);
-    pthread_setaffinity_np(pthread_self(), sizeof all, &all);
   }
+  // Not the loop's pinned CPU (this thread was started from the loop's thread and inherited it).
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  for (int c = 0; c < CPU_SETSIZE; ++c) CPU_SET(static_cast<unsigned>(c), &allowed);
+  if (avoid_cpu_ >= 0 && avoid_cpu_ < CPU_SETSIZE && sysconf(_SC_NPROCESSORS_ONLN) > 1) {
+    CPU_CLR(static_cast<unsigned>(avoid_cpu_), &allowed);
+  }
+  pthread_setaffinity_np(pthread_self(), sizeof allowed, &allowed);
   while (!stop_.load(std::memory_order_acquire)) {
     const auto phase = static_cast<WatchdogPhase>(phase_.load(std::memory_order_acquire));
     const std::int64_t entered = entered_ns_.load(std::memory_order_acquire);

@@ -58,9 +58,11 @@ class Watchdog {
   Watchdog(const Watchdog&) = delete;
   Watchdog& operator=(const Watchdog&) = delete;
 
-  // Starts the thread in `phase`. fifo_priority > 0: SCHED_FIFO at that priority, on any CPU
-  // (not the loop's pinned one), so a loop spinning at its own priority cannot starve it.
-  void start(WatchdogPhase phase, int fifo_priority = 0);
+  // Starts the thread in `phase`. fifo_priority > 0: SCHED_FIFO at that priority, so a loop
+  // spinning at its own priority cannot starve it. avoid_cpu >= 0 (the loop's pinned CPU): the
+  // thread runs on every other CPU, so its wake-ups never preempt the loop (on a one-CPU
+  // machine it stays allowed everywhere).
+  void start(WatchdogPhase phase, int fifo_priority = 0, int avoid_cpu = -1);
   // Moves to the next phase; its deadline counts from now.
   void enter(WatchdogPhase phase);
   void stop();
@@ -102,6 +104,7 @@ class Watchdog {
   std::atomic<int> stop_rounds_{0}, stop_failed_frames_{0};
   std::atomic<std::uint64_t> wakeups_{0};
   int fifo_priority_ = 0;
+  int avoid_cpu_ = -1;
 };
 
 }  // namespace tandem::app

@@ -33,6 +33,7 @@ loop:
   prefault_stack_kib: 256
   flush_denormals: true     # FTZ/DAZ on the loop thread
   max_bridged_gap_ms: 50     # late ticks up to this are interpolated; longer: filter + window restart
+  warm_up_us: 300            # read the model into the cache this long before each deadline (docs/timing.md)
 
 watchdog:
   enabled: true

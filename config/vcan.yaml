@@ -33,6 +33,7 @@ loop:
   cpu: -1                    # pin the loop thread to this CPU; -1 = no pinning
   prefault_stack_kib: 256
   max_bridged_gap_ms: 50     # late ticks up to this are interpolated; longer: filter + window restart
+  warm_up_us: 0              # real time: read the model into the cache this long before each deadline
 
 watchdog:
   enabled: true

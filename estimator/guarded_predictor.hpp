@@ -76,6 +76,7 @@ class GuardedPredictor final : public Predictor {
   void reset() override;
   void push(const Sample& x) override;
   bool ready() const override { return inner_->ready(); }
+  void prefetch() const override { inner_->prefetch(); }
   void predict(int horizon, Prediction& out) override;
 
   const GuardState& state() const { return state_; }

@@ -2,10 +2,11 @@
 
 #include <cstddef>
 #include <cstring>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 
 #include "estimator/horizon.hpp"
+#include "estimator/prefetch.hpp"
 #include "estimator/scaler.hpp"
 
 namespace tandem::est {
@@ -88,6 +89,18 @@ void FloatIteratedPredictor::predict(int horizon, Prediction& out) {
     mlp_.head(acc, next);
     store_row(scaler_, next, out[static_cast<std::size_t>(j)]);
   }
+}
+
+void FloatPlainPredictor::prefetch() const {
+  mlp_.prefetch();
+  touch_lines(rollout_.get(),
+              sizeof(float) * static_cast<std::size_t>(kWindow + kMaxHorizon) * kChannels);
+}
+
+void FloatIteratedPredictor::prefetch() const {
+  mlp_.prefetch();
+  touch_lines(r_.get(), sizeof(float) * static_cast<std::size_t>(kWindow) * kPad);
+  touch_lines(predicted_.get(), sizeof(float) * static_cast<std::size_t>(kMaxHorizon) * kChannels);
 }
 
 }  // namespace tandem::est

@@ -19,6 +19,7 @@ class FloatPlainPredictor final : public Predictor {
   void push(const Sample& x) override;
   bool ready() const override { return window_.full(); }
   void predict(int horizon, Prediction& out) override;
+  void prefetch() const override;
 
  private:
   MlpFloat mlp_;
@@ -46,6 +47,7 @@ class FloatIteratedPredictor final : public Predictor {
   void push(const Sample& x) override;
   bool ready() const override { return count_ == kWindow; }
   void predict(int horizon, Prediction& out) override;
+  void prefetch() const override;
 
  private:
   float* slot(int j) const;  // R_j of the current tick

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "estimator/horizon.hpp"
+#include "estimator/prefetch.hpp"
 #include "estimator/scaler.hpp"
 
 #if defined(__AVX2__)
@@ -352,6 +353,18 @@ void FixedIteratedPredictor::predict(int horizon, Prediction& out) {
     }
   }
   for (int j = 0; j < horizon; ++j) out[j] = net_.dequantize_wide(predicted + j * kChannels);
+}
+
+// The network's arrays are the object itself (no indirection), the predictor's state likewise.
+void FixedMlp::prefetch() const {
+  touch_lines(this, sizeof(*this));
+}
+
+void FixedIteratedPredictor::prefetch() const {
+  net_.prefetch();
+  touch_lines(ring_.data(), sizeof(ring_));
+  touch_lines(partial_.data(), sizeof(partial_));
+  touch_lines(roll_.data(), sizeof(roll_));
 }
 
 }  // namespace tandem::est

@@ -54,6 +54,8 @@ class FixedMlp {
   std::string init(const ModelFile& m);
   bool initialized() const { return initialized_; }
   Activation activation() const { return activation_; }
+  // Every weight, bias and table read into the cache (see Predictor::prefetch).
+  void prefetch() const;
 
   // SI sample -> int16 z-scores (saturating at +-kInputQMax, counted in sat->input when sat
   // is set; NaN becomes 0, i.e. the mean).
@@ -138,6 +140,7 @@ class FixedIteratedPredictor final : public Predictor {
   void push(const Sample& x) override;
   bool ready() const override { return count_ == kWindow; }
   void predict(int horizon, Prediction& out) override;
+  void prefetch() const override;
 
   // The wide rollout of the last predict() (step j at [j * kChannels]); for tests.
   const std::int32_t* rollout_q() const { return &roll_[kInputs]; }

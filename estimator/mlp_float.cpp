@@ -5,9 +5,11 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 #include <vector>
+
+#include "estimator/prefetch.hpp"
 
 namespace tandem::est {
 namespace {
@@ -140,6 +142,10 @@ struct MlpFloat::Params {
   alignas(64) std::array<float, static_cast<std::size_t>(kHidden) * kOut> w4;
   alignas(64) std::array<float, kOut> b4;
 };
+
+void MlpFloat::prefetch() const {
+  touch_lines(p_.get(), sizeof(Params));
+}
 
 MlpFloat::MlpFloat(const MlpWeights& w) : p_(new Params{}), activation_(w.activation) {
   if (w.activation != Activation::relu && w.activation != Activation::tanh) {

@@ -46,6 +46,9 @@ class MlpFloat {
   // pre-activations without bias (padding rows must be zero).
   void head(const float* pre1, float* out) const;
 
+  // Every weight and bias read into the cache (see Predictor::prefetch).
+  void prefetch() const;
+
  private:
   struct Params;
   std::unique_ptr<Params> p_;

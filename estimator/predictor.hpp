@@ -19,6 +19,9 @@ class Predictor {
   // Predict the next `horizon` samples (1..kMaxHorizon) from the current window into
   // out[0..horizon-1]. Precondition: ready(). Measured history is not changed.
   virtual void predict(int horizon, Prediction& out) = 0;
+  // Reads the memory the next predict() will read (weights, carried sums) so that it is in the
+  // cache; called by a real-time loop shortly before its deadline. Changes nothing.
+  virtual void prefetch() const {}
 };
 
 }  // namespace tandem::est

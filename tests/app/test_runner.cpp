@@ -25,6 +25,8 @@ class Recorder final : public Periodic {
     if (t.index == slow_tick) clock_.sleep_until_ns(clock_.now_ns() + work_ns);
   }
   bool finished() const override { return false; }
+  void prepare() override { prepared.push_back(clock_.now_ns()); }
+  std::vector<std::int64_t> prepared;
   std::vector<std::int64_t> starts;
   std::vector<std::int64_t> skipped;
   std::uint64_t slow_tick = ~0ULL;
@@ -77,4 +79,27 @@ TEST(Runner, StopFlagEndsTheRun) {
   std::atomic<bool> stop{true};
   runner->run(rec, stop, 0);
   EXPECT_EQ(rec.starts.size(), 0u);
+}
+
+// With a warm-up the runner wakes that long before every deadline for prepare(), and the ticks
+// still start on their deadlines; a tick that overran past a warm-up point skips it instead of
+// delaying the next deadline.
+TEST(Runner, WarmUpPreparesBeforeEveryDeadline) {
+  tandem::sim::SimClock clock;
+  auto runner = std::make_unique<Runner>(clock, clock, kPeriod, 300'000);
+  Recorder rec(clock);
+  rec.slow_tick = 5;
+  rec.work_ns = kPeriod - 100'000;  // ends 100 us before the next deadline: past its warm-up
+  std::atomic<bool> stop{false};
+  runner->run(rec, stop, 10);
+  ASSERT_EQ(rec.starts.size(), 10u);
+  for (std::size_t i = 0; i < rec.starts.size(); ++i) {
+    EXPECT_EQ(rec.starts[i], static_cast<std::int64_t>(i + 1) * kPeriod);
+  }
+  ASSERT_EQ(rec.prepared.size(), 9u);  // no warm-up for tick 6: its warm-up point had passed
+  for (std::size_t i = 0; i < rec.prepared.size(); ++i) {
+    const std::int64_t deadline = static_cast<std::int64_t>(i < 6 ? i + 1 : i + 2) * kPeriod;
+    EXPECT_EQ(rec.prepared[i], deadline - 300'000) << i;
+  }
+  EXPECT_EQ(runner->stats().overruns, 0u);
 }

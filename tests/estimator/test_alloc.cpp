@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <new>
 
@@ -73,6 +74,7 @@ void expect_no_allocation(Predictor& p, bool heavy) {
   {
     CountAllocations c;
     for (int i = 0; i < ticks; ++i, ++t) {
+      p.prefetch();  // what a real-time loop with loop.warm_up_us calls before the deadline
       p.push(testing::table_signal(t, 3));
       p.predict(i % 10 == 0 ? kMaxHorizon : kHorizon, *out);
       checksum += static_cast<double>((*out)[kHorizon - 1][0]);
@@ -121,6 +123,37 @@ TEST(NoAllocation, FixedIteratedPredictor) {
     auto p = std::make_unique<FixedIteratedPredictor>(*net, mode);
     expect_no_allocation(*p, true);
   }
+}
+
+// The warm-up read before the deadline changes no result, bit for bit: a predictor prefetched
+// before every tick and its twin that never is give the same rollouts (float and fixed point).
+void expect_prefetch_changes_nothing(Predictor& warmed, Predictor& cold) {
+  auto a = std::make_unique<Prediction>();
+  auto b = std::make_unique<Prediction>();
+  for (long t = 0; t < kWindow + 40; ++t) {
+    warmed.prefetch();
+    warmed.push(testing::table_signal(t, 9));
+    cold.push(testing::table_signal(t, 9));
+    if (!cold.ready()) continue;
+    warmed.prefetch();
+    warmed.predict(kMaxHorizon, *a);
+    cold.predict(kMaxHorizon, *b);
+    ASSERT_EQ(std::memcmp(a.get(), b.get(), sizeof(Prediction)), 0)
+        << warmed.name() << " tick " << t;
+  }
+}
+
+TEST(Prefetch, ChangesNoResult) {
+  const MlpWeights w = testing::random_mlp(4, Activation::tanh, 1.0);
+  auto f1 = std::make_unique<FloatIteratedPredictor>(w);
+  auto f2 = std::make_unique<FloatIteratedPredictor>(w);
+  expect_prefetch_changes_nothing(*f1, *f2);
+  const ModelFile model = make_reference_model({.seed = 6, .activation = Activation::tanh});
+  auto net = std::make_unique<FixedMlp>();
+  ASSERT_EQ(net->init(model), "");
+  auto q1 = std::make_unique<FixedIteratedPredictor>(*net);
+  auto q2 = std::make_unique<FixedIteratedPredictor>(*net);
+  expect_prefetch_changes_nothing(*q1, *q2);
 }
 
 }  // namespace
