@@ -208,7 +208,11 @@ void ControlTick::apply_operator(const TickTiming& t) {
       }
       break;
     case hal::OperatorCommand::reset:
-      if (state != ctrl::SafetyState::fault && !stop_done) {
+      // A fault first ramps the wheels down (safe_stop), then latches (fault): mid-ramp there is
+      // something to reset, just not yet.
+      if (state == ctrl::SafetyState::safe_stop && !stop_done && safety_.fault_count() > 0) {
+        answer(false, "stopping: reset once the stop is complete");
+      } else if (state != ctrl::SafetyState::fault && !stop_done) {
         answer(false, "nothing to reset");
       } else if (op_.estop) {
         answer(false, "e-stop still pressed");

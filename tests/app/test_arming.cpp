@@ -223,6 +223,26 @@ TEST(Arming, EstopLatchesAndOnlyResetAfterReleaseClearsIt) {
   EXPECT_NE(to_json(s).find("\"faults_cleared\": [\"operator_estop @300\"]"), std::string::npos);
 }
 
+// A reset pressed while an e-stop's ramp is still running is refused with that reason (it was
+// "nothing to reset", which sent the HIL's operator away); once the stop is complete it clears.
+TEST(Arming, ResetDuringTheStopRampSaysWhy) {
+  ArmRun r = run_script({{100, hal::OperatorCommand::arm},
+                         {300, hal::OperatorCommand::none, 1},
+                         {302, hal::OperatorCommand::none, 0},
+                         {305, hal::OperatorCommand::reset},
+                         {600, hal::OperatorCommand::reset}},
+                        5.0, false);
+  ASSERT_TRUE(r.sys);
+  const Answer* early = answer_at(*r.op, 305);
+  ASSERT_NE(early, nullptr);
+  EXPECT_FALSE(early->accepted);
+  EXPECT_EQ(early->reason, "stopping: reset once the stop is complete");
+  const Answer* later = answer_at(*r.op, 600);
+  ASSERT_NE(later, nullptr);
+  EXPECT_TRUE(later->accepted) << later->reason;
+  EXPECT_EQ(r.op->states[650], hal::ArmState::ready);
+}
+
 // Letting go of the enable button while armed is a disarm; arming without holding it is refused.
 TEST(Arming, DeadManReleaseDisarms) {
   ArmRun r = run_script({{100, hal::OperatorCommand::arm},

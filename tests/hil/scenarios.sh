@@ -363,6 +363,7 @@ if want operator; then
   done
   ctl estop || no estop
   until_status op $CFG 'first_fault=operator_estop' || no estop_latched
+  until_status op $CFG 'safety=fault' || no estop_stop_complete
   ctl arm && no arm_accepted_in_fault
   ctl reset || no reset
   until_status op $CFG 'state=ready' || no ready_after_reset
@@ -450,6 +451,8 @@ if want panel; then
   running $L/pan.d.log || no arm_button
   echo 2 > $L/panel.in  # e-stop pressed: the NC contact opens
   until_status pan $P 'first_fault=operator_estop' || no estop
+  # Reset only once the e-stop's ramp is over (the firmware refuses it mid-ramp, and says so).
+  until_status pan $P 'safety=fault' || no estop_stop_complete
   echo 3 > $L/panel.in
   press 8
   until_status pan $P 'state=ready' || no reset_button
