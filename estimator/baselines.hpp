@@ -38,21 +38,67 @@ class Poly8Predictor final : public Predictor {
   std::unique_ptr<double[]> p_;   // kMaxHorizon x kWindow, row-major
 };
 
-// Constant velocity: every future velocity equals the newest measured one. The acceleration
-// channels are predicted as zero, the acceleration that "constant velocity" implies (repeating
-// the last measured acceleration would contradict the velocity rows). ready() follows the same
-// rule as every other predictor (a full window since reset) so they can be swapped freely.
-class ConstVelPredictor final : public Predictor {
+// The same least-squares extrapolation with a free degree and a fit span of the newest
+// `span_samples` samples of the window, so that both can be chosen on training dyads
+// (tools/data/baseline_fit.hpp) instead of taking the paper's 8 / 150. Poly8Predictor stays the
+// paper's configuration (and keeps its tested map); PolyPredictor(8, kWindow) gives the same
+// map. ready() still waits for a full window so every predictor starts scoring at the same
+// sample.
+class PolyPredictor final : public Predictor {
  public:
-  const char* name() const override { return "const_vel"; }
-  void reset() override { count_ = 0; }
-  void push(const Sample& x) override;
-  bool ready() const override { return count_ == kWindow; }
+  static constexpr int kMaxDegree = 12;
+  // Requires 0 <= degree <= kMaxDegree, degree + 1 <= span_samples <= kWindow, span_samples >= 2
+  // (clamped otherwise).
+  PolyPredictor(int degree, int span_samples);
+  const char* name() const override { return "poly"; }
+  void reset() override { window_.reset(); }
+  void push(const Sample& x) override { window_.push(x); }
+  bool ready() const override { return window_.full(); }
   void predict(int horizon, Prediction& out) override;
 
+  int degree() const { return degree_; }
+  int span_samples() const { return span_; }
+  double amplification(int h) const;
+
  private:
+  int degree_;
+  int span_;
+  Window window_;
+  std::unique_ptr<double[]> p_;  // kMaxHorizon x span_, row-major, column 0 = oldest used sample
+};
+
+// The predictors that need only the newest sample. ready() follows the same rule as every
+// other predictor (a full window since reset) so they can be swapped freely.
+class LastSamplePredictor : public Predictor {
+ public:
+  void reset() override { count_ = 0; }
+  void push(const Sample& x) override {
+    last_ = x;
+    if (count_ < kWindow) ++count_;
+  }
+  bool ready() const override { return count_ == kWindow; }
+
+ protected:
   Sample last_{};
   int count_ = 0;
+};
+
+// Constant velocity: every future velocity equals the newest measured one. The acceleration
+// channels are predicted as zero, the acceleration that "constant velocity" implies (repeating
+// the last measured acceleration would contradict the velocity rows).
+class ConstVelPredictor final : public LastSamplePredictor {
+ public:
+  const char* name() const override { return "const_vel"; }
+  void predict(int horizon, Prediction& out) override;
+};
+
+// Constant acceleration: the newest measured velocity extrapolated with the newest measured
+// acceleration, v(h) = v + a * h * dt; the acceleration rows repeat that acceleration, which is
+// what the model assumes, so velocity and acceleration rows agree with each other.
+class ConstAccelPredictor final : public LastSamplePredictor {
+ public:
+  const char* name() const override { return "const_accel"; }
+  void predict(int horizon, Prediction& out) override;
 };
 
 }  // namespace tandem::est

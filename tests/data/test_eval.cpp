@@ -1,20 +1,21 @@
-#include "tools/data/eval.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "data/support_tmpdir.hpp"
 #include "estimator/baselines.hpp"
 #include "estimator/guarded_predictor.hpp"
 #include "estimator/iterated_predictor.hpp"
 #include "estimator/reference_model.hpp"
+#include "tools/data/eval.hpp"
 #include "tools/data/synth.hpp"
 
 namespace tandem::data {
@@ -54,7 +55,15 @@ class Parser {
         return j;
       }
     }
+    if (peek() != '[') {  // a bare number (the baseline_fit block)
+      std::size_t used = 0;
+      j.numbers.push_back(std::stod(s_.substr(i_), &used));
+      i_ += used;
+      return j;
+    }
     expect('[');
+    ws();
+    if (peek() == ']') return ++i_, j;
     while (true) {
       ws();
       std::size_t used = 0;
@@ -137,12 +146,14 @@ TEST_F(Eval, ResultsJsonHasExactlyTheAgreedShape) {
   const Json j = p.value();
   EXPECT_TRUE(p.at_end());
   ASSERT_TRUE(j.is_object);
-  ASSERT_EQ(j.object.size(), 3u);
+  ASSERT_EQ(j.object.size(), 4u);
+  std::vector<const char*> preds(kPredictorNames.begin(), kPredictorNames.end());
+  preds.insert(preds.end(), kBaselineNames.begin(), kBaselineNames.end());
   for (const char* set : {"train", "val", "val_noise"}) {
     ASSERT_EQ(j.object.count(set), 1u) << set;
     const Json& s = j.object.at(set);
-    ASSERT_EQ(s.object.size(), 4u);
-    for (const char* pred : kPredictorNames) {
+    ASSERT_EQ(s.object.size(), 8u);
+    for (const char* pred : preds) {
       ASSERT_EQ(s.object.count(pred), 1u) << pred;
       const Json& m = s.object.at(pred);
       ASSERT_EQ(m.object.size(), 1u);
@@ -151,6 +162,26 @@ TEST_F(Eval, ResultsJsonHasExactlyTheAgreedShape) {
       ASSERT_EQ(v.size(), 100u);
       for (double x : v) EXPECT_GE(x, 0.0);
     }
+  }
+  ASSERT_EQ(j.object.count("baseline_fit"), 1u);
+  const Json& fit = j.object.at("baseline_fit");
+  ASSERT_EQ(fit.object.size(), 3u);
+  EXPECT_EQ(fit.object.at("train_dyads").numbers.size(), r.train_dyads.size());
+  for (const char* which : {"clean", "noisy"}) {
+    ASSERT_EQ(fit.object.count(which), 1u) << which;
+    const Json& c = fit.object.at(which);
+    EXPECT_EQ(c.object.at("fitted").numbers, std::vector<double>{1.0});
+    EXPECT_GT(c.object.at("windows").numbers.at(0), 0.0);
+    for (const char* k : {"kalman_cv", "kalman_ca"}) {
+      const Json& kf = c.object.at(k);
+      ASSERT_EQ(kf.object.size(), 4u) << k;
+      for (const char* f : {"q_psd", "r_var_mps2", "q_over_r", "fit_mse"})
+        EXPECT_GT(kf.object.at(f).numbers.at(0), 0.0);
+    }
+    const Json& pf = c.object.at("poly_fit");
+    EXPECT_GE(pf.object.at("degree").numbers.at(0), 0.0);
+    EXPECT_GE(pf.object.at("span_samples").numbers.at(0), 2.0);
+    EXPECT_EQ(pf.object.count("fit_mse"), 1u);
   }
   for (const char* f : {"mse_train.csv", "mse_val.csv", "mse_val_noise.csv", "trace_measured.csv", "trace_predicted.csv"})
     EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f;
@@ -244,7 +275,7 @@ TEST_F(Eval, RuntimeRowIsTheFactorysPredictorAndLeavesTheOtherRowsAlone) {
   const std::string json = results_json(with);
   EXPECT_NE(json.find("\"runtime\": {\"mse\": ["), std::string::npos);
   EXPECT_EQ(results_json(plain).find("runtime"), std::string::npos);
-  ASSERT_EQ(curves(with.sets[0]).size(), 5u);
+  ASSERT_EQ(curves(with.sets[0]).size(), 9u);
   EXPECT_STREQ(curves(with.sets[0]).back().first, kRuntimeName);
 }
 
@@ -284,6 +315,97 @@ TEST_F(Eval, GuardedRuntimeRowIsDeterministicAndNoWorseThanConstantVelocity) {
     EXPECT_LE(rt, 1.06 * cv) << s.name;
     EXPECT_LT(rt - cv, 0.25 * (net - cv)) << s.name;
   }
+}
+
+// The baselines' parameters are chosen on the training dyads only: a held-out test dyad, however
+// different its motion, changes neither the fit nor the training rows, and the chosen values
+// are points of the grids.
+TEST_F(Eval, BaselineFitUsesTheTrainingDyadsOnly) {
+  EvalOptions o;
+  o.stride = 120;
+  o.only_sets = {"train", "val_noise"};
+  const EvalResult plain = evaluate(*ds_, *model_, o);
+  Dataset ds = *ds_;
+  TrialSamples t = ds.trials[0];
+  t.dyad = 99;
+  t.test = true;
+  for (auto& s : t.samples)
+    for (float& v : s) v = 5.0f * v + 1.0f;
+  ds.trials.push_back(t);
+  const EvalResult with = evaluate(ds, *model_, o);
+  for (const auto& [a, b] :
+       {std::pair{&plain.clean, &with.clean}, std::pair{&plain.noisy, &with.noisy}}) {
+    ASSERT_TRUE(a->fit && b->fit);
+    EXPECT_EQ(a->params.cv.q_psd, b->params.cv.q_psd);
+    EXPECT_EQ(a->params.cv.r_var_mps2, b->params.cv.r_var_mps2);
+    EXPECT_EQ(a->params.ca.q_psd, b->params.ca.q_psd);
+    EXPECT_EQ(a->params.poly_degree, b->params.poly_degree);
+    EXPECT_EQ(a->params.poly_span_samples, b->params.poly_span_samples);
+    EXPECT_EQ(a->fit->cv.mse, b->fit->cv.mse);
+  }
+  EXPECT_EQ(plain.sets[0].baseline_mse, with.sets[0].baseline_mse);
+  const FitOptions grids;
+  const auto on = [](const std::vector<double>& g, double v) {
+    return std::any_of(g.begin(), g.end(), [&](double x) { return std::abs(x - v) <= 1e-12 * x; });
+  };
+  for (const BaselineChoice* c : {&plain.clean, &plain.noisy}) {
+    EXPECT_TRUE(on(grids.cv_q_over_r, c->params.cv.q_psd / c->params.cv.r_var_mps2));
+    EXPECT_TRUE(on(grids.ca_q_over_r, c->params.ca.q_psd / c->params.ca.r_var_mps2));
+    EXPECT_NE(
+        std::find(grids.poly_degrees.begin(), grids.poly_degrees.end(), c->params.poly_degree),
+        grids.poly_degrees.end());
+    EXPECT_NE(
+        std::find(grids.poly_spans.begin(), grids.poly_spans.end(), c->params.poly_span_samples),
+        grids.poly_spans.end());
+  }
+  // Noisy inputs are measured as noisier than clean ones.
+  EXPECT_GT(plain.noisy.params.cv.r_var_mps2, 100.0 * plain.clean.params.cv.r_var_mps2);
+  // The fit's own door refuses test trials.
+  EXPECT_THROW(training_series(ds, {ds.trials.size() - 1}, 0.0, 1), DataError);
+}
+
+// With --whole nothing is fitted: the given parameters are used and reported as such.
+TEST_F(Eval, WholeModeUsesTheGivenBaselineParameters) {
+  EvalOptions o;
+  o.stride = 120;
+  o.whole = true;
+  o.whole_baselines.poly_degree = 1;
+  o.whole_baselines.poly_span_samples = 20;
+  const EvalResult r = evaluate(*ds_, *model_, o);
+  EXPECT_FALSE(r.clean.fit.has_value());
+  EXPECT_EQ(r.clean.params.poly_span_samples, 20);
+  EXPECT_EQ(r.noisy.params.poly_degree, 1);
+  const std::string json = results_json(r);
+  EXPECT_NE(json.find("\"clean\": {\"fitted\": 0"), std::string::npos)
+      << json.substr(json.find("baseline_fit"));
+  EXPECT_NE(json.find("\"poly_fit\": {\"degree\": 1, \"span_samples\": 20}"), std::string::npos);
+}
+
+// The constant-acceleration row against its definition, v + a h dt, on the same windows.
+TEST_F(Eval, ConstantAccelerationCurveMatchesAnIndependentComputation) {
+  EvalOptions o;
+  o.stride = 50;
+  o.only_sets = {"val"};
+  const EvalResult r = evaluate(*ds_, *model_, o);
+  const Split split = split_by_dyad(*ds_, o.split_seed, 0.75);
+  const auto windows = index_windows(*ds_, split.val, est::kMaxHorizon, o.stride);
+  ASSERT_EQ(r.sets.at(0).windows, windows.size());
+  std::array<double, est::kMaxHorizon> want{};
+  for (const WindowRef& w : windows) {
+    const auto& s = ds_->trials[w.trial].samples;
+    const est::Sample& last = s[w.start + est::kWindow - 1];
+    for (std::size_t h = 0; h < want.size(); ++h) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        const double pred = static_cast<float>(
+            static_cast<double>(last[c]) +
+            static_cast<double>(last[c + 3]) * static_cast<double>(h + 1) * est::kSamplePeriodS);
+        const double e = static_cast<double>(s[w.start + est::kWindow + h][c]) - pred;
+        want[h] += e * e / (3.0 * static_cast<double>(windows.size()));
+      }
+    }
+  }
+  for (std::size_t h = 0; h < want.size(); ++h)
+    EXPECT_NEAR(r.sets[0].baseline_mse[0][h], want[h], 1e-9 + 1e-9 * want[h]);
 }
 
 TEST_F(Eval, TraceStartsAPredictionEverySecond) {

@@ -13,6 +13,7 @@
 #include "estimator/denormals.hpp"
 #include "estimator/guarded_predictor.hpp"
 #include "estimator/iterated_predictor.hpp"
+#include "estimator/kalman.hpp"
 #include "estimator/mlp_fixed.hpp"
 #include "estimator/random_mlp.hpp"
 #include "estimator/reference_model.hpp"
@@ -102,6 +103,27 @@ TEST(NoAllocation, Poly8Predictor) {
 
 TEST(NoAllocation, ConstVelPredictor) {
   auto p = std::make_unique<ConstVelPredictor>();
+  expect_no_allocation(*p, false);
+}
+
+TEST(NoAllocation, ConstAccelPredictor) {
+  auto p = std::make_unique<ConstAccelPredictor>();
+  expect_no_allocation(*p, false);
+}
+
+TEST(NoAllocation, KalmanCvPredictor) {
+  auto p = std::make_unique<KalmanCvPredictor>(KalmanNoise{0.5, 1e-5});
+  expect_no_allocation(*p, false);
+}
+
+TEST(NoAllocation, KalmanCaPredictor) {
+  auto p = std::make_unique<KalmanCaPredictor>(KalmanNoise{5.0, 1e-5});
+  expect_no_allocation(*p, false);
+}
+
+// Its map is allocated in the constructor.
+TEST(NoAllocation, PolyPredictor) {
+  auto p = std::make_unique<PolyPredictor>(2, 40);
   expect_no_allocation(*p, false);
 }
 

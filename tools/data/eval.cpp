@@ -13,6 +13,7 @@
 
 #include "estimator/baselines.hpp"
 #include "estimator/iterated_predictor.hpp"
+#include "estimator/kalman.hpp"
 #include "estimator/mlp_fixed.hpp"
 #include "hal/sim/rng.hpp"
 
@@ -20,20 +21,31 @@ namespace tandem::data {
 namespace {
 
 using Curve = std::array<double, est::kMaxHorizon>;
-using Curves = std::array<Curve, kPredictors>;
+using Curves = std::array<Curve, kPredictors + kBaselines>;
 
-// One thread's set of runtime predictors, in kPredictorNames order, and the optional
-// firmware-built one.
+// One thread's set of runtime predictors, in kPredictorNames then kBaselineNames order, and the
+// optional firmware-built one.
 struct Bank {
-  Bank(const est::ModelFile& model, const est::FixedMlp& fixed, const RuntimeFactory& make_runtime)
-      : mlp_float(model.weights), mlp_fixed(fixed), runtime(make_runtime ? make_runtime() : nullptr) {}
+  Bank(const est::ModelFile& model, const est::FixedMlp& fixed, const RuntimeFactory& make_runtime,
+       const BaselineParams& b)
+      : mlp_float(model.weights),
+        mlp_fixed(fixed),
+        kalman_cv(b.cv),
+        kalman_ca(b.ca),
+        poly_fit(b.poly_degree, b.poly_span_samples),
+        runtime(make_runtime ? make_runtime() : nullptr) {}
   est::FloatIteratedPredictor mlp_float;
   est::FixedIteratedPredictor mlp_fixed;
   est::Poly8Predictor poly8;
   est::ConstVelPredictor const_vel;
+  est::ConstAccelPredictor const_accel;
+  est::KalmanCvPredictor kalman_cv;
+  est::KalmanCaPredictor kalman_ca;
+  est::PolyPredictor poly_fit;
   std::shared_ptr<est::Predictor> runtime;
-  std::array<est::Predictor*, kPredictors> all() {
-    return {&mlp_float, &mlp_fixed, &poly8, &const_vel};
+  std::array<est::Predictor*, kPredictors + kBaselines> all() {
+    return {&mlp_float,   &mlp_fixed, &poly8,     &const_vel,
+            &const_accel, &kalman_cv, &kalman_ca, &poly_fit};
   }
 };
 
@@ -96,8 +108,9 @@ std::size_t count_windows(const Dataset& ds, const std::vector<std::size_t>& tri
   return n;
 }
 
-SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector<std::size_t>& trials,
-                   bool noisy, const est::ModelFile& model, const est::FixedMlp& fixed,
+SetResult eval_set(const std::string& name, const Dataset& ds,
+                   const std::vector<std::size_t>& trials, bool noisy, const est::ModelFile& model,
+                   const est::FixedMlp& fixed, const BaselineParams& baselines,
                    const EvalOptions& o, const EvalProgress& progress) {
   std::vector<Curves> per_trial(trials.size());
   std::vector<Curve> per_trial_runtime(trials.size());
@@ -107,7 +120,7 @@ SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector
   const std::size_t total = count_windows(ds, trials, o.stride);
   std::mutex progress_mutex;
   auto worker = [&] {
-    auto bank = std::make_unique<Bank>(model, fixed, o.runtime);
+    auto bank = std::make_unique<Bank>(model, fixed, o.runtime, baselines);
     for (std::size_t j = next++; j < trials.size(); j = next++) {
       const TrialSamples& t = ds.trials[trials[j]];
       per_trial[j] = Curves{};
@@ -136,6 +149,8 @@ SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector
     r.windows += per_windows[j];
     for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
       for (std::size_t p = 0; p < kPredictors; ++p) r.mse[p][h] += per_trial[j][p][h];
+      for (std::size_t b = 0; b < kBaselines; ++b)
+        r.baseline_mse[b][h] += per_trial[j][kPredictors + b][h];
       runtime[h] += per_trial_runtime[j][h];
     }
   }
@@ -143,11 +158,21 @@ SetResult eval_set(const std::string& name, const Dataset& ds, const std::vector
   for (auto& curve : r.mse) {
     for (double& v : curve) v /= denom;
   }
+  for (auto& curve : r.baseline_mse) {
+    for (double& v : curve) v /= denom;
+  }
   if (o.runtime) {
     for (double& v : runtime) v /= denom;
     r.runtime_mse = runtime;
   }
   return r;
+}
+
+// JSON has no NaN/Infinity: a diverged predictor is reported as a huge finite number.
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", std::isfinite(v) ? v : 1e300);
+  return buf;
 }
 
 std::string shell_quote(const std::string& s) {
@@ -171,6 +196,8 @@ void write_file(const std::string& path, const std::string& text) {
 std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> curves(const SetResult& s) {
   std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> rows;
   for (std::size_t p = 0; p < kPredictors; ++p) rows.emplace_back(kPredictorNames[p], &s.mse[p]);
+  for (std::size_t b = 0; b < kBaselines; ++b)
+    rows.emplace_back(kBaselineNames[b], &s.baseline_mse[b]);
   if (s.runtime_mse) rows.emplace_back(kRuntimeName, &*s.runtime_mse);
   return rows;
 }
@@ -184,12 +211,17 @@ EvalResult evaluate(const Dataset& ds, const est::ModelFile& model, const EvalOp
   opt.stride = std::max(1, o.stride);
   opt.threads = std::clamp(o.threads, 1, 64);
   EvalResult res;
-  const auto add = [&](const char* name, const std::vector<std::size_t>& trials, bool noisy) {
+  const auto wanted = [&](const char* name) {
     const auto& only = opt.only_sets;
-    if (only.empty() || std::find(only.begin(), only.end(), name) != only.end())
-      res.sets.push_back(eval_set(name, ds, trials, noisy, model, *fixed, opt, progress));
+    return only.empty() || std::find(only.begin(), only.end(), name) != only.end();
+  };
+  const auto add = [&](const char* name, const std::vector<std::size_t>& trials, bool noisy) {
+    if (wanted(name))
+      res.sets.push_back(eval_set(name, ds, trials, noisy, model, *fixed,
+                                  noisy ? res.noisy.params : res.clean.params, opt, progress));
   };
   if (opt.whole) {
+    res.clean.params = res.noisy.params = opt.whole_baselines;
     std::vector<std::size_t> all(ds.trials.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
     add("all", all, false);
@@ -199,6 +231,15 @@ EvalResult evaluate(const Dataset& ds, const est::ModelFile& model, const EvalOp
   const Split split = split_by_dyad(ds, opt.split_seed, 0.75);
   res.train_dyads = split.train_dyads;
   res.val_dyads = split.val_dyads;
+  // The baselines' parameters come from the training split alone, before any set is scored.
+  FitOptions fit = opt.fit;
+  fit.threads = opt.threads;
+  const auto fit_on_train = [&](BaselineChoice& choice, double noise_m) {
+    choice.fit = fit_baselines(training_series(ds, split.train, noise_m, opt.noise_seed), fit);
+    choice.params = choice.fit->params();
+  };
+  if (wanted("train") || wanted("val") || wanted("test")) fit_on_train(res.clean, 0.0);
+  if (wanted("val_noise") || wanted("test_noise")) fit_on_train(res.noisy, opt.noise_m);
   add("train", split.train, false);
   add("val", split.val, false);
   add("val_noise", split.val, true);
@@ -219,17 +260,37 @@ std::string results_json(const EvalResult& r) {
     for (std::size_t p = 0; p < rows.size(); ++p) {
       s << (p ? ",\n  " : "\n  ") << '"' << rows[p].first << "\": {\"mse\": [";
       for (std::size_t h = 0; h < rows[p].second->size(); ++h) {
-        char num[32];
-        const double v = (*rows[p].second)[h];
-        // JSON has no NaN/Infinity: a diverged predictor is reported as a huge finite number.
-        std::snprintf(num, sizeof num, "%.9g", std::isfinite(v) ? v : 1e300);
-        s << (h ? ", " : "") << num;
+        s << (h ? ", " : "") << num((*rows[p].second)[h]);
       }
       s << "]}";
     }
     s << "}";
   }
-  s << "\n}\n";
+  s << (r.sets.empty() ? "\n " : ",\n ") << "\"baseline_fit\": {";
+  const auto choice = [&](const char* name, const BaselineChoice& c) {
+    const BaselineParams& p = c.params;
+    s << "\n  \"" << name << "\": {\"fitted\": " << (c.fit ? 1 : 0);
+    if (c.fit) s << ", \"windows\": " << c.fit->windows;
+    const auto kalman = [&](const char* key, const est::KalmanNoise& n, const KalmanFit* f) {
+      s << ",\n   \"" << key << "\": {\"q_psd\": " << num(n.q_psd)
+        << ", \"r_var_mps2\": " << num(n.r_var_mps2)
+        << ", \"q_over_r\": " << num(n.q_psd / n.r_var_mps2);
+      if (f != nullptr) s << ", \"fit_mse\": " << num(f->mse);
+      s << "}";
+    };
+    kalman("kalman_cv", p.cv, c.fit ? &c.fit->cv : nullptr);
+    kalman("kalman_ca", p.ca, c.fit ? &c.fit->ca : nullptr);
+    s << ",\n   \"poly_fit\": {\"degree\": " << p.poly_degree
+      << ", \"span_samples\": " << p.poly_span_samples;
+    if (c.fit) s << ", \"fit_mse\": " << num(c.fit->poly.mse);
+    s << "}}";
+  };
+  choice("clean", r.clean);
+  s << ",";
+  choice("noisy", r.noisy);
+  s << ",\n  \"train_dyads\": [";
+  for (std::size_t i = 0; i < r.train_dyads.size(); ++i) s << (i ? ", " : "") << r.train_dyads[i];
+  s << "]}\n}\n";
   return s.str();
 }
 

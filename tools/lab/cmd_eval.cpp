@@ -1,6 +1,8 @@
 // tandem-lab eval: the runtime predictors (float MLP with reuse, fixed-point MLP, poly-8,
-// constant velocity) and the predictor the firmware builds from a config (with its run-time
-// guard) on every stride-th window of the train and validation dyads (or of all trials with
+// constant velocity), the engineer's baselines (constant acceleration, Kalman CV and CA, a
+// polynomial of fitted degree and span; parameters fitted on the training dyads only) and the
+// predictor the firmware builds from a config (with its run-time guard) on every stride-th window
+// of the train and validation dyads (or of all trials with
 // --whole), clean and with encoder/odometry-level noise; results.json, CSVs, plots.
 // The `runtime` row is built by the firmware's own config loader and predictor factory
 // (tandem_app), not by a copy of them here, so it cannot drift from what `tandem run` executes;
@@ -9,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 #include <set>
+#include <utility>
 
 #include "app/config.hpp"
 #include "app/predictor_factory.hpp"
@@ -26,14 +29,21 @@ constexpr const char* kUsage =
     "  --config FILE the 'runtime' row: the predictor exactly as the firmware builds it from FILE\n"
     "                with MODEL as its model.path (FILE's model.predictor and model.guard; asked\n"
     "                for a 50-step prediction after every sample, as the tick does), so the row\n"
-    "                scores the evaluated model as the firmware would run it. --no-runtime: omit it\n"
+    "                scores the evaluated model as the firmware would run it. --no-runtime: omit "
+    "it\n"
     "  --whole       evaluate all trials of DIR as one set 'all' (data from elsewhere)\n"
     "  --sets LIST   only these sets (train, val, val_noise, test, test_noise; all, all_noise)\n"
     "  --stride N    score every N-th window (1 = all windows; 10 = every 50 ms)\n"
     "  --noise-mm S  std of white noise added per axis to the handle position before the\n"
     "                causal filter for the *_noise sets (encoder/odometry level, default 1 mm)\n"
     "  --split-seed  dyad split seed, must match 'tandem-lab train --split-seed' (default 1)\n"
-    "  writes OUTDIR/results.json {set: {predictor: {mse: [100]}}}, mse_<set>.csv,\n"
+    "  baselines const_accel, kalman_cv, kalman_ca, poly_fit: Kalman q/r and the polynomial's "
+    "degree\n"
+    "                and span are chosen on the training dyads (clean inputs for the clean sets,\n"
+    "                noisy for *_noise; mean velocity MSE h 1..50, every 20th window); with\n"
+    "                --whole there is nothing to train on and fixed defaults are used\n"
+    "  writes OUTDIR/results.json {set: {predictor: {mse: [100]}}, baseline_fit: {...}}, "
+    "mse_<set>.csv,\n"
     "  trace_*.csv and, with gnuplot, mse_vs_horizon.png and predictions.png\n";
 
 double mean(const std::array<double, est::kMaxHorizon>& v, int from_h, int to_h) {
@@ -142,14 +152,23 @@ int run_eval(int argc, char** argv) {
     const std::string note =
         data::write_outputs(args.text("out"), r, data::trace_predictions(pick_trace(ds, r), *loaded.model));
     if (!note.empty()) std::fprintf(stderr, "eval: %s\n", note.c_str());
-    std::printf("%-10s %-10s %9s %12s %12s %12s", "set", "predictor", "windows", "mse@h10", "mse@h50",
-                "mean1-50");
+    for (const auto& [label, c] : {std::pair{"clean", &r.clean}, std::pair{"noisy", &r.noisy}}) {
+      const data::BaselineParams& b = c->params;
+      std::printf(
+          "baselines (%s, %s): kalman_cv q=%.3g r=%.3g, kalman_ca q=%.3g r=%.3g, poly_fit degree "
+          "%d span %d\n",
+          label, c->fit ? "fitted on train" : "not fitted", b.cv.q_psd, b.cv.r_var_mps2, b.ca.q_psd,
+          b.ca.r_var_mps2, b.poly_degree, b.poly_span_samples);
+    }
+    std::printf("%-10s %-11s %9s %12s %12s %12s", "set", "predictor", "windows", "mse@h10",
+                "mse@h50", "mean1-50");
     std::printf(" %9s\n", "x_cv1-50");
     for (const auto& s : r.sets) {
       const double cv = mean(s.mse[3], 1, 50);
       for (const auto& [name, curve] : data::curves(s)) {
-        std::printf("%-10s %-10s %9zu %12.6g %12.6g %12.6g %9.4f\n", s.name.c_str(), name, s.windows, (*curve)[9],
-                    (*curve)[49], mean(*curve, 1, 50), mean(*curve, 1, 50) / cv);
+        std::printf("%-10s %-11s %9zu %12.6g %12.6g %12.6g %9.4f\n", s.name.c_str(), name,
+                    s.windows, (*curve)[9], (*curve)[49], mean(*curve, 1, 50),
+                    mean(*curve, 1, 50) / cv);
       }
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
