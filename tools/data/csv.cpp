@@ -1,5 +1,6 @@
 #include "tools/data/csv.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -128,10 +129,18 @@ std::vector<std::string_view> split_csv_line(std::string_view line) {
 
 TrialCsv read_trial_csv(const std::string& path) {
   static const std::vector<std::string_view> kCols = {"t_s", "x_m", "y_m", "z_m"};
-  const Table t = read_table(path, kCols);
+  static const std::vector<std::string_view> kTrue = {"vx_true_mps", "vy_true_mps", "vz_true_mps"};
+  const Table t = read_table(path, kCols, kTrue);
+  // The true velocity is all three axes or none: a partial one would be scored as zero.
+  const std::size_t present = static_cast<std::size_t>(std::count_if(
+      t.col.begin() + 4, t.col.end(), [](std::size_t c) { return c != Table::kAbsent; }));
+  if (present != 0 && present != kTrue.size())
+    fail(path, 1, present,
+         " of the columns vx_true_mps,vy_true_mps,vz_true_mps, expected all three or none");
   TrialCsv out;
   out.t_s.reserve(t.rows.size());
   out.position_m.reserve(t.rows.size());
+  if (present != 0) out.velocity_true_mps.reserve(t.rows.size());
   for (const auto& [line, f] : t.rows) {
     const double time = to_number(t, line, f[t.col[0]], kCols[0]);
     if (!out.t_s.empty() && !(time > out.t_s.back()))
@@ -141,16 +150,31 @@ TrialCsv read_trial_csv(const std::string& path) {
     out.position_m.push_back({to_number(t, line, f[t.col[1]], kCols[1]),
                               to_number(t, line, f[t.col[2]], kCols[2]),
                               to_number(t, line, f[t.col[3]], kCols[3])});
+    if (present != 0) {
+      out.velocity_true_mps.push_back({to_number(t, line, f[t.col[4]], kTrue[0]),
+                                       to_number(t, line, f[t.col[5]], kTrue[1]),
+                                       to_number(t, line, f[t.col[6]], kTrue[2])});
+    }
   }
   return out;
 }
 
 void write_trial_csv(const std::string& path, const TrialCsv& trial, int time_decimals) {
+  const bool with_true = !trial.velocity_true_mps.empty();
+  if (with_true && trial.velocity_true_mps.size() != trial.t_s.size())
+    fail(path, 0, trial.velocity_true_mps.size(), " true velocities for ", trial.t_s.size(),
+         " rows, expected one per row");
   std::FILE* f = open_for_write(path);
-  std::fputs("t_s,x_m,y_m,z_m\n", f);
+  std::fputs(
+      with_true ? "t_s,x_m,y_m,z_m,vx_true_mps,vy_true_mps,vz_true_mps\n" : "t_s,x_m,y_m,z_m\n", f);
   for (std::size_t i = 0; i < trial.t_s.size(); ++i) {
     const Vec3& p = trial.position_m[i];
-    std::fprintf(f, "%.*f,%.6f,%.6f,%.6f\n", time_decimals, trial.t_s[i], p[0], p[1], p[2]);
+    std::fprintf(f, "%.*f,%.6f,%.6f,%.6f", time_decimals, trial.t_s[i], p[0], p[1], p[2]);
+    if (with_true) {
+      const Vec3& v = trial.velocity_true_mps[i];
+      std::fprintf(f, ",%.7f,%.7f,%.7f", v[0], v[1], v[2]);
+    }
+    std::fputc('\n', f);
   }
   close_written(f, path);
 }

@@ -13,13 +13,17 @@ namespace tandem::data {
 struct TrialCsv {
   std::vector<double> t_s;
   std::vector<Vec3> position_m;
+  // Optional columns vx_true_mps, vy_true_mps, vz_true_mps: the exact velocity of the motion
+  // (synthetic trials only; a capture system cannot know it). Empty, or one per row.
+  std::vector<Vec3> velocity_true_mps;
 };
 
 // Rejects: missing file, missing column, wrong field count, empty or non-numeric or non-finite
-// value, time not strictly increasing.
+// value, time not strictly increasing, only some of the three true-velocity columns.
 TrialCsv read_trial_csv(const std::string& path);
 // Times with `time_decimals` decimals (4 = 0.1 ms suits 200 Hz; the importer writes 6 so rates
-// above 5 kHz keep strictly increasing times); positions always with 6 (1 um).
+// above 5 kHz keep strictly increasing times); positions always with 6 (1 um). The true-velocity
+// columns are written only when velocity_true_mps is not empty, with 7 decimals (0.1 um/s).
 void write_trial_csv(const std::string& path, const TrialCsv& trial, int time_decimals = 4);
 
 // One CSV line split at commas, each field trimmed of blanks and a trailing '\r' (the parsing

@@ -39,19 +39,21 @@ Vec3 hermite(const Vec3& p0, const Vec3& m0, const Vec3& p1, const Vec3& m1, dou
 }
 
 // Catmull-Rom style slope at valid row idx[k] from its valid neighbours.
-Vec3 slope(const TrialCsv& raw, const std::vector<std::size_t>& idx, std::size_t lo, std::size_t hi,
-           std::size_t k) {
+Vec3 slope(const TrialCsv& raw, const std::vector<Vec3>& values,
+           const std::vector<std::size_t>& idx, std::size_t lo, std::size_t hi, std::size_t k) {
   const std::size_t a = idx[k > lo ? k - 1 : k], b = idx[k + 1 < hi ? k + 1 : k];
   Vec3 m{};
   const double dt = raw.t_s[b] - raw.t_s[a];
   if (dt <= 0) return m;
-  for (std::size_t c = 0; c < 3; ++c) m[c] = (raw.position_m[b][c] - raw.position_m[a][c]) / dt;
+  for (std::size_t c = 0; c < 3; ++c) m[c] = (values[b][c] - values[a][c]) / dt;
   return m;
 }
 
-// One run of valid rows with no gap longer than max_gap_s, resampled onto the grid.
-std::vector<Vec3> resample(const TrialCsv& raw, const std::vector<std::size_t>& idx, std::size_t lo,
-                           std::size_t hi, double dt, std::size_t& repaired) {
+// One run of valid rows with no gap longer than max_gap_s, resampled onto the grid: the
+// positions, or (values = the true velocities) any other per-row quantity the same way.
+std::vector<Vec3> resample(const TrialCsv& raw, const std::vector<Vec3>& values,
+                           const std::vector<std::size_t>& idx, std::size_t lo, std::size_t hi,
+                           double dt, std::size_t& repaired) {
   std::vector<Vec3> out;
   const double t0 = raw.t_s[idx[lo]], t_end = raw.t_s[idx[hi - 1]];
   const double tol = 1e-3 * dt;
@@ -62,14 +64,14 @@ std::vector<Vec3> resample(const TrialCsv& raw, const std::vector<std::size_t>& 
     while (k + 1 < hi && raw.t_s[idx[k + 1]] <= t + tol) ++k;
     const std::size_t r = idx[k];
     if (std::abs(raw.t_s[r] - t) <= tol || k + 1 >= hi) {
-      out.push_back(raw.position_m[r]);
+      out.push_back(values[r]);
       continue;
     }
     const std::size_t r1 = idx[k + 1];
     const double h = raw.t_s[r1] - raw.t_s[r];
     if (h > 1.5 * dt) ++repaired;
-    out.push_back(hermite(raw.position_m[r], slope(raw, idx, lo, hi, k), raw.position_m[r1],
-                          slope(raw, idx, lo, hi, k + 1), h, (t - raw.t_s[r]) / h));
+    out.push_back(hermite(values[r], slope(raw, values, idx, lo, hi, k), values[r1],
+                          slope(raw, values, idx, lo, hi, k + 1), h, (t - raw.t_s[r]) / h));
   }
   return out;
 }
@@ -101,6 +103,32 @@ std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
   return out;
 }
 
+std::vector<Vec3> zero_phase_velocity(const std::vector<Vec3>& positions_m, double cutoff_hz,
+                                      double dt_s) {
+  const std::size_t n = positions_m.size();
+  std::vector<Vec3> out(n, Vec3{});
+  if (n < 2) return out;
+  // 1 s of reflection each side: the 8 Hz Butterworth's impulse response has died out by then.
+  const std::size_t pad =
+      std::min<std::size_t>(n - 1, static_cast<std::size_t>(std::lround(1.0 / dt_s)));
+  std::vector<double> x(n + 2 * pad);
+  for (std::size_t c = 0; c < 3; ++c) {
+    const double first = positions_m[0][c], last = positions_m[n - 1][c];
+    for (std::size_t i = 0; i < pad; ++i) {
+      x[i] = 2 * first - positions_m[pad - i][c];
+      x[pad + n + i] = 2 * last - positions_m[n - 2 - i][c];
+    }
+    for (std::size_t k = 0; k < n; ++k) x[pad + k] = positions_m[k][c];
+    ctrl::Biquad forward(cutoff_hz, dt_s), backward(cutoff_hz, dt_s);
+    forward.settle(x.front());
+    for (double& v : x) v = forward.step(v);
+    backward.settle(x.back());
+    for (auto it = x.rbegin(); it != x.rend(); ++it) *it = backward.step(*it);
+    for (std::size_t k = 0; k < n; ++k) out[k][c] = (x[pad + k + 1] - x[pad + k - 1]) / (2 * dt_s);
+  }
+  return out;
+}
+
 std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
                                        const ctrl::CausalFilterConfig& filter) {
   sim::Rng rng(seed);
@@ -124,7 +152,11 @@ std::vector<GridSegment> grid_segments(const TrialCsv& raw, double dt_s, double 
     while (hi < idx.size() && raw.t_s[idx[hi]] - raw.t_s[idx[hi - 1]] <= max_gap_s + 0.5 * dt_s) ++hi;
     GridSegment g;
     g.t0_s = raw.t_s[idx[lo]];
-    g.positions_m = resample(raw, idx, lo, hi, dt_s, g.repaired);
+    g.positions_m = resample(raw, raw.position_m, idx, lo, hi, dt_s, g.repaired);
+    if (!raw.velocity_true_mps.empty()) {
+      std::size_t unused = 0;
+      g.velocity_true_mps = resample(raw, raw.velocity_true_mps, idx, lo, hi, dt_s, unused);
+    }
     out.push_back(std::move(g));
     lo = hi;
   }
@@ -160,6 +192,16 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
     t.lead_in_m.assign(pos.begin(), pos.begin() + skip);
     t.positions_m.assign(pos.begin() + skip, pos.end());
     t.samples.assign(samples.begin() + skip, samples.end());
+    t.t0_s = g.t0_s + static_cast<double>(skip) * opt.filter.sample_period_s;
+    if (!g.velocity_true_mps.empty()) {
+      t.velocity_true_mps.assign(g.velocity_true_mps.begin() + skip, g.velocity_true_mps.end());
+      t.velocity_true_exact = true;
+    } else {
+      // Over the whole segment, lead-in included, so the reflected start is outside the trial.
+      const std::vector<Vec3> v =
+          zero_phase_velocity(pos, opt.filter.position_cutoff_hz, opt.filter.sample_period_s);
+      t.velocity_true_mps.assign(v.begin() + skip, v.end());
+    }
     out.repaired_frames += g.repaired;
     out.trials.push_back(std::move(t));
   }

@@ -48,6 +48,12 @@ struct TrialSamples {
   // (noisy_samples) starts there, so its output has the same settled filter state.
   std::vector<Vec3> lead_in_m;
   std::vector<est::Sample> samples;  // same length: samples[k] is the filter output at k
+  double t0_s = 0;                   // capture time of positions_m[0]
+  // The velocity the predictions are also scored against (eval's "true" target), same length:
+  // the exact velocity of the motion when the trial CSV carries it (synthetic trials,
+  // velocity_true_exact), else zero_phase_velocity() of the grid positions (lead-in included).
+  std::vector<Vec3> velocity_true_mps;
+  bool velocity_true_exact = false;
 };
 
 struct Dataset {
@@ -79,12 +85,24 @@ struct GridSegment {
   double t0_s = 0;                // capture time of positions_m[0]
   std::vector<Vec3> positions_m;  // positions_m[k] at t0_s + k * dt_s
   std::size_t repaired = 0;       // grid samples interpolated over missing rows
+  // The trial's true-velocity columns resampled the same way (empty when it has none): exact
+  // on rows that lie on the grid, interpolated over missing rows like the positions.
+  std::vector<Vec3> velocity_true_mps;
 };
 std::vector<GridSegment> grid_segments(const TrialCsv& raw, double dt_s, double max_gap_s);
 
 // Positions -> samples through the causal filter (segment already on the grid).
 std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
                                           const ctrl::CausalFilterConfig& filter);
+
+// A zero-phase (non-causal, offline) velocity estimate of positions on a dt_s grid, the "true"
+// target of trials without an exact velocity (real recordings): the positions are run through
+// the causal filter's Butterworth-2 low-pass at cutoff_hz forward and then backward (phases
+// cancel; magnitude squared, -6 dB at cutoff_hz), then differenced centrally ((p[k+1] -
+// p[k-1]) / 2 dt, itself zero phase). Both ends are extended by point reflection (2 p0 - p[i]),
+// which continues a ramp exactly, so the filters start and end without a step. Same length.
+std::vector<Vec3> zero_phase_velocity(const std::vector<Vec3>& positions_m, double cutoff_hz,
+                                      double dt_s);
 
 // The trial's samples as a robot with noisier sensors would see them: white noise of std
 // noise_m per axis on the grid positions, lead-in included (deterministic in `seed`), then the

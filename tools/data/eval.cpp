@@ -49,10 +49,19 @@ struct Bank {
   }
 };
 
+// Squared-error sums of one trial against one target: every predictor, and the runtime one.
+struct Sums {
+  Curves pred{};
+  Curve runtime{};
+};
+
 // Adds the squared velocity error of `out` against the targets after sample k to `curve`.
-void add_errors(const est::Prediction& out, const std::vector<est::Sample>& targets, std::size_t k, Curve& curve) {
+// Target: est::Sample (filtered velocity in channels 0-2) or Vec3 (true velocity).
+template <class Target>
+void add_errors(const est::Prediction& out, const std::vector<Target>& targets, std::size_t k,
+                Curve& curve) {
   for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
-    const est::Sample& t = targets[k + 1 + h];
+    const Target& t = targets[k + 1 + h];
     double e2 = 0;
     for (std::size_t c = 0; c < 3; ++c) {
       const double e = static_cast<double>(out[h][c]) - static_cast<double>(t[c]);
@@ -63,10 +72,13 @@ void add_errors(const est::Prediction& out, const std::vector<est::Sample>& targ
 }
 
 // Streams `inputs` through every predictor and scores each stride-th full window against the
-// clean `targets` that follow it. The runtime predictor also predicts (unscored, kHorizon) after
-// every other sample, as the tick does. Returns the number of windows scored.
+// clean `targets` that follow it and, when `truth` is given, against the true velocities that
+// follow it (the same predictions, so both targets see identical windows). The runtime
+// predictor also predicts (unscored, kHorizon) after every other sample, as the tick does.
+// Returns the number of windows scored.
 std::size_t score_trial(Bank& bank, const std::vector<est::Sample>& inputs,
-                        const std::vector<est::Sample>& targets, int stride, Curves& sum, Curve& runtime_sum) {
+                        const std::vector<est::Sample>& targets, const std::vector<Vec3>* truth,
+                        int stride, Sums& sum, Sums& sum_true) {
   auto preds = bank.all();
   for (est::Predictor* p : preds) p->reset();
   est::Predictor* runtime = bank.runtime.get();
@@ -88,11 +100,13 @@ std::size_t score_trial(Bank& bank, const std::vector<est::Sample>& inputs,
     ++windows;
     for (std::size_t p = 0; p < preds.size(); ++p) {
       preds[p]->predict(est::kMaxHorizon, out);
-      add_errors(out, targets, k, sum[p]);
+      add_errors(out, targets, k, sum.pred[p]);
+      if (truth != nullptr) add_errors(out, *truth, k, sum_true.pred[p]);
     }
     if (runtime != nullptr) {
       runtime->predict(est::kMaxHorizon, out);
-      add_errors(out, targets, k, runtime_sum);
+      add_errors(out, targets, k, sum.runtime);
+      if (truth != nullptr) add_errors(out, *truth, k, sum_true.runtime);
     }
   }
   return windows;
@@ -112,8 +126,7 @@ SetResult eval_set(const std::string& name, const Dataset& ds,
                    const std::vector<std::size_t>& trials, bool noisy, const est::ModelFile& model,
                    const est::FixedMlp& fixed, const BaselineParams& baselines,
                    const EvalOptions& o, const EvalProgress& progress) {
-  std::vector<Curves> per_trial(trials.size());
-  std::vector<Curve> per_trial_runtime(trials.size());
+  std::vector<Sums> per_trial(trials.size()), per_trial_true(trials.size());
   std::vector<std::size_t> per_windows(trials.size(), 0);
   std::atomic<std::size_t> next{0};
   std::atomic<std::size_t> done_windows{0};
@@ -123,12 +136,17 @@ SetResult eval_set(const std::string& name, const Dataset& ds,
     auto bank = std::make_unique<Bank>(model, fixed, o.runtime, baselines);
     for (std::size_t j = next++; j < trials.size(); j = next++) {
       const TrialSamples& t = ds.trials[trials[j]];
-      per_trial[j] = Curves{};
-      per_trial_runtime[j] = Curve{};
+      per_trial[j] = Sums{};
+      per_trial_true[j] = Sums{};
       const std::uint64_t seed = sim::Rng::mix(o.noise_seed, trials[j]);
-      per_windows[j] = noisy ? score_trial(*bank, noisy_samples(t, o.noise_m, seed), t.samples, o.stride, per_trial[j],
-                                           per_trial_runtime[j])
-                             : score_trial(*bank, t.samples, t.samples, o.stride, per_trial[j], per_trial_runtime[j]);
+      if (o.true_targets && t.velocity_true_mps.size() != t.samples.size())
+        throw DataError(t.file +
+                        ": no true velocity per sample, expected a trial from load_dataset");
+      const std::vector<Vec3>* truth = o.true_targets ? &t.velocity_true_mps : nullptr;
+      per_windows[j] = noisy ? score_trial(*bank, noisy_samples(t, o.noise_m, seed), t.samples,
+                                           truth, o.stride, per_trial[j], per_trial_true[j])
+                             : score_trial(*bank, t.samples, t.samples, truth, o.stride,
+                                           per_trial[j], per_trial_true[j]);
       const std::size_t d = done_windows += per_windows[j];
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -144,26 +162,37 @@ SetResult eval_set(const std::string& name, const Dataset& ds,
   // Merge in trial order so the result does not depend on thread scheduling.
   SetResult r;
   r.name = name;
-  Curve runtime{};
-  for (std::size_t j = 0; j < trials.size(); ++j) {
-    r.windows += per_windows[j];
-    for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
-      for (std::size_t p = 0; p < kPredictors; ++p) r.mse[p][h] += per_trial[j][p][h];
-      for (std::size_t b = 0; b < kBaselines; ++b)
-        r.baseline_mse[b][h] += per_trial[j][kPredictors + b][h];
-      runtime[h] += per_trial_runtime[j][h];
-    }
-  }
+  for (std::size_t j = 0; j < trials.size(); ++j) r.windows += per_windows[j];
   const double denom = 3.0 * static_cast<double>(std::max<std::size_t>(r.windows, 1));
-  for (auto& curve : r.mse) {
-    for (double& v : curve) v /= denom;
-  }
-  for (auto& curve : r.baseline_mse) {
-    for (double& v : curve) v /= denom;
-  }
-  if (o.runtime) {
-    for (double& v : runtime) v /= denom;
-    r.runtime_mse = runtime;
+  const auto merge = [&](const std::vector<Sums>& sums, auto& mse, auto& baseline_mse,
+                         auto& runtime_mse) {
+    Curve runtime{};
+    for (std::size_t j = 0; j < trials.size(); ++j) {
+      for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
+        for (std::size_t p = 0; p < kPredictors; ++p) mse[p][h] += sums[j].pred[p][h];
+        for (std::size_t b = 0; b < kBaselines; ++b)
+          baseline_mse[b][h] += sums[j].pred[kPredictors + b][h];
+        runtime[h] += sums[j].runtime[h];
+      }
+    }
+    for (auto& curve : mse) {
+      for (double& v : curve) v /= denom;
+    }
+    for (auto& curve : baseline_mse) {
+      for (double& v : curve) v /= denom;
+    }
+    if (o.runtime) {
+      for (double& v : runtime) v /= denom;
+      runtime_mse = runtime;
+    }
+  };
+  merge(per_trial, r.mse, r.baseline_mse, r.runtime_mse);
+  if (o.true_targets) {
+    TrueTargetResult tt;
+    merge(per_trial_true, tt.mse, tt.baseline_mse, tt.runtime_mse);
+    for (std::size_t i : trials)
+      ++(ds.trials[i].velocity_true_exact ? tt.exact_trials : tt.zero_phase_trials);
+    r.true_target = std::move(tt);
   }
   return r;
 }
@@ -199,6 +228,18 @@ std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>>
   for (std::size_t b = 0; b < kBaselines; ++b)
     rows.emplace_back(kBaselineNames[b], &s.baseline_mse[b]);
   if (s.runtime_mse) rows.emplace_back(kRuntimeName, &*s.runtime_mse);
+  return rows;
+}
+
+std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> curves_true(
+    const SetResult& s) {
+  std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> rows;
+  if (!s.true_target) return rows;
+  const TrueTargetResult& t = *s.true_target;
+  for (std::size_t p = 0; p < kPredictors; ++p) rows.emplace_back(kPredictorNames[p], &t.mse[p]);
+  for (std::size_t b = 0; b < kBaselines; ++b)
+    rows.emplace_back(kBaselineNames[b], &t.baseline_mse[b]);
+  if (t.runtime_mse) rows.emplace_back(kRuntimeName, &*t.runtime_mse);
   return rows;
 }
 
@@ -257,12 +298,33 @@ std::string results_json(const EvalResult& r) {
   for (std::size_t i = 0; i < r.sets.size(); ++i) {
     s << (i ? ",\n " : "\n ") << '"' << r.sets[i].name << "\": {";
     const auto rows = curves(r.sets[i]);
+    const auto rows_true = curves_true(r.sets[i]);  // same order, or empty
+    const auto curve = [&](const std::array<double, est::kMaxHorizon>& c) {
+      for (std::size_t h = 0; h < c.size(); ++h) s << (h ? ", " : "") << num(c[h]);
+    };
     for (std::size_t p = 0; p < rows.size(); ++p) {
       s << (p ? ",\n  " : "\n  ") << '"' << rows[p].first << "\": {\"mse\": [";
-      for (std::size_t h = 0; h < rows[p].second->size(); ++h) {
-        s << (h ? ", " : "") << num((*rows[p].second)[h]);
+      curve(*rows[p].second);
+      if (!rows_true.empty()) {
+        s << "], \"mse_true\": [";
+        curve(*rows_true[p].second);
       }
       s << "]}";
+    }
+    s << "}";
+  }
+  // What "mse_true" was scored against, per set (a key of its own: sets hold predictors only).
+  bool any_true = false;
+  for (const SetResult& set : r.sets) any_true = any_true || set.true_target.has_value();
+  if (any_true) {
+    s << (r.sets.empty() ? "\n " : ",\n ") << "\"true_target\": {";
+    bool first = true;
+    for (const SetResult& set : r.sets) {
+      if (!set.true_target) continue;
+      s << (first ? "\n  " : ",\n  ") << '"' << set.name
+        << "\": {\"exact_trials\": " << set.true_target->exact_trials
+        << ", \"zero_phase_trials\": " << set.true_target->zero_phase_trials << "}";
+      first = false;
     }
     s << "}";
   }
@@ -330,6 +392,19 @@ std::string write_outputs(const std::string& out_dir, const EvalResult& r, const
       c << '\n';
     }
     write_file(dir + "mse_" + s.name + ".csv", c.str());
+    if (!s.true_target) continue;
+    // The true-target curves in a file of their own: mse_<set>.csv keeps its columns.
+    std::ostringstream t;
+    const auto rows_true = curves_true(s);
+    t << "horizon";
+    for (const auto& row : rows_true) t << ',' << row.first;
+    t << '\n';
+    for (std::size_t h = 0; h < static_cast<std::size_t>(est::kMaxHorizon); ++h) {
+      t << h + 1;
+      for (const auto& row : rows_true) t << ',' << (*row.second)[h];
+      t << '\n';
+    }
+    write_file(dir + "mse_true_" + s.name + ".csv", t.str());
   }
   {
     std::ostringstream m, p;

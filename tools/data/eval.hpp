@@ -6,6 +6,10 @@
 // `stride`-th full window is predicted and scored against the samples that follow it. Targets
 // always come from the noise-free positions; a "_noise" set adds white noise to the positions
 // before the causal filter, i.e. only the predictors' inputs are noisy.
+// Two targets (EvalOptions::true_targets): the causal filter's velocity of the following
+// samples (what the robot measures, ~30 ms late; "mse") and the true velocity
+// (TrialSamples::velocity_true_mps: exact for synthetic trials, a zero-phase filtered velocity
+// for recordings; "mse_true"), both for the very same predictions.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -55,6 +59,18 @@ struct EvalOptions {
   std::vector<std::string> only_sets;
   FitOptions fit;                  // its `threads` is replaced by `threads`
   BaselineParams whole_baselines;  // with `whole`: nothing to fit on, these are used as given
+  // Also score against TrialSamples::velocity_true_mps (SetResult::true_target). Off by default
+  // so library callers get exactly the earlier result; `tandem-lab eval` turns it on.
+  bool true_targets = false;
+};
+
+// The curves of a set against the true velocity, in SetResult's layout.
+struct TrueTargetResult {
+  std::array<std::array<double, est::kMaxHorizon>, kPredictors> mse{};
+  std::array<std::array<double, est::kMaxHorizon>, kBaselines> baseline_mse{};
+  std::optional<std::array<double, est::kMaxHorizon>> runtime_mse;
+  std::size_t exact_trials = 0;       // trial segments with the motion's exact velocity
+  std::size_t zero_phase_trials = 0;  // segments scored against zero_phase_velocity()
 };
 
 struct SetResult {
@@ -64,6 +80,7 @@ struct SetResult {
   std::array<std::array<double, est::kMaxHorizon>, kPredictors> mse{};
   std::array<std::array<double, est::kMaxHorizon>, kBaselines> baseline_mse{};  // kBaselineNames
   std::optional<std::array<double, est::kMaxHorizon>> runtime_mse;  // with EvalOptions::runtime
+  std::optional<TrueTargetResult> true_target;  // with EvalOptions::true_targets
 };
 
 // The parameters a set of baselines ran with and, unless `whole`, the training fit they came from.
@@ -84,6 +101,9 @@ using EvalProgress = std::function<void(const std::string&, std::size_t, std::si
 // Every evaluated row of a set, in output order: kPredictorNames, kBaselineNames, then
 // kRuntimeName if present.
 std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> curves(const SetResult& s);
+// The same rows against the true velocity (empty without SetResult::true_target).
+std::vector<std::pair<const char*, const std::array<double, est::kMaxHorizon>*>> curves_true(
+    const SetResult& s);
 
 // Sets train, val, val_noise and, when the dataset was loaded with include_test and has test
 // trials, test and test_noise. Throws DataError when the model cannot drive a predictor.
@@ -96,6 +116,9 @@ EvalResult evaluate(const Dataset& dataset, const est::ModelFile& model, const E
 // "r_var_mps2", "q_over_r", "fit_mse"}, "kalman_ca": {...}, "poly_fit": {"degree",
 // "span_samples", "fit_mse"}}, "train_dyads": [...]}; fit_mse is the training criterion (mean
 // velocity MSE over h 1..50), absent when not fitted.
+// With true targets every predictor also has "mse_true": [100 numbers] after "mse", and a key
+// "true_target": {"<set>": {"exact_trials": N, "zero_phase_trials": M}} follows the last set;
+// without them the text is exactly as before.
 std::string results_json(const EvalResult& result);
 
 // A 50-step float-MLP prediction started every `every_s` seconds along one trial.
@@ -108,8 +131,9 @@ struct PredictionTrace {
 PredictionTrace trace_predictions(const TrialSamples& trial, const est::ModelFile& model,
                                   double every_s = 1.0);
 
-// results.json, mse_<set>.csv, predictions.csv, and (if gnuplot runs) mse_vs_horizon.png and
-// predictions.png in out_dir. Returns a note on the plots ("" when they were made).
+// results.json, mse_<set>.csv (and mse_true_<set>.csv with true targets), predictions.csv, and (if
+// gnuplot runs) mse_vs_horizon.png and predictions.png in out_dir. Returns a note on the plots (""
+// when they were made).
 std::string write_outputs(const std::string& out_dir, const EvalResult& result,
                           const PredictionTrace& trace);
 

@@ -28,6 +28,7 @@ SynthTrial synth_trial(const SynthOptions& o, int dyad, int task, int rep) {
   const auto frames = static_cast<std::size_t>(std::floor(t.plan.duration_s / dt)) + 1;
   t.csv.t_s.reserve(frames);
   t.csv.position_m.reserve(frames);
+  if (o.write_true_velocity) t.csv.velocity_true_mps.reserve(frames);
   int occluded = 0, repeating = 0;
   for (std::size_t k = 0; k < frames; ++k) {
     const double time = static_cast<double>(k) * dt;
@@ -42,14 +43,16 @@ SynthTrial synth_trial(const SynthOptions& o, int dyad, int task, int rep) {
     }
     if (repeating == 0 && !t.csv.position_m.empty() && rng.chance(o.repeat_prob)) repeating = rng.uniform_int(1, 3);
     Vec3 p;
+    const sim::TablePose q = sim::pose_at(t.plan, time);
     if (repeating > 0) {
       --repeating;
       ++t.missing_frames;
       p = t.csv.position_m.back();
     } else {
-      const sim::TablePose q = sim::pose_at(t.plan, time);
       p = {q.x_m + sigma * rng.normal(), q.y_m + sigma * rng.normal(), q.z_m + sigma * rng.normal()};
     }
+    // The motion's own velocity (closed form, no capture noise): eval's exact "true" target.
+    if (o.write_true_velocity) t.csv.velocity_true_mps.push_back({q.vx_mps, q.vy_mps, q.vz_mps});
     // Written with 4 decimals; keep the stored time identical to what a reader gets back.
     t.csv.t_s.push_back(std::round(time * 1e4) / 1e4);
     t.csv.position_m.push_back(p);

@@ -27,6 +27,9 @@ struct SynthOptions {
   double occlusion_per_s = 0.08; // occlusion events per second (short: 1-30 frames)
   double poor_tracking_prob = 0.04;  // trials with 25x the occlusions (most end up bad)
   double bad_missing_fraction = 0.05;  // more missing frames than this -> bad
+  // Columns vx_true_mps.. with the motion's exact velocity at each row's time (FORMAT.md), the
+  // target eval scores as "true"; off: the plain t_s,x_m,y_m,z_m files of earlier versions.
+  bool write_true_velocity = true;
 };
 
 struct SynthTrial {

@@ -42,8 +42,16 @@ constexpr const char* kUsage =
     "                and span are chosen on the training dyads (clean inputs for the clean sets,\n"
     "                noisy for *_noise; mean velocity MSE h 1..50, every 20th window); with\n"
     "                --whole there is nothing to train on and fixed defaults are used\n"
-    "  writes OUTDIR/results.json {set: {predictor: {mse: [100]}}, baseline_fit: {...}}, "
-    "mse_<set>.csv,\n"
+    "  targets: 'mse' against the causal filter's velocity of the following samples (what the\n"
+    "                robot measures, ~30 ms late), 'mse_true' against the true velocity: exact "
+    "for\n"
+    "                trials with vx_true_mps.. columns (synth), else a zero-phase velocity "
+    "(forward-\n"
+    "                backward Butterworth-2 at the filter's 8 Hz + central difference)\n"
+    "  writes OUTDIR/results.json {set: {predictor: {mse: [100], mse_true: [100]}}, true_target: "
+    "{set:\n"
+    "  {exact_trials, zero_phase_trials}}, baseline_fit: {...}}, mse_<set>.csv, "
+    "mse_true_<set>.csv,\n"
     "  trace_*.csv and, with gnuplot, mse_vs_horizon.png and predictions.png\n";
 
 double mean(const std::array<double, est::kMaxHorizon>& v, int from_h, int to_h) {
@@ -77,6 +85,7 @@ int run_eval(int argc, char** argv) {
   args.require("model");
   args.require("out");
   data::EvalOptions o;
+  o.true_targets = true;  // "mse" against the causal filter's velocity, "mse_true" the true one
   o.whole = args.has("whole");
   o.stride = static_cast<int>(args.integer("stride", 10, 1, 100000));
   o.threads = static_cast<int>(args.integer("threads", 2, 1, 64));
@@ -162,14 +171,29 @@ int run_eval(int argc, char** argv) {
     }
     std::printf("%-10s %-11s %9s %12s %12s %12s", "set", "predictor", "windows", "mse@h10",
                 "mse@h50", "mean1-50");
-    std::printf(" %9s\n", "x_cv1-50");
+    std::printf(" %9s %12s %9s\n", "x_cv1-50", "true1-50", "x_cv_true");
     for (const auto& s : r.sets) {
       const double cv = mean(s.mse[3], 1, 50);
-      for (const auto& [name, curve] : data::curves(s)) {
-        std::printf("%-10s %-11s %9zu %12.6g %12.6g %12.6g %9.4f\n", s.name.c_str(), name,
-                    s.windows, (*curve)[9], (*curve)[49], mean(*curve, 1, 50),
-                    mean(*curve, 1, 50) / cv);
+      const auto rows_true = data::curves_true(s);  // same order as curves(s)
+      const double cv_true = rows_true.empty() ? 0.0 : mean(*rows_true[3].second, 1, 50);
+      const auto rows = data::curves(s);
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        const auto& curve = *rows[i].second;
+        std::printf("%-10s %-11s %9zu %12.6g %12.6g %12.6g %9.4f", s.name.c_str(), rows[i].first,
+                    s.windows, curve[9], curve[49], mean(curve, 1, 50), mean(curve, 1, 50) / cv);
+        if (rows_true.empty()) {
+          std::printf("\n");
+          continue;
+        }
+        const double m_true = mean(*rows_true[i].second, 1, 50);
+        std::printf(" %12.6g %9.4f\n", m_true, m_true / cv_true);
       }
+    }
+    for (const auto& s : r.sets) {
+      if (s.true_target)
+        std::printf(
+            "true target %-10s: %zu trial segments exact (synthetic), %zu zero-phase filtered\n",
+            s.name.c_str(), s.true_target->exact_trials, s.true_target->zero_phase_trials);
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("eval: %.1f s, results in %s/results.json\n", secs, args.text("out").c_str());

@@ -12,12 +12,15 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: tandem-lab synth --out DIR [--seed N] [--dyads 20] [--reps 3] [--test-dyads 4]\n"
+    "                        [--no-true-velocity]\n"
     "  writes DIR/manifest.csv and DIR/trials/*.csv: dyads x 12 tasks x reps trials at 200 Hz\n"
     "  (format: tools/data/FORMAT.md). Deterministic for a seed. The last --test-dyads dyads are\n"
-    "  the held-out test set (manifest split = test): train never loads them, eval scores them.\n";
+    "  the held-out test set (manifest split = test): train never loads them, eval scores them.\n"
+    "  Trials carry the motion's exact velocity (vx_true_mps..), eval's 'true' target;\n"
+    "  --no-true-velocity writes positions only (t_s,x_m,y_m,z_m), as before.\n";
 
 int run_synth(int argc, char** argv) {
-  data::Args args(argc, argv, {"out", "seed", "dyads", "reps", "test-dyads"}, {});
+  data::Args args(argc, argv, {"out", "seed", "dyads", "reps", "test-dyads"}, {"no-true-velocity"});
   if (args.help()) {
     std::fputs(kUsage, stdout);
     return 0;
@@ -28,6 +31,7 @@ int run_synth(int argc, char** argv) {
   o.dyads = static_cast<int>(args.integer("dyads", 20, 1, 1000));
   o.reps = static_cast<int>(args.integer("reps", 3, 1, 100));
   o.test_dyads = static_cast<int>(args.integer("test-dyads", 4, 0, 1000));
+  o.write_true_velocity = !args.has("no-true-velocity");
   if (!args.ok()) {
     std::fprintf(stderr, "tandem-lab synth: %s\n%s", args.error().c_str(), kUsage);
     return 2;
