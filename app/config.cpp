@@ -391,7 +391,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
   }
   {
     MapReader r = top.section("robot");
-    ctrl::MecanumGeometry& g = c.control.geometry;
+    model::MecanumGeometry& g = c.control.geometry;
     r.number("wheel_radius_m", g.wheel_radius_m, 0.01, 1.0);
     r.number("half_length_m", g.half_length_m, 0.05, 2.0);
     r.number("half_width_m", g.half_width_m, 0.05, 2.0);

@@ -8,7 +8,7 @@ double RmsAccumulator::rms() const {
   return n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : 0.0;
 }
 
-double base_velocity_error_mps(const ctrl::BaseTwist& t, double px, double py, double vx,
+double base_velocity_error_mps(const model::BaseTwist& t, double px, double py, double vx,
                                double vy) {
   const double at_px = t.vx_mps - t.wz_radps * py;
   const double at_py = t.vy_mps + t.wz_radps * px;

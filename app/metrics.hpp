@@ -2,8 +2,8 @@
 #include <array>
 #include <cstdint>
 
-#include "control/mecanum.hpp"
 #include "estimator/types.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::app {
 
@@ -27,7 +27,7 @@ class RmsAccumulator {
 // origin) against P's intended velocity, everything in the base frame. Comparing the base
 // ORIGIN's velocity with the table CENTRE's, as this metric once did, reads wz * |p| (about
 // 1.4 m * wz here) in every turn even when the robot follows perfectly.
-double base_velocity_error_mps(const ctrl::BaseTwist& base_twist, double point_x_m,
+double base_velocity_error_mps(const model::BaseTwist& base_twist, double point_x_m,
                                double point_y_m, double intended_vx_mps, double intended_vy_mps);
 
 // Scores each tick's velocity prediction once the measured samples it predicted have arrived:

@@ -6,13 +6,13 @@
 
 #include "app/posix_clock.hpp"
 #include "app/sim_backend.hpp"
-#include "control/baxter_kinematics.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_world.hpp"
 #include "hal/socketcan/canopen_ids.hpp"
 #include "hal/socketcan/error_frame.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
+#include "model/baxter_kinematics.hpp"
 
 namespace tandem::app {
 namespace {
@@ -36,8 +36,8 @@ class SocketCanBackend final : public RobotBackend {
         push_(c.hil_push),
         gripper_offset_m_(c.estimator.gripper_offset_m),
         arms_(clock_, sim::SimArmsConfig{},
-              {sim::nominal_arm_configuration(ctrl::Arm::left),
-               sim::nominal_arm_configuration(ctrl::Arm::right)}),
+              {sim::nominal_arm_configuration(model::Arm::left),
+               sim::nominal_arm_configuration(model::Arm::right)}),
         master_(*bus_, clock_, socketcan_master_config(c)),
         estop_(*bus_, master_.config()) {}
 
@@ -59,8 +59,8 @@ class SocketCanBackend final : public RobotBackend {
     // Arms: physics up to now. Nothing holds the other end; the only external torque is the
     // scripted push (hil_push), if configured.
     const std::int64_t now = clock_.now_ns();
-    std::array<ctrl::JointVector, hal::kArms> tau_ext{ctrl::JointVector::Zero(),
-                                                      ctrl::JointVector::Zero()};
+    std::array<model::JointVector, hal::kArms> tau_ext{model::JointVector::Zero(),
+                                                       model::JointVector::Zero()};
     // Catch-up is bounded: after a stall the simulated arms jump over what is beyond
     // kMaxCatchUpSteps substeps (counted) instead of one tick integrating seconds of physics.
     if ((now - last_arm_ns_) / substep_ns_ > kMaxCatchUpSteps) {
@@ -121,15 +121,15 @@ class SocketCanBackend final : public RobotBackend {
   }
   // The push enters each arm as tau = J^T F (J: gripper Jacobian at the current joint angles,
   // linear rows, URDF base frame), as the world's grasp force does in the sim backend.
-  void push_torques(double t_s, std::array<ctrl::JointVector, hal::kArms>& tau) const {
+  void push_torques(double t_s, std::array<model::JointVector, hal::kArms>& tau) const {
     const double share = push_share(t_s);
     const Eigen::Vector3d f(share * push_.force_n[0], share * push_.force_n[1],
                             share * push_.force_n[2]);
     for (int a = 0; a < hal::kArms; ++a) {
-      ctrl::ArmPose pose;
-      ctrl::Jacobian6x7 jac;
-      ctrl::gripper_pose_and_jacobian(static_cast<ctrl::Arm>(a), arms_.position_rad(a),
-                                      gripper_offset_m_, pose, jac);
+      model::ArmPose pose;
+      model::Jacobian6x7 jac;
+      model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), arms_.position_rad(a),
+                                       gripper_offset_m_, pose, jac);
       tau[static_cast<std::size_t>(a)] = jac.topRows<3>().transpose() * f;
     }
   }

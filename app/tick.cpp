@@ -5,7 +5,7 @@
 #include <Eigen/LU>
 #include <cmath>
 
-#include "control/baxter_kinematics.hpp"
+#include "model/baxter_kinematics.hpp"
 
 namespace tandem::app {
 
@@ -15,11 +15,11 @@ namespace {
 // the least-squares sense: F = (Jv Jv^T)^-1 Jv tau. Zero when the arm is singular or the
 // reading is not finite (the safety monitor reports those; this is only a metric).
 double interaction_force_n(int arm, const hal::JointState& js, double gripper_offset_m) {
-  const ctrl::JointVector q = ctrl::to_joint_vector(js.position_rad);
-  const ctrl::JointVector tau = ctrl::to_joint_vector(js.effort_nm);
+  const model::JointVector q = model::to_joint_vector(js.position_rad);
+  const model::JointVector tau = model::to_joint_vector(js.effort_nm);
   if (!q.allFinite() || !tau.allFinite()) return 0.0;
-  const ctrl::Jacobian6x7 j =
-      ctrl::gripper_jacobian(static_cast<ctrl::Arm>(arm), q, gripper_offset_m);
+  const model::Jacobian6x7 j =
+      model::gripper_jacobian(static_cast<model::Arm>(arm), q, gripper_offset_m);
   const Eigen::Matrix<double, 3, 7> jv = j.topRows<3>();
   const Eigen::Matrix3d a = jv * jv.transpose();
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);

@@ -37,7 +37,7 @@ double fit(double magnitude, double limit) {
   return magnitude > limit ? limit / magnitude : 1.0;
 }
 
-double peak_abs(const WheelSpeeds& w) {
+double peak_abs(const model::WheelSpeeds& w) {
   double peak = 0.0;
   for (double v : w) peak = std::max(peak, std::fabs(v));
   return peak;
@@ -105,7 +105,7 @@ const char* validate(const ControllerConfig& c) {
 }
 
 double envelope_wheel_speed_radps(const ControllerConfig& c) {
-  const MecanumGeometry& g = c.geometry;
+  const model::MecanumGeometry& g = c.geometry;
   return (std::sqrt(2.0) * c.max_speed_mps +
           (g.half_length_m + g.half_width_m) * c.max_yaw_rate_radps) /
          g.wheel_radius_m;
@@ -127,13 +127,13 @@ Controller::Controller(const ControllerConfig& config) : config_(config) {
 
 void Controller::reset() {
   out_ = ControlOutput{};
-  last_cmd_ = BaseTwist{};
+  last_cmd_ = model::BaseTwist{};
   was_fallback_ = false;
 }
 
 void Controller::commanded(const hal::WheelCommand& sent) {
   if (sent.velocity_radps == out_.wheels.velocity_radps) return;  // exact: the usual case
-  last_cmd_ = mecanum_forward(config_.geometry, sent.velocity_radps);
+  last_cmd_ = model::mecanum_forward(config_.geometry, sent.velocity_radps);
 }
 
 bool Controller::trusted_feedforward(const StateEstimate& estimate,
@@ -217,11 +217,11 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   out_.yaw_displacement_rad = dyaw;
   deadband2(dx, dy, config_.deadband_m);
   dyaw = deadband1(dyaw, config_.deadband_rad);
-  out_.feedback = BaseTwist{config_.gain_xy_per_s * dx, config_.gain_xy_per_s * dy,
-                            config_.gain_yaw_per_s * dyaw};
+  out_.feedback = model::BaseTwist{config_.gain_xy_per_s * dx, config_.gain_xy_per_s * dy,
+                                   config_.gain_yaw_per_s * dyaw};
 
   // Feed-forward: the predicted team velocity (world) turned into the base frame.
-  out_.feedforward = BaseTwist{};
+  out_.feedforward = model::BaseTwist{};
   out_.feedforward_used = false;
   out_.fallback = false;
   out_.fallback_reason = FallbackReason::none;
@@ -243,19 +243,20 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
     }
   }
 
-  BaseTwist want{out_.feedback.vx_mps + out_.feedforward.vx_mps,
-                 out_.feedback.vy_mps + out_.feedforward.vy_mps, out_.feedback.wz_radps};
+  model::BaseTwist want{out_.feedback.vx_mps + out_.feedforward.vx_mps,
+                        out_.feedback.vy_mps + out_.feedforward.vy_mps, out_.feedback.wz_radps};
   if (!std::isfinite(want.vx_mps) || !std::isfinite(want.vy_mps) || !std::isfinite(want.wz_radps)) {
-    want = BaseTwist{};  // the inputs were checked; this only keeps a NaN out of the limiter
+    want = model::BaseTwist{};  // the inputs were checked; this only keeps a NaN out of the limiter
   }
   // One scale for the whole twist (see ControllerConfig): it keeps the twist's instantaneous
   // centre of rotation, so a turn limited by max_yaw_rate is a slower turn about the same point.
   // mecanum_inverse is linear, so the wheel limit is one more factor of the same kind.
   double k = std::min(fit(std::hypot(want.vx_mps, want.vy_mps), config_.max_speed_mps),
                       fit(std::fabs(want.wz_radps), config_.max_yaw_rate_radps));
-  k *= fit(k * peak_abs(mecanum_inverse(config_.geometry, want)), config_.max_wheel_speed_radps);
+  k *= fit(k * peak_abs(model::mecanum_inverse(config_.geometry, want)),
+           config_.max_wheel_speed_radps);
   out_.saturated = k < 1.0;
-  want = BaseTwist{k * want.vx_mps, k * want.vy_mps, k * want.wz_radps};
+  want = model::BaseTwist{k * want.vx_mps, k * want.vy_mps, k * want.wz_radps};
 
   // The acceleration limits likewise scale the whole change of the twist, over the time that
   // really passed since the last command: the periods the estimator bridged after a late tick
@@ -270,10 +271,10 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   const double r = std::min(fit(std::hypot(ddx, ddy), config_.max_accel_mps2 * dt_s),
                             fit(std::fabs(ddw), config_.max_yaw_accel_radps2 * dt_s));
   out_.rate_limited = r < 1.0;
-  last_cmd_ = BaseTwist{last_cmd_.vx_mps + r * ddx, last_cmd_.vy_mps + r * ddy,
-                        last_cmd_.wz_radps + r * ddw};
+  last_cmd_ = model::BaseTwist{last_cmd_.vx_mps + r * ddx, last_cmd_.vy_mps + r * ddy,
+                               last_cmd_.wz_radps + r * ddw};
   out_.twist_cmd = last_cmd_;
-  out_.wheels.velocity_radps = mecanum_inverse(config_.geometry, last_cmd_);
+  out_.wheels.velocity_radps = model::mecanum_inverse(config_.geometry, last_cmd_);
   out_.wheels.request = hal::DriveRequest::enable;
   return out_;
 }

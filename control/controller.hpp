@@ -9,11 +9,11 @@
 #include <array>
 #include <cstdint>
 
-#include "control/mecanum.hpp"
 #include "control/state_estimator.hpp"
 #include "estimator/types.hpp"
 #include "hal/arm_joints.hpp"
 #include "hal/wheel_base.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::ctrl {
 
@@ -57,7 +57,7 @@ struct ControllerConfig {
   double max_accel_mps2 = 1.0;  // |change of (vx, vy)| per second
   double max_yaw_accel_radps2 = 2.0;
   double period_s = est::kSamplePeriodS;
-  MecanumGeometry geometry{};
+  model::MecanumGeometry geometry{};
 
   // intent mode: feed-forward = ff_gain * mean of the predicted (vx, vy) over rows
   // [ff_horizon_steps - ff_window_steps, ff_horizon_steps) (1-based: steps ahead), world frame.
@@ -75,9 +75,9 @@ struct ControlOutput {
   std::array<hal::JointCommand, hal::kArms> arm{};
   hal::WheelCommand wheels{};
 
-  BaseTwist twist_cmd{};    // base frame, after saturation and rate limiting (= wheels)
-  BaseTwist feedback{};     // base frame, gain * displacement (after deadband)
-  BaseTwist feedforward{};  // base frame, ff_gain * prediction (zero when not used)
+  model::BaseTwist twist_cmd{};    // base frame, after saturation and rate limiting (= wheels)
+  model::BaseTwist feedback{};     // base frame, gain * displacement (after deadband)
+  model::BaseTwist feedforward{};  // base frame, ff_gain * prediction (zero when not used)
   // Base frame: the base translation (x, y) that restores the handle's start pose given the
   // yaw below (= mean gripper displacement when the yaw is zero); z = mean gripper z displacement.
   Vec3 displacement_m{};
@@ -129,7 +129,7 @@ class Controller {
 
   ControllerConfig config_;
   ControlOutput out_{};
-  BaseTwist last_cmd_{};
+  model::BaseTwist last_cmd_{};
   bool was_fallback_ = false;
 };
 

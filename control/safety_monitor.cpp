@@ -214,7 +214,7 @@ void SafetyMonitor::check_base(const SensorFrame& frame, const StateEstimate& es
     ring_count_ = 0;
     return;
   }
-  const BaseTwist& t = estimate.base_twist;
+  const model::BaseTwist& t = estimate.base_twist;
   const double speed = std::hypot(t.vx_mps, t.vy_mps);
   if (!(speed <= c.max_base_speed_mps)) latch(fault::kBaseSpeed, tick.tick, 0, speed);
   if (!(std::fabs(t.wz_radps) <= c.max_base_yaw_rate_radps)) {

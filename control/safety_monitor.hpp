@@ -21,11 +21,11 @@
 #include <array>
 #include <cstdint>
 
-#include "control/baxter_kinematics.hpp"
 #include "control/controller.hpp"
 #include "control/state_estimator.hpp"
 #include "hal/arm_joints.hpp"
 #include "hal/wheel_base.hpp"
+#include "model/baxter_kinematics.hpp"
 
 namespace tandem::ctrl {
 
@@ -66,10 +66,10 @@ struct SafetyConfig {
 
   // Joints (both arms). Measured positions must stay inside [lower + margin, upper - margin];
   // commanded positions are clamped into the same band.
-  hal::JointArray joint_lower_rad = baxter_joint_limits().lower_rad;
-  hal::JointArray joint_upper_rad = baxter_joint_limits().upper_rad;
+  hal::JointArray joint_lower_rad = model::baxter_joint_limits().lower_rad;
+  hal::JointArray joint_upper_rad = model::baxter_joint_limits().upper_rad;
   double joint_position_margin_rad = 0.02;
-  hal::JointArray joint_max_velocity_radps = baxter_joint_limits().velocity_radps;
+  hal::JointArray joint_max_velocity_radps = model::baxter_joint_limits().velocity_radps;
   // Interaction-force proxy: |measured effort| per joint (the impedance torque).
   hal::JointArray max_effort_nm{25.0, 25.0, 25.0, 25.0, 8.0, 8.0, 8.0};
   // |per-arm displacement from the start pose|; follow mode stands at v / gain_xy_per_s.

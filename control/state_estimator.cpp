@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "control/baxter_kinematics.hpp"
+#include "model/baxter_kinematics.hpp"
 
 namespace tandem::ctrl {
 namespace {
@@ -21,7 +21,7 @@ bool finite_all(const std::array<double, hal::kWheels>& a) {
   return true;
 }
 
-bool finite_twist(const BaseTwist& t) {
+bool finite_twist(const model::BaseTwist& t) {
   return std::isfinite(t.vx_mps) && std::isfinite(t.vy_mps) && std::isfinite(t.wz_radps);
 }
 
@@ -63,7 +63,7 @@ void StateEstimator::reset() {
   last_pushed_m_ = {};
   have_base_stamp_ = false;
   last_base_stamp_ns_ = 0;
-  last_twist_ = BaseTwist{};
+  last_twist_ = model::BaseTwist{};
   want_reference_ = true;
   have_arms_ = false;
   reference_position_m_ = {};
@@ -75,7 +75,8 @@ void StateEstimator::capture_reference() { want_reference_ = true; }
 void StateEstimator::integrate_odometry(const SensorFrame& frame) {
   est_.odometry_valid = false;
   if (frame.base_status != hal::Status::ok || !finite_all(frame.base.velocity_radps)) return;
-  const BaseTwist twist = mecanum_forward(config_.geometry, frame.base.velocity_radps);
+  const model::BaseTwist twist =
+      model::mecanum_forward(config_.geometry, frame.base.velocity_radps);
   if (!finite_twist(twist)) return;
   est_.base_twist = twist;
   const std::int64_t stamp = frame.base.stamp_ns;
@@ -88,7 +89,7 @@ void StateEstimator::integrate_odometry(const SensorFrame& frame) {
   }
   const double dt = static_cast<double>(stamp - last_base_stamp_ns_) * 1e-9;
   last_base_stamp_ns_ = stamp;
-  const BaseTwist prev = last_twist_;
+  const model::BaseTwist prev = last_twist_;
   last_twist_ = twist;
   if (dt < 0.0 || dt > config_.max_odometry_step_s) return;
   // Trapezoid in the base frame, rotated at the mid-step heading: second-order accurate, which
@@ -119,8 +120,9 @@ void StateEstimator::update_arms(const SensorFrame& frame) {
   std::array<Vec3, hal::kArms> g{};
   for (int a = 0; a < hal::kArms; ++a) {
     const auto i = static_cast<std::size_t>(a);
-    const ArmPose pose = gripper_pose(static_cast<Arm>(a), to_joint_vector(frame.arm[i].position_rad),
-                                      config_.gripper_offset_m);
+    const model::ArmPose pose = model::gripper_pose(
+        static_cast<model::Arm>(a), model::to_joint_vector(frame.arm[i].position_rad),
+        config_.gripper_offset_m);
     g[i] = {pose.position_m.x(), pose.position_m.y(), pose.position_m.z()};
   }
   est_.gripper_position_m = g;

@@ -10,11 +10,11 @@
 #include <array>
 #include <cstdint>
 
-#include "control/causal_filter.hpp"
-#include "control/mecanum.hpp"
+#include "estimator/causal_filter.hpp"
 #include "estimator/types.hpp"
 #include "hal/arm_joints.hpp"
 #include "hal/wheel_base.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::ctrl {
 
@@ -37,9 +37,9 @@ struct PlanarPose {
 };
 
 struct StateEstimatorConfig {
-  MecanumGeometry geometry{};
+  model::MecanumGeometry geometry{};
   double gripper_offset_m = 0.025;  // hand -> gripper endpoint (baxter_kinematics.hpp)
-  CausalFilterConfig filter{};  // the training pipeline's settings (tools/data)
+  est::CausalFilterConfig filter{};  // the training pipeline's settings (tools/data)
   // Gaps between wheel stamps longer than this are not integrated as one step (odometry is
   // flagged invalid for that tick instead): a long gap means lost data, not slow motion.
   double max_odometry_step_s = 0.05;
@@ -74,7 +74,7 @@ struct StateEstimate {
   bool history_reset = false;  // this update restarted the filter after a gap (reset predictors)
 
   PlanarPose base_pose{};   // world frame, integrated odometry (starts at 0, 0, 0)
-  BaseTwist base_twist{};   // base frame, mecanum FK of the measured wheel velocities
+  model::BaseTwist base_twist{};  // base frame, mecanum FK of the measured wheel velocities
 
   std::array<Vec3, hal::kArms> gripper_position_m{};      // base frame
   std::array<Vec3, hal::kArms> gripper_displacement_m{};  // base frame, current - start
@@ -108,13 +108,13 @@ class StateEstimator {
 
   StateEstimatorConfig config_;
   StateEstimate est_{};
-  CausalFilter3 filter_;  // handle position -> velocity, acceleration
+  est::CausalFilter3 filter_;  // handle position -> velocity, acceleration
   bool have_push_ = false;
   std::int64_t last_push_ns_ = 0;
   Vec3 last_pushed_m_{};
   bool have_base_stamp_ = false;
   std::int64_t last_base_stamp_ns_ = 0;
-  BaseTwist last_twist_{};
+  model::BaseTwist last_twist_{};
   bool have_arms_ = false;
   bool want_reference_ = true;
   std::array<Vec3, hal::kArms> reference_position_m_{};

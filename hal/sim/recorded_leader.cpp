@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "control/causal_filter.hpp"
+#include "estimator/causal_filter.hpp"
 
 namespace tandem::sim {
 namespace {
@@ -21,10 +21,10 @@ std::vector<double> filtfilt(const std::vector<double>& x, double cutoff_hz, dou
   for (std::size_t j = pad; j >= 1; --j) ext.push_back(2.0 * x.front() - x[j]);
   ext.insert(ext.end(), x.begin(), x.end());
   for (std::size_t j = 1; j <= pad; ++j) ext.push_back(2.0 * x.back() - x[n - 1 - j]);
-  ctrl::Biquad f(cutoff_hz, dt_s);
+  est::Biquad f(cutoff_hz, dt_s);
   f.settle(ext.front());
   for (double& v : ext) v = f.step(v);
-  ctrl::Biquad b(cutoff_hz, dt_s);
+  est::Biquad b(cutoff_hz, dt_s);
   b.settle(ext.back());
   for (std::size_t i = ext.size(); i-- > 0;) ext[i] = b.step(ext[i]);
   return {ext.begin() + static_cast<std::ptrdiff_t>(pad),

@@ -30,7 +30,7 @@ const char* validate(const SimArmsConfig& c) {
 }
 
 SimArms::SimArms(const hal::Clock& clock, const SimArmsConfig& config,
-                 const std::array<ctrl::JointVector, hal::kArms>& initial_q)
+                 const std::array<model::JointVector, hal::kArms>& initial_q)
     : clock_(clock), config_(config) {
   for (std::size_t a = 0; a < arm_.size(); ++a) {
     ArmState& s = arm_[a];
@@ -38,8 +38,8 @@ SimArms::SimArms(const hal::Clock& clock, const SimArmsConfig& config,
     s.qd.setZero();
     s.q_ref = s.q;
     s.q_set = s.q;
-    s.stiffness = ctrl::to_joint_vector(config.hold_stiffness_nm_per_rad);
-    s.damping = ctrl::to_joint_vector(config.hold_damping_nms_per_rad);
+    s.stiffness = model::to_joint_vector(config.hold_stiffness_nm_per_rad);
+    s.damping = model::to_joint_vector(config.hold_damping_nms_per_rad);
     s.tau_imp.setZero();
   }
 }
@@ -77,16 +77,17 @@ hal::Status SimArms::write(int arm, const hal::JointCommand& cmd) {
   }
   ArmState& a = arm_[idx(arm)];
   // The robot clamps set-points to its joint limits; so do we.
-  a.q_set = ctrl::clamp_to_position_limits(ctrl::to_joint_vector(cmd.position_rad),
-                                           ctrl::baxter_joint_limits());
-  a.stiffness = ctrl::to_joint_vector(cmd.stiffness_nm_per_rad);
-  a.damping = ctrl::to_joint_vector(cmd.damping_nms_per_rad);
+  a.q_set = model::clamp_to_position_limits(model::to_joint_vector(cmd.position_rad),
+                                            model::baxter_joint_limits());
+  a.stiffness = model::to_joint_vector(cmd.stiffness_nm_per_rad);
+  a.damping = model::to_joint_vector(cmd.damping_nms_per_rad);
   ++a.writes;
   return hal::Status::ok;
 }
 
-void SimArms::step(double dt_s, const std::array<ctrl::JointVector, hal::kArms>& external_torque_nm) {
-  const ctrl::JointLimits& lim = ctrl::baxter_joint_limits();
+void SimArms::step(double dt_s,
+                   const std::array<model::JointVector, hal::kArms>& external_torque_nm) {
+  const model::JointLimits& lim = model::baxter_joint_limits();
   // Exact discretisation of the first-order lag, so any substep length is stable.
   const double alpha = config_.setpoint_time_constant_s > 0.0
                            ? 1.0 - std::exp(-dt_s / config_.setpoint_time_constant_s)
@@ -134,7 +135,8 @@ void SimArms::clear_faults() {
 
 void SimArms::hash_into(StateHash& h) const {
   for (const ArmState& a : arm_) {
-    for (const ctrl::JointVector* v : {&a.q, &a.qd, &a.q_ref, &a.q_set, &a.stiffness, &a.damping}) {
+    for (const model::JointVector* v :
+         {&a.q, &a.qd, &a.q_ref, &a.q_set, &a.stiffness, &a.damping}) {
       for (int j = 0; j < hal::kJointsPerArm; ++j) h.add((*v)(j));
     }
     h.add(a.writes);

@@ -16,10 +16,10 @@
 #include <array>
 #include <cstdint>
 
-#include "control/baxter_kinematics.hpp"
 #include "hal/arm_joints.hpp"
 #include "hal/clock.hpp"
 #include "hal/sim/state_hash.hpp"
+#include "model/baxter_kinematics.hpp"
 
 namespace tandem::sim {
 
@@ -38,19 +38,19 @@ const char* validate(const SimArmsConfig& config);
 class SimArms final : public hal::ArmJoints {
  public:
   SimArms(const hal::Clock& clock, const SimArmsConfig& config,
-          const std::array<ctrl::JointVector, hal::kArms>& initial_q);
+          const std::array<model::JointVector, hal::kArms>& initial_q);
 
   hal::Status read(int arm, hal::JointState& out) override;
   hal::Status write(int arm, const hal::JointCommand& cmd) override;
 
   // Physics, called by the world once per substep with the external joint torques.
-  void step(double dt_s, const std::array<ctrl::JointVector, hal::kArms>& external_torque_nm);
+  void step(double dt_s, const std::array<model::JointVector, hal::kArms>& external_torque_nm);
 
   // Ground truth.
-  const ctrl::JointVector& position_rad(int arm) const { return arm_[idx(arm)].q; }
-  const ctrl::JointVector& velocity_radps(int arm) const { return arm_[idx(arm)].qd; }
-  const ctrl::JointVector& effort_nm(int arm) const { return arm_[idx(arm)].tau_imp; }
-  const ctrl::JointVector& reference_rad(int arm) const { return arm_[idx(arm)].q_ref; }
+  const model::JointVector& position_rad(int arm) const { return arm_[idx(arm)].q; }
+  const model::JointVector& velocity_radps(int arm) const { return arm_[idx(arm)].qd; }
+  const model::JointVector& effort_nm(int arm) const { return arm_[idx(arm)].tau_imp; }
+  const model::JointVector& reference_rad(int arm) const { return arm_[idx(arm)].q_ref; }
   std::uint64_t writes(int arm) const { return arm_[idx(arm)].writes; }
 
   // Fault injection. joint < 0 clears the NaN fault.
@@ -63,7 +63,7 @@ class SimArms final : public hal::ArmJoints {
 
  private:
   struct ArmState {
-    ctrl::JointVector q, qd, q_ref, q_set, stiffness, damping, tau_imp;
+    model::JointVector q, qd, q_ref, q_set, stiffness, damping, tau_imp;
     std::uint64_t writes = 0;
     int nan_joint = -1;
     bool read_fails = false;

@@ -12,8 +12,9 @@ SimCanBusConfig seeded(SimCanBusConfig c, std::uint64_t seed) {
   return c;
 }
 
-std::array<ctrl::JointVector, hal::kArms> nominal_both() {
-  return {nominal_arm_configuration(ctrl::Arm::left), nominal_arm_configuration(ctrl::Arm::right)};
+std::array<model::JointVector, hal::kArms> nominal_both() {
+  return {nominal_arm_configuration(model::Arm::left),
+          nominal_arm_configuration(model::Arm::right)};
 }
 
 // An invalid config or a wiring bug (more listeners or endpoints than the fixed capacities)
@@ -56,7 +57,7 @@ SimRobot::SimRobot(const SimRobotConfig& config, std::uint64_t seed, LeaderPath 
   if (const char* e = validate(config)) wiring_failure(e);
   controller_ = can_.add_endpoint();
   if (controller_ == nullptr) wiring_failure("CAN network has no endpoint for the controller");
-  std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels> wheels{};
+  std::array<const canopen::DriveEmulator*, model::kMecanumWheels> wheels{};
   for (std::size_t i = 0; i < drives_.size(); ++i) {
     SimCanBus::Endpoint* ep = can_.add_endpoint();
     if (ep == nullptr) wiring_failure("CAN network: too few endpoints for four drives (max_endpoints)");

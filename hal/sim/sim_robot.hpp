@@ -28,7 +28,7 @@ struct SimRobotConfig {
   WorldConfig world{};
   SimCanBusConfig can{};  // its seed is replaced by one derived from the robot's seed
   canopen::DriveParams drive{};
-  std::array<std::uint8_t, ctrl::kMecanumWheels> node_ids{1, 2, 3, 4};  // FL FR RL RR
+  std::array<std::uint8_t, model::kMecanumWheels> node_ids{1, 2, 3, 4};  // FL FR RL RR
   Follower follower = Follower::sighted;
   int dyad = 0;  // which dyad style (sample_style) the human has
 };
@@ -76,7 +76,7 @@ class SimRobot {
   SimClock clock_;
   SimCanBus can_;
   SimCanBus::Endpoint* controller_ = nullptr;
-  std::array<std::unique_ptr<SimDriveNode>, ctrl::kMecanumWheels> drives_;
+  std::array<std::unique_ptr<SimDriveNode>, model::kMecanumWheels> drives_;
   SimArms arms_;
   std::unique_ptr<SimWorld> world_;
 };

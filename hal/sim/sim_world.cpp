@@ -11,7 +11,7 @@ namespace {
 // Right arm, found offline by damped least-squares IK for the pose documented in the header
 // (gripper at (0.75, -0.25, -0.05) in the URDF base frame, hand z down, hand x backward) with
 // a null-space pull toward mid-range; tests/sim/test_world.cpp checks the pose.
-constexpr std::array<double, ctrl::kArmJoints> kNominalRight{
+constexpr std::array<double, model::kArmJoints> kNominalRight{
     0.730791510, -0.397686072, 0.114064655, 1.197479480, -0.149915767, 0.778964158, 0.096810198};
 
 Eigen::Matrix3d rot_z(double yaw) {
@@ -28,9 +28,9 @@ Eigen::Vector3d yaw_cross(double yaw_rate, const Eigen::Vector3d& r) {
 
 }  // namespace
 
-ctrl::JointVector nominal_arm_configuration(ctrl::Arm arm) {
-  ctrl::JointVector q = ctrl::to_joint_vector(kNominalRight);
-  if (arm == ctrl::Arm::left) {
+model::JointVector nominal_arm_configuration(model::Arm arm) {
+  model::JointVector q = model::to_joint_vector(kNominalRight);
+  if (arm == model::Arm::left) {
     for (int j : {0, 2, 4, 6}) q(j) = -q(j);
   }
   return q;
@@ -59,16 +59,21 @@ const char* validate(const WorldConfig& c) {
   }
   if (!std::isfinite(c.geometry.arm_base_height_m)) return "world.geometry.arm_base_height_m: expected a finite value";
   if (!non_negative(c.geometry.gripper_offset_m)) return "world.geometry.gripper_offset_m: expected >= 0";
-  if (!ctrl::valid(c.geometry.base)) return "world.geometry.base: expected wheel radius, half length, half width > 0";
+  if (!model::valid(c.geometry.base))
+    return "world.geometry.base: expected wheel radius, half length, half width > 0";
   if (!non_negative(c.settle_s)) return "world.settle_s: expected >= 0";
   if (!positive(c.settle_step_s)) return "world.settle_step_s: expected > 0";
   return nullptr;
 }
 
 SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
-                   const std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels>& wheels,
+                   const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels,
                    LeaderPath path, std::int64_t start_ns)
-    : config_(config), arms_(arms), wheels_(wheels), path_(std::move(path)), start_ns_(start_ns),
+    : config_(config),
+      arms_(arms),
+      wheels_(wheels),
+      path_(std::move(path)),
+      start_ns_(start_ns),
       now_ns_(start_ns) {
   const std::array<double, 4>& start = plan().start;
   const TableConfig& t = config_.table;
@@ -78,8 +83,8 @@ SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
   // Where the grippers are now, in the frame of the base centre (URDF base lifted).
   std::array<Eigen::Vector3d, hal::kArms> grip_b;
   for (int a = 0; a < hal::kArms; ++a) {
-    grip_b[idx(a)] = ctrl::gripper_pose(static_cast<ctrl::Arm>(a), arms_.position_rad(a),
-                                        config_.geometry.gripper_offset_m)
+    grip_b[idx(a)] = model::gripper_pose(static_cast<model::Arm>(a), arms_.position_rad(a),
+                                         config_.geometry.gripper_offset_m)
                          .position_m +
                      Eigen::Vector3d(0.0, 0.0, config_.geometry.arm_base_height_m);
   }
@@ -159,11 +164,11 @@ void SimWorld::step(double dt) {
   const WorldGeometry& g = config_.geometry;
 
   // Base twist from the drives' actual wheel speeds.
-  ctrl::WheelSpeeds w{};
+  model::WheelSpeeds w{};
   for (std::size_t i = 0; i < w.size(); ++i) {
     w[i] = wheels_[i] != nullptr ? wheels_[i]->actual_velocity_radps() : 0.0;
   }
-  twist_ = ctrl::mecanum_forward(g.base, w);
+  twist_ = model::mecanum_forward(g.base, w);
   const Eigen::Matrix3d rb = base_rotation();
   const Eigen::Vector3d pb(base_.x_m, base_.y_m, 0.0);
   const Eigen::Vector3d vb = rb * Eigen::Vector3d(twist_.vx_mps, twist_.vy_mps, 0.0);
@@ -172,13 +177,13 @@ void SimWorld::step(double dt) {
   const Eigen::Matrix3d rt = rot_z(table_.yaw_rad);
   Eigen::Vector3d force_sum(0.0, 0.0, -tc.mass_kg * tc.gravity_mps2);
   double torque_sum = 0.0;
-  std::array<ctrl::JointVector, hal::kArms> tau_ext;
+  std::array<model::JointVector, hal::kArms> tau_ext;
   for (int a = 0; a < hal::kArms; ++a) {
     const auto k = idx(a);
-    ctrl::ArmPose pose;
-    ctrl::Jacobian6x7 jac;
-    ctrl::gripper_pose_and_jacobian(static_cast<ctrl::Arm>(a), arms_.position_rad(a),
-                                    g.gripper_offset_m, pose, jac);
+    model::ArmPose pose;
+    model::Jacobian6x7 jac;
+    model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), arms_.position_rad(a),
+                                     g.gripper_offset_m, pose, jac);
     const Eigen::Vector3d r_w = rb * (pose.position_m + Eigen::Vector3d(0.0, 0.0, g.arm_base_height_m));
     const Eigen::Vector3d p_grip = pb + r_w;
     const Eigen::Vector3d v_grip = vb + yaw_cross(twist_.wz_radps, r_w) +

@@ -29,20 +29,19 @@
 //
 // Integration: semi-implicit Euler with one step per clock substep, all forces from the state
 // at the start of the step; no allocation, deterministic.
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <variant>
 
-#include <Eigen/Core>
-
-#include "control/baxter_kinematics.hpp"
-#include "control/mecanum.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/sim/dyad_motion.hpp"
 #include "hal/sim/recorded_leader.hpp"
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_clock.hpp"
 #include "hal/sim/state_hash.hpp"
+#include "model/baxter_kinematics.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::sim {
 
@@ -70,8 +69,8 @@ struct HumanConfig {
 
 struct WorldGeometry {
   double arm_base_height_m = 0.9;  // URDF base frame above the floor
-  double gripper_offset_m = ctrl::kGripperOffsetShortM;
-  ctrl::MecanumGeometry base{};
+  double gripper_offset_m = model::kGripperOffsetShortM;
+  model::MecanumGeometry base{};
 };
 
 struct WorldConfig {
@@ -90,7 +89,7 @@ const char* validate(const WorldConfig& config);
 // table's near edge 0.75 m in front of the URDF base, 0.25 m either side of the centre line,
 // 0.05 m below the base frame; joints are mid-range, away from singularities. Left is the
 // mirror of right (s0, e0, w0, w2 negated).
-ctrl::JointVector nominal_arm_configuration(ctrl::Arm arm);
+model::JointVector nominal_arm_configuration(model::Arm arm);
 
 struct PlanarPose {
   double x_m = 0, y_m = 0, yaw_rad = 0;
@@ -114,7 +113,7 @@ class SimWorld final : public SimClock::Listener {
   // turns. `path` is copied (start-up allocation). The base is placed so the table, held at the
   // arms' current grasp pose, starts at the path's plan().start (x, y, yaw).
   SimWorld(const WorldConfig& config, SimArms& arms,
-           const std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels>& wheels,
+           const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels,
            LeaderPath path, std::int64_t start_ns);
 
   void advance_to(std::int64_t now_ns) override;
@@ -122,7 +121,7 @@ class SimWorld final : public SimClock::Listener {
   // --- ground truth ----------------------------------------------------------------------
   const TableState& table() const { return table_; }
   const PlanarPose& base_pose() const { return base_; }
-  const ctrl::BaseTwist& base_twist() const { return twist_; }  // base frame
+  const model::BaseTwist& base_twist() const { return twist_; }  // base frame
   // Gripper endpoint in the world, and the force the table exerts on it (world frame).
   const Eigen::Vector3d& gripper_position_m(int arm) const { return grip_pos_[idx(arm)]; }
   const Eigen::Vector3d& interaction_force_n(int arm) const { return grip_force_[idx(arm)]; }
@@ -158,7 +157,7 @@ class SimWorld final : public SimClock::Listener {
 
   WorldConfig config_;
   SimArms& arms_;
-  std::array<const canopen::DriveEmulator*, ctrl::kMecanumWheels> wheels_;
+  std::array<const canopen::DriveEmulator*, model::kMecanumWheels> wheels_;
   LeaderPath path_;
   std::int64_t start_ns_;
   std::int64_t now_ns_;
@@ -170,7 +169,7 @@ class SimWorld final : public SimClock::Listener {
   Eigen::Vector3d hold_local_m_;                            // table frame, human's hold
 
   PlanarPose base_{};
-  ctrl::BaseTwist twist_{};
+  model::BaseTwist twist_{};
   TableState table_{};
   std::array<Eigen::Vector3d, hal::kArms> grip_pos_;
   std::array<Eigen::Vector3d, hal::kArms> grip_force_;

@@ -5,7 +5,7 @@
 #include "app/metrics.hpp"
 
 using tandem::app::base_velocity_error_mps;
-using tandem::ctrl::BaseTwist;
+using tandem::model::BaseTwist;
 
 // The base turns in place about the table centre 1.4 m ahead of its origin, exactly as a rigid
 // carry of a table the leader spins about its centre: the centre does not move and neither does

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "control/controller.hpp"
-#include "control/mecanum.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::ctrl {
 namespace {
@@ -114,7 +114,7 @@ TEST(Controller, FollowMovesTheBaseTowardTheDisplacementRateLimited) {
   const double k = (n - c.deadband_m) / n;
   EXPECT_NEAR(out.twist_cmd.vx_mps, 2.0 * 0.1 * k, 1e-9);
   EXPECT_NEAR(out.twist_cmd.vy_mps, 2.0 * -0.05 * k, 1e-9);
-  const WheelSpeeds w = mecanum_inverse(c.geometry, out.twist_cmd);
+  const model::WheelSpeeds w = model::mecanum_inverse(c.geometry, out.twist_cmd);
   for (std::size_t i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(out.wheels.velocity_radps[i], w[i]);
   EXPECT_EQ(out.wheels.request, hal::DriveRequest::enable);
   EXPECT_FALSE(out.fallback);  // follow mode never falls back
@@ -210,8 +210,8 @@ TEST(Controller, SaturatedTurnKeepsTheCentreOfRotationAtTheHandle) {
   EXPECT_NEAR(out.twist_cmd.wz_radps, c.max_yaw_rate_radps, 1e-9);
   // Unsaturated, the feedback (gain * rigid displacement) turns about a point; the command
   // must turn about the same point: centre = (-vy, vx) / wz in the base frame.
-  const BaseTwist& fb = out.feedback;
-  const BaseTwist& cmd = out.twist_cmd;
+  const model::BaseTwist& fb = out.feedback;
+  const model::BaseTwist& cmd = out.twist_cmd;
   EXPECT_NEAR(-cmd.vy_mps / cmd.wz_radps, -fb.vy_mps / fb.wz_radps, 1e-9);
   EXPECT_NEAR(cmd.vx_mps / cmd.wz_radps, fb.vx_mps / fb.wz_radps, 1e-9);
   // ... which for a pure turn of the gripper line is near the handle (0.7 m ahead), not the base
@@ -317,7 +317,7 @@ TEST(Controller, FollowRestoresTheHandlePoseAfterATurn) {
     const StateEstimate e = estimate_with(px - kP0x, py - kP0y, turn - byaw);
     worst = std::max(worst, std::hypot(px - kP0x, py - kP0y));
     const ControlOutput& out = ctl.step(e, kNoPrediction, 0);
-    const BaseTwist& t = out.twist_cmd;
+    const model::BaseTwist& t = out.twist_cmd;
     bx += (cb * t.vx_mps - sb * t.vy_mps) * c.period_s;
     by += (sb * t.vx_mps + cb * t.vy_mps) * c.period_s;
     byaw += t.wz_radps * c.period_s;

@@ -6,9 +6,9 @@
 #include <string>
 
 #include "control/controller.hpp"
-#include "control/mecanum.hpp"
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
+#include "model/mecanum.hpp"
 #include "safety_rig.hpp"
 #include "support/alloc_counter.hpp"
 
@@ -233,7 +233,7 @@ TEST(SafetyMonitor, BaseAccelerationUsesAFiniteDifferenceWindow) {
 // Constant base-frame speed while turning is still an acceleration in the world (v * wz).
 TEST(SafetyMonitor, BaseAccelerationIncludesTheTurn) {
   Rig r;
-  r.est.base_twist = BaseTwist{1.0, 0.0, 1.4};  // v * wz = 1.4 m/s^2: fine
+  r.est.base_twist = model::BaseTwist{1.0, 0.0, 1.4};  // v * wz = 1.4 m/s^2: fine
   r.to_running();
   for (int k = 0; k < 50; ++k) {
     r.est.base_pose.yaw_rad += 1.4 * 0.005;

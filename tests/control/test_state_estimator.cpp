@@ -1,11 +1,11 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <string>
 
-#include <gtest/gtest.h>
-
-#include "control/baxter_kinematics.hpp"
-#include "control/mecanum.hpp"
 #include "control/state_estimator.hpp"
+#include "model/baxter_kinematics.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::ctrl {
 namespace {
@@ -20,17 +20,18 @@ const hal::JointArray kRightQ0{-0.35, -0.45, 0.2, 1.3, -0.1, 0.75, 0.0};
 
 StateEstimatorConfig config() {
   StateEstimatorConfig c;
-  c.geometry = MecanumGeometry{0.0762, 0.25, 0.28};
+  c.geometry = model::MecanumGeometry{0.0762, 0.25, 0.28};
   return c;
 }
 
 Vec3 gripper(int arm, const hal::JointArray& q) {
-  const ArmPose p = gripper_pose(static_cast<Arm>(arm), to_joint_vector(q), config().gripper_offset_m);
+  const model::ArmPose p = model::gripper_pose(
+      static_cast<model::Arm>(arm), model::to_joint_vector(q), config().gripper_offset_m);
   return {p.position_m.x(), p.position_m.y(), p.position_m.z()};
 }
 
 // Exact pose for a constant base-frame twist started at the origin.
-PlanarPose arc(const BaseTwist& t, double time_s) {
+PlanarPose arc(const model::BaseTwist& t, double time_s) {
   const double w = t.wz_radps;
   const double th = w * time_s;
   if (std::fabs(w) < 1e-12) return {t.vx_mps * time_s, t.vy_mps * time_s, 0.0};
@@ -39,7 +40,7 @@ PlanarPose arc(const BaseTwist& t, double time_s) {
 }
 
 struct Motion {
-  BaseTwist twist{};
+  model::BaseTwist twist{};
   double arm_amp_rad = 0.0;  // on s0 and e1 of both arms
   double arm_hz = 0.3;
 
@@ -79,7 +80,7 @@ struct Motion {
     }
     f.base_status = hal::Status::ok;
     f.base.stamp_ns = f.now_ns;
-    f.base.velocity_radps = mecanum_inverse(config().geometry, twist);
+    f.base.velocity_radps = model::mecanum_inverse(config().geometry, twist);
     return f;
   }
 };
@@ -101,7 +102,7 @@ TEST(StateEstimator, ConfigValidationNamesTheField) {
 TEST(StateEstimator, BecomesValidOnlyAfterTheFilterWarmsUp) {
   StateEstimator se(config());
   const Motion m;
-  const CausalFilter3 reference_filter(config().filter);
+  const est::CausalFilter3 reference_filter(config().filter);
   const std::int64_t warm = reference_filter.warmup_samples();
   for (std::int64_t k = 0; k < warm + 5; ++k) {
     const StateEstimate& e = se.update(m.frame(k));
@@ -117,9 +118,9 @@ TEST(StateEstimator, BecomesValidOnlyAfterTheFilterWarmsUp) {
 TEST(StateEstimator, RecoversKnownBaseAndGripperMotion) {
   StateEstimator se(config());
   Motion m;
-  m.twist = BaseTwist{0.3, -0.1, 0.25};
+  m.twist = model::BaseTwist{0.3, -0.1, 0.25};
   m.arm_amp_rad = 0.15;
-  const CausalFilter3 f(config().filter);
+  const est::CausalFilter3 f(config().filter);
   const double delay = f.velocity_delay_s();
   double worst_pos = 0.0;
   double worst_vel = 0.0;
@@ -155,7 +156,7 @@ TEST(StateEstimator, RecoversKnownBaseAndGripperMotion) {
 TEST(StateEstimator, SteadyTranslationGivesExactVelocityAndZeroAcceleration) {
   StateEstimator se(config());
   Motion m;
-  m.twist = BaseTwist{0.4, 0.2, 0.0};
+  m.twist = model::BaseTwist{0.4, 0.2, 0.0};
   StateEstimate e;
   for (std::int64_t k = 0; k <= 400; ++k) e = se.update(m.frame(k));
   EXPECT_NEAR(e.sample[0], 0.4, 1e-5);
@@ -173,7 +174,7 @@ TEST(StateEstimator, SteadyTranslationGivesExactVelocityAndZeroAcceleration) {
 TEST(StateEstimator, LateTicksAreBridgedWithoutAVelocitySpike) {
   StateEstimator se(config());
   Motion m;
-  m.twist = BaseTwist{0.4, 0.0, 0.0};
+  m.twist = model::BaseTwist{0.4, 0.0, 0.0};
   for (std::int64_t k = 0; k <= 400; ++k) ASSERT_EQ(se.update(m.frame(k)).new_samples, 1);
   std::int64_t k = 400;
   for (std::int64_t gap : {2, 3, 10}) {
@@ -199,14 +200,14 @@ TEST(StateEstimator, AGapBeyondTheBridgeRestartsTheFilter) {
   c.max_odometry_step_s = 0.2;
   StateEstimator se(c);
   Motion m;
-  m.twist = BaseTwist{0.4, 0.0, 0.0};
+  m.twist = model::BaseTwist{0.4, 0.0, 0.0};
   for (std::int64_t k = 0; k <= 400; ++k) se.update(m.frame(k));
   const StateEstimate& e = se.update(m.frame(420));  // 100 ms late
   EXPECT_TRUE(e.history_reset);
   EXPECT_EQ(e.new_samples, 1);
   EXPECT_FALSE(e.valid);
   EXPECT_FALSE(se.update(m.frame(421)).history_reset);
-  const std::int64_t warm = CausalFilter3(c.filter).warmup_samples();
+  const std::int64_t warm = est::CausalFilter3(c.filter).warmup_samples();
   StateEstimate last;
   for (std::int64_t k = 422; k < 420 + warm + 40; ++k) last = se.update(m.frame(k));
   EXPECT_TRUE(last.valid);
@@ -260,7 +261,7 @@ TEST(StateEstimator, SymmetricArmsGiveLeftAboveRight) {
 TEST(StateEstimator, BadReadingsClearTheFlagsAndHoldThePose) {
   StateEstimator se(config());
   Motion m;
-  m.twist = BaseTwist{0.2, 0.0, 0.0};
+  m.twist = model::BaseTwist{0.2, 0.0, 0.0};
   for (std::int64_t k = 0; k < 50; ++k) se.update(m.frame(k));
   const double x_before = se.estimate().base_pose.x_m;
 
@@ -296,7 +297,7 @@ TEST(StateEstimator, BadReadingsClearTheFlagsAndHoldThePose) {
 TEST(StateEstimator, ResetStartsOver) {
   StateEstimator se(config());
   Motion m;
-  m.twist = BaseTwist{0.2, 0.1, 0.1};
+  m.twist = model::BaseTwist{0.2, 0.1, 0.1};
   for (std::int64_t k = 0; k < 100; ++k) se.update(m.frame(k));
   EXPECT_GT(se.estimate().base_pose.x_m, 0.05);
   se.reset();

@@ -46,7 +46,7 @@ TEST(Preprocess, CleanTrialGoesThroughTheCausalFilterUnchanged) {
   const Dataset ds = load_dataset(d);
   ASSERT_EQ(ds.trials.size(), 1u);
   const TrialSamples& t = ds.trials[0];
-  const ctrl::CausalFilter3 f;
+  const est::CausalFilter3 f;
   const auto warm = static_cast<std::size_t>(f.warmup_samples());
   ASSERT_EQ(t.samples.size(), raw.t_s.size() - warm);
   // The same filter run on the positions as written gives the same samples.
@@ -110,7 +110,7 @@ TEST(Preprocess, LongGapSplitsBadAndShortTrialsAreDropped) {
   EXPECT_EQ(ds.trials[1].segment, 1);
   EXPECT_EQ(ds.dropped_bad, 1);
   EXPECT_EQ(ds.dropped_short, 1);
-  const auto warm = static_cast<std::size_t>(ctrl::CausalFilter3().warmup_samples());
+  const auto warm = static_cast<std::size_t>(est::CausalFilter3().warmup_samples());
   EXPECT_EQ(ds.trials[0].samples.size(), 700 - warm);
 }
 
@@ -154,7 +154,7 @@ TEST(Preprocess, ResamplesOtherCaptureRatesOntoThe200HzGrid) {
   write_set(d, {{{"a.csv", 1, "forward", 1, "sighted", false}, t}});
   const Dataset ds = load_dataset(d);
   ASSERT_EQ(ds.trials.size(), 1u);
-  const auto warm = static_cast<std::size_t>(ctrl::CausalFilter3().warmup_samples());
+  const auto warm = static_cast<std::size_t>(est::CausalFilter3().warmup_samples());
   for (std::size_t k = 0; k < ds.trials[0].positions_m.size(); k += 50) {
     const Vec3 want = truth(static_cast<double>(k + warm) * kDt);
     EXPECT_NEAR(ds.trials[0].positions_m[k][0], want[0], 2e-5);

@@ -130,7 +130,7 @@ TEST(ImportReal, ImportedRecordingsLoadAndEvaluate) {
   ASSERT_EQ(ds.trials.size(), 3u);  // no gaps: one segment each
   EXPECT_EQ(ds.dropped_short, 0);
   // 120 Hz and 700 Hz onto the 200 Hz grid: durations preserved to a grid step.
-  const auto warm = static_cast<std::size_t>(ctrl::CausalFilter3{}.warmup_samples());
+  const auto warm = static_cast<std::size_t>(est::CausalFilter3{}.warmup_samples());
   EXPECT_NEAR(static_cast<double>(ds.trials[0].samples.size() + warm) * 0.005, 800.0 / 120.0, 0.006);
   EvalOptions o;
   o.whole = true;

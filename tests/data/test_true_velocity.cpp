@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "control/causal_filter.hpp"
 #include "data/support_tmpdir.hpp"
+#include "estimator/causal_filter.hpp"
 #include "estimator/reference_model.hpp"
 #include "tools/data/csv.hpp"
 #include "tools/data/dataset.hpp"
@@ -155,7 +155,7 @@ int best_lag(const std::vector<Vec3>& est, const std::vector<Vec3>& truth) {
 TEST(TrueVelocityZeroPhase, MatchesTheDerivativeWithoutTheCausalFiltersLag) {
   std::vector<Vec3> truth;
   const std::vector<Vec3> p = sinusoid(truth);
-  const ctrl::CausalFilterConfig cfg;
+  const est::CausalFilterConfig cfg;
   const std::vector<Vec3> zp = zero_phase_velocity(p, cfg.position_cutoff_hz, kDt);
   ASSERT_EQ(zp.size(), p.size());
   std::vector<Vec3> causal;

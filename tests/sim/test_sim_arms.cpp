@@ -1,23 +1,24 @@
-#include <cmath>
-
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
-#include "control/baxter_kinematics.hpp"
+#include <Eigen/Dense>
+#include <cmath>
+
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_clock.hpp"
 #include "hal/sim/sim_world.hpp"
+#include "model/baxter_kinematics.hpp"
 
 namespace tandem::sim {
 namespace {
 
 constexpr double kDt = 0.0005;
 
-std::array<ctrl::JointVector, hal::kArms> nominal() {
-  return {nominal_arm_configuration(ctrl::Arm::left), nominal_arm_configuration(ctrl::Arm::right)};
+std::array<model::JointVector, hal::kArms> nominal() {
+  return {nominal_arm_configuration(model::Arm::left),
+          nominal_arm_configuration(model::Arm::right)};
 }
 
-hal::JointCommand command(const ctrl::JointVector& q, double k, double d) {
+hal::JointCommand command(const model::JointVector& q, double k, double d) {
   hal::JointCommand c;
   for (int j = 0; j < hal::kJointsPerArm; ++j) {
     const auto i = static_cast<std::size_t>(j);
@@ -28,18 +29,18 @@ hal::JointCommand command(const ctrl::JointVector& q, double k, double d) {
   return c;
 }
 
-void run(SimArms& arms, double seconds, const std::array<ctrl::JointVector, hal::kArms>& tau) {
+void run(SimArms& arms, double seconds, const std::array<model::JointVector, hal::kArms>& tau) {
   const int n = static_cast<int>(std::lround(seconds / kDt));
   for (int i = 0; i < n; ++i) arms.step(kDt, tau);
 }
 
-const std::array<ctrl::JointVector, hal::kArms> kNoTorque{ctrl::JointVector::Zero(),
-                                                          ctrl::JointVector::Zero()};
+const std::array<model::JointVector, hal::kArms> kNoTorque{model::JointVector::Zero(),
+                                                           model::JointVector::Zero()};
 
 TEST(SimArms, TracksASetPoint) {
   SimClock clock;
   SimArms arms(clock, SimArmsConfig{}, nominal());
-  ctrl::JointVector target = nominal()[1];
+  model::JointVector target = nominal()[1];
   target(1) += 0.2;
   target(3) -= 0.15;
   target(5) += 0.1;
@@ -61,21 +62,21 @@ TEST(SimArms, JacobianTransposeForcePullsGripperAlongForce) {
   SimClock clock;
   SimArms arms(clock, SimArmsConfig{}, nominal());
   const double k = 150.0;  // stiff enough that the deflection (~1 cm) stays near-linear
-  const ctrl::JointVector q0 = nominal()[1];
+  const model::JointVector q0 = nominal()[1];
   ASSERT_EQ(arms.write(1, command(q0, k, 10.0)), hal::Status::ok);
-  const ctrl::Arm arm = ctrl::Arm::right;
-  const double off = ctrl::kGripperOffsetShortM;
+  const model::Arm arm = model::Arm::right;
+  const double off = model::kGripperOffsetShortM;
   for (const Eigen::Vector3d& f : {Eigen::Vector3d(5, 0, 0), Eigen::Vector3d(0, -5, 0),
                                    Eigen::Vector3d(0, 0, -5), Eigen::Vector3d(2, 3, 3)}) {
     SimArms a = arms;
     // Re-evaluate J^T F as the arm moves, as the world does.
     for (int i = 0; i < 8000; ++i) {
-      const ctrl::Jacobian6x7 j = ctrl::gripper_jacobian(arm, a.position_rad(1), off);
-      a.step(kDt, {ctrl::JointVector::Zero(), j.topRows<3>().transpose() * f});
+      const model::Jacobian6x7 j = model::gripper_jacobian(arm, a.position_rad(1), off);
+      a.step(kDt, {model::JointVector::Zero(), j.topRows<3>().transpose() * f});
     }
-    const Eigen::Vector3d dx = ctrl::gripper_pose(arm, a.position_rad(1), off).position_m -
-                               ctrl::gripper_pose(arm, q0, off).position_m;
-    const ctrl::Jacobian6x7 j0 = ctrl::gripper_jacobian(arm, q0, off);
+    const Eigen::Vector3d dx = model::gripper_pose(arm, a.position_rad(1), off).position_m -
+                               model::gripper_pose(arm, q0, off).position_m;
+    const model::Jacobian6x7 j0 = model::gripper_jacobian(arm, q0, off);
     const Eigen::Vector3d expected = j0.topRows<3>() * j0.topRows<3>().transpose() * f / k;
     EXPECT_GT(dx.dot(f), 0.0);
     EXPECT_LT((dx - expected).norm(), 0.1 * expected.norm()) << dx.transpose() << " vs "
@@ -86,13 +87,13 @@ TEST(SimArms, JacobianTransposeForcePullsGripperAlongForce) {
 TEST(SimArms, EffortIsTheImpedanceTorque) {
   SimClock clock;
   SimArms arms(clock, SimArmsConfig{}, nominal());
-  ctrl::JointVector target = nominal()[0];
+  model::JointVector target = nominal()[0];
   target(0) += 0.3;
   ASSERT_EQ(arms.write(0, command(target, 50.0, 5.0)), hal::Status::ok);
   run(arms, 0.1, kNoTorque);
   hal::JointState s;
   ASSERT_EQ(arms.read(0, s), hal::Status::ok);
-  const ctrl::JointVector& qref = arms.reference_rad(0);
+  const model::JointVector& qref = arms.reference_rad(0);
   for (int j = 0; j < hal::kJointsPerArm; ++j) {
     const auto i = static_cast<std::size_t>(j);
     const double expected = 50.0 * (qref(j) - s.position_rad[i]) - 5.0 * s.velocity_radps[i];
@@ -126,7 +127,7 @@ TEST(SimArms, FaultInjection) {
 
   clock.sleep_until_ns(5'000'000);
   arms.set_stale_fault(0, true);
-  ctrl::JointVector target = nominal()[0];
+  model::JointVector target = nominal()[0];
   target(0) += 0.2;
   ASSERT_EQ(arms.write(0, command(target, 50.0, 5.0)), hal::Status::ok);
   run(arms, 0.2, kNoTorque);
@@ -173,8 +174,8 @@ TEST(SimArms, RejectsBadCommandsAndKeepsThePreviousOne) {
 TEST(SimArms, RespectsVelocityAndPositionLimits) {
   SimClock clock;
   SimArms arms(clock, SimArmsConfig{}, nominal());
-  const ctrl::JointLimits& lim = ctrl::baxter_joint_limits();
-  ctrl::JointVector target = nominal()[1];
+  const model::JointLimits& lim = model::baxter_joint_limits();
+  model::JointVector target = nominal()[1];
   target(3) = 10.0;  // far beyond e1's upper limit: clamped to it
   ASSERT_EQ(arms.write(1, command(target, 200.0, 1.0)), hal::Status::ok);
   double peak = 0.0;

@@ -1,17 +1,17 @@
 // The simulated world: geometry, settling, determinism, base odometry through the real CANopen
 // path, and the table staying in the grippers while an ideal follower moves the base.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
 
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
-
-#include "control/baxter_kinematics.hpp"
-#include "control/mecanum.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/sim/sim_robot.hpp"
+#include "model/baxter_kinematics.hpp"
+#include "model/mecanum.hpp"
 
 namespace tandem::sim {
 namespace {
@@ -41,18 +41,19 @@ struct Rig {
     t_ns = robot->clock().now_ns();
   }
 
-  void tick(const ctrl::BaseTwist& twist) {
+  void tick(const model::BaseTwist& twist) {
     t_ns += kTickNs;
     robot->clock().sleep_until_ns(t_ns);
     base->read(wheels);
     hal::WheelCommand cmd;
     cmd.request = hal::DriveRequest::enable;
-    const ctrl::WheelSpeeds w = ctrl::mecanum_inverse(robot->world().config().geometry.base, twist);
+    const model::WheelSpeeds w =
+        model::mecanum_inverse(robot->world().config().geometry.base, twist);
     for (std::size_t i = 0; i < w.size(); ++i) cmd.velocity_radps[i] = w[i];
     base->write(cmd);
     for (int a = 0; a < hal::kArms; ++a) {
       hal::JointCommand jc;
-      const ctrl::JointVector q = nominal_arm_configuration(static_cast<ctrl::Arm>(a));
+      const model::JointVector q = nominal_arm_configuration(static_cast<model::Arm>(a));
       for (int j = 0; j < hal::kJointsPerArm; ++j) {
         const auto k = static_cast<std::size_t>(j);
         jc.position_rad[k] = q(j);
@@ -77,7 +78,7 @@ struct IdealFollower {
     centre_b = Eigen::Rotation2Dd(-w.base_pose().yaw_rad) * d;
   }
 
-  ctrl::BaseTwist twist(const SimWorld& w) const {
+  model::BaseTwist twist(const SimWorld& w) const {
     const TablePose in = w.human_intent();
     const double yaw_d = in.yaw_rad - yaw_offset;
     const Eigen::Vector2d r = Eigen::Rotation2Dd(yaw_d) * centre_b;
@@ -94,20 +95,20 @@ struct IdealFollower {
 };
 
 TEST(World, NominalConfigurationHoldsTheNearEdge) {
-  const ctrl::JointLimits& lim = ctrl::baxter_joint_limits();
-  for (ctrl::Arm arm : {ctrl::Arm::left, ctrl::Arm::right}) {
-    const ctrl::JointVector q = nominal_arm_configuration(arm);
-    EXPECT_TRUE(ctrl::within_position_limits(q, lim));
-    for (int j = 0; j < ctrl::kArmJoints; ++j) {
+  const model::JointLimits& lim = model::baxter_joint_limits();
+  for (model::Arm arm : {model::Arm::left, model::Arm::right}) {
+    const model::JointVector q = nominal_arm_configuration(arm);
+    EXPECT_TRUE(model::within_position_limits(q, lim));
+    for (int j = 0; j < model::kArmJoints; ++j) {
       const auto k = static_cast<std::size_t>(j);
       EXPECT_GT(std::min(q(j) - lim.lower_rad[k], lim.upper_rad[k] - q(j)), 0.3) << j;
     }
-    const ctrl::ArmPose p = ctrl::gripper_pose(arm, q, ctrl::kGripperOffsetShortM);
-    const double side = arm == ctrl::Arm::left ? 1.0 : -1.0;
+    const model::ArmPose p = model::gripper_pose(arm, q, model::kGripperOffsetShortM);
+    const double side = arm == model::Arm::left ? 1.0 : -1.0;
     EXPECT_LT((p.position_m - Eigen::Vector3d(0.75, side * 0.25, -0.05)).norm(), 1e-4);
     EXPECT_GT(-p.rotation.col(2).z(), 0.999);  // pointing down
     // Well-conditioned: far from a singularity.
-    const ctrl::Jacobian6x7 j = ctrl::gripper_jacobian(arm, q, ctrl::kGripperOffsetShortM);
+    const model::Jacobian6x7 j = model::gripper_jacobian(arm, q, model::kGripperOffsetShortM);
     // Translational manipulability sqrt(det(Jv Jv^T)) (closed-form 3x3 determinant; Eigen's
     // decompositions trip GCC 12 false warnings under -march=native with AVX-512).
     const Eigen::Matrix3d jjt = j.topRows<3>() * j.topRows<3>().transpose();
@@ -166,22 +167,22 @@ TEST(World, OpenLoopBaseMovesAsMecanumFkPredicts) {
   Rig rig(std::make_unique<SimRobot>(SimRobotConfig{}, 3, still_plan()));
   SimWorld& w = rig.robot->world();
   w.set_human_engaged(false);  // the base moves alone; the table just hangs in the grippers
-  const ctrl::MecanumGeometry& g = w.config().geometry.base;
+  const model::MecanumGeometry& g = w.config().geometry.base;
   const PlanarPose start = w.base_pose();
   PlanarPose odo = start;  // integrated from what the CANopen master reports
-  const ctrl::BaseTwist cmd{0.25, -0.15, 0.3};
+  const model::BaseTwist cmd{0.25, -0.15, 0.3};
   const double seconds = 3.0;
   const int ticks = static_cast<int>(seconds / 0.005);
   for (int i = 0; i < ticks; ++i) {
     rig.tick(cmd);
-    const ctrl::BaseTwist m = ctrl::mecanum_forward(g, rig.wheels.velocity_radps);
+    const model::BaseTwist m = model::mecanum_forward(g, rig.wheels.velocity_radps);
     const double yaw_mid = odo.yaw_rad + 0.5 * m.wz_radps * 0.005;
     odo.x_m += (std::cos(yaw_mid) * m.vx_mps - std::sin(yaw_mid) * m.vy_mps) * 0.005;
     odo.y_m += (std::sin(yaw_mid) * m.vx_mps + std::cos(yaw_mid) * m.vy_mps) * 0.005;
     odo.yaw_rad += m.wz_radps * 0.005;
   }
   // The drives reached the commanded speed.
-  const ctrl::BaseTwist now = w.base_twist();
+  const model::BaseTwist now = w.base_twist();
   EXPECT_NEAR(now.vx_mps, cmd.vx_mps, 0.01);
   EXPECT_NEAR(now.vy_mps, cmd.vy_mps, 0.01);
   EXPECT_NEAR(now.wz_radps, cmd.wz_radps, 0.01);

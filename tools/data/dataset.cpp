@@ -92,8 +92,8 @@ std::size_t Dataset::total_samples() const {
 }
 
 std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
-                                          const ctrl::CausalFilterConfig& filter) {
-  ctrl::CausalFilter3 f(filter);
+                                          const est::CausalFilterConfig& filter) {
+  est::CausalFilter3 f(filter);
   std::vector<est::Sample> out;
   out.reserve(positions_m.size());
   for (const Vec3& p : positions_m) {
@@ -119,7 +119,7 @@ std::vector<Vec3> zero_phase_velocity(const std::vector<Vec3>& positions_m, doub
       x[pad + n + i] = 2 * last - positions_m[n - 2 - i][c];
     }
     for (std::size_t k = 0; k < n; ++k) x[pad + k] = positions_m[k][c];
-    ctrl::Biquad forward(cutoff_hz, dt_s), backward(cutoff_hz, dt_s);
+    est::Biquad forward(cutoff_hz, dt_s), backward(cutoff_hz, dt_s);
     forward.settle(x.front());
     for (double& v : x) v = forward.step(v);
     backward.settle(x.back());
@@ -129,8 +129,8 @@ std::vector<Vec3> zero_phase_velocity(const std::vector<Vec3>& positions_m, doub
   return out;
 }
 
-std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
-                                       const ctrl::CausalFilterConfig& filter) {
+std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m,
+                                       std::uint64_t seed, const est::CausalFilterConfig& filter) {
   sim::Rng rng(seed);
   std::vector<Vec3> pos = trial.lead_in_m;
   pos.insert(pos.end(), trial.positions_m.begin(), trial.positions_m.end());
@@ -170,7 +170,7 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
     ++out.dropped_short;
     return;
   }
-  const ctrl::CausalFilter3 probe(opt.filter);
+  const est::CausalFilter3 probe(opt.filter);
   const auto warmup = static_cast<std::size_t>(probe.warmup_samples());
   int segment = 0;
   for (GridSegment& g : grid_segments(raw, opt.filter.sample_period_s, opt.max_gap_s)) {
@@ -208,7 +208,7 @@ static void preprocess(const TrialCsv& raw, const ManifestRow& row, const Prepro
 }
 
 Dataset load_dataset(const std::string& dir, const PreprocessOptions& options) {
-  if (const char* e = ctrl::validate(options.filter)) {
+  if (const char* e = est::validate(options.filter)) {
     std::ostringstream m;
     m << "preprocess options: filter." << e;
     throw DataError(m.str());

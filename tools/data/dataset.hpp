@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "control/causal_filter.hpp"
+#include "estimator/causal_filter.hpp"
 #include "estimator/mlp_weights.hpp"
 #include "estimator/types.hpp"
 
@@ -67,7 +67,7 @@ struct Dataset {
 };
 
 struct PreprocessOptions {
-  ctrl::CausalFilterConfig filter{};
+  est::CausalFilterConfig filter{};
   double max_gap_s = 0.1;  // longest run of missing frames bridged by interpolation
   // Segments with fewer samples (after the warm-up) are dropped: one window + the eval horizon.
   int min_samples = est::kWindow + est::kMaxHorizon;
@@ -93,7 +93,7 @@ std::vector<GridSegment> grid_segments(const TrialCsv& raw, double dt_s, double 
 
 // Positions -> samples through the causal filter (segment already on the grid).
 std::vector<est::Sample> filter_positions(const std::vector<Vec3>& positions_m,
-                                          const ctrl::CausalFilterConfig& filter);
+                                          const est::CausalFilterConfig& filter);
 
 // A zero-phase (non-causal, offline) velocity estimate of positions on a dt_s grid, the "true"
 // target of trials without an exact velocity (real recordings): the positions are run through
@@ -108,8 +108,9 @@ std::vector<Vec3> zero_phase_velocity(const std::vector<Vec3>& positions_m, doub
 // noise_m per axis on the grid positions, lead-in included (deterministic in `seed`), then the
 // same filter from the same start, lead-in dropped: aligned with `samples`, no extra start-up
 // transient. The evaluator's noisy sets and the trainer's noise augmentation both use it.
-std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m, std::uint64_t seed,
-                                       const ctrl::CausalFilterConfig& filter = {});
+std::vector<est::Sample> noisy_samples(const TrialSamples& trial, double noise_m,
+                                       std::uint64_t seed,
+                                       const est::CausalFilterConfig& filter = {});
 
 // Reads DIR/manifest.csv and every trial it lists that is not flagged bad.
 Dataset load_dataset(const std::string& dir, const PreprocessOptions& options = {});

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "control/baxter_kinematics.hpp"
+#include "model/baxter_kinematics.hpp"
 #include "tools/lab/lab.hpp"
 
 namespace tandem::lab {
@@ -35,28 +35,28 @@ int run_fk(int argc, char** argv) {
     return 0;
   }
   if (argc < 3 || std::strcmp(argv[1], "--arm") != 0) return usage_error("expected --arm first");
-  ctrl::Arm arm;
+  model::Arm arm;
   if (std::strcmp(argv[2], "left") == 0) {
-    arm = ctrl::Arm::left;
+    arm = model::Arm::left;
   } else if (std::strcmp(argv[2], "right") == 0) {
-    arm = ctrl::Arm::right;
+    arm = model::Arm::right;
   } else {
     std::fprintf(stderr, "tandem-lab fk: --arm must be 'left' or 'right', got '%s'\n", argv[2]);
     return 2;
   }
-  if (argc != 3 + ctrl::kArmJoints) {
+  if (argc != 3 + model::kArmJoints) {
     std::fprintf(stderr, "tandem-lab fk: expected 7 joint angles, got %d\n%s", argc - 3, kUsage);
     return 2;
   }
-  ctrl::JointVector q;
-  for (int i = 0; i < ctrl::kArmJoints; ++i) {
+  model::JointVector q;
+  for (int i = 0; i < model::kArmJoints; ++i) {
     if (!parse_angle(argv[3 + i], q(i))) {
       std::fprintf(stderr, "tandem-lab fk: joint %d: '%s' is not a finite number (rad)\n", i + 1,
                    argv[3 + i]);
       return 2;
     }
   }
-  const ctrl::ArmPose p = ctrl::hand_pose(arm, q);
+  const model::ArmPose p = model::hand_pose(arm, q);
   // 17 significant digits round-trip a double exactly.
   std::printf("{\"position_m\": [%.17g, %.17g, %.17g], \"rotation\": [", p.position_m.x(),
               p.position_m.y(), p.position_m.z());

@@ -1,8 +1,8 @@
-#include "control/mecanum.hpp"
+#include "model/mecanum.hpp"
 
 #include <cmath>
 
-namespace tandem::ctrl {
+namespace tandem::model {
 
 bool valid(const MecanumGeometry& g) {
   auto ok = [](double v) { return std::isfinite(v) && v > 0.0; };
@@ -34,4 +34,4 @@ BaseTwist mecanum_forward(const MecanumGeometry& g, const WheelSpeeds& w) {
   };
 }
 
-}  // namespace tandem::ctrl
+}  // namespace tandem::model

@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-namespace tandem::ctrl {
+namespace tandem::model {
 
 // Same numbering as hal::ArmJoints (0 = left, 1 = right).
 enum class Arm : std::uint8_t { left = 0, right = 1 };
@@ -58,4 +58,4 @@ inline JointVector to_joint_vector(const std::array<double, kArmJoints>& a) {
   return Eigen::Map<const JointVector>(a.data());
 }
 
-}  // namespace tandem::ctrl
+}  // namespace tandem::model

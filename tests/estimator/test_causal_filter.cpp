@@ -1,13 +1,12 @@
-#include "control/causal_filter.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 
+#include "estimator/causal_filter.hpp"
 #include "hal/sim/rng.hpp"
 
-namespace tandem::ctrl {
+namespace tandem::est {
 namespace {
 
 constexpr double kDt = 0.005;
@@ -130,4 +129,4 @@ TEST(CausalFilter, ValidateNamesTheField) {
 }
 
 }  // namespace
-}  // namespace tandem::ctrl
+}  // namespace tandem::est

@@ -1,11 +1,10 @@
-#include "control/baxter_kinematics.hpp"
+#include "model/baxter_kinematics.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Geometry>
-
-namespace tandem::ctrl {
+namespace tandem::model {
 namespace {
 
 constexpr double kHalfPi = 1.57079632679;  // the URDF's own rounding of pi/2
@@ -141,4 +140,4 @@ void gripper_pose_and_jacobian(Arm arm, const JointVector& q, double gripper_off
   pose = walk(arm, q, gripper_offset_m, &jacobian);
 }
 
-}  // namespace tandem::ctrl
+}  // namespace tandem::model

@@ -26,7 +26,7 @@
 
 #include "estimator/types.hpp"
 
-namespace tandem::ctrl {
+namespace tandem::est {
 
 struct CausalFilterConfig {
   double sample_period_s = est::kSamplePeriodS;
@@ -93,4 +93,4 @@ class CausalFilter3 {
   double vel_delay_s_ = 0, acc_delay_s_ = 0, vel_gain_ = 0, acc_gain_ = 0;
 };
 
-}  // namespace tandem::ctrl
+}  // namespace tandem::est

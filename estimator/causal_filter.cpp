@@ -1,8 +1,8 @@
-#include "control/causal_filter.hpp"
+#include "estimator/causal_filter.hpp"
 
 #include <cmath>
 
-namespace tandem::ctrl {
+namespace tandem::est {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
@@ -101,4 +101,4 @@ est::Sample CausalFilter3::sample() const {
           static_cast<float>(acc_[0]), static_cast<float>(acc_[1]), static_cast<float>(acc_[2])};
 }
 
-}  // namespace tandem::ctrl
+}  // namespace tandem::est

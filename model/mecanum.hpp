@@ -6,7 +6,7 @@
 // mounted mirrored on the right side flips its sign below this layer.
 #include <array>
 
-namespace tandem::ctrl {
+namespace tandem::model {
 
 enum class Wheel : int { front_left = 0, front_right = 1, rear_left = 2, rear_right = 3 };
 inline constexpr int kMecanumWheels = 4;  // same order as hal::WheelBase
@@ -34,4 +34,4 @@ WheelSpeeds mecanum_inverse(const MecanumGeometry& g, const BaseTwist& twist);
 // three twist components; a wheel set that slips is averaged out).
 BaseTwist mecanum_forward(const MecanumGeometry& g, const WheelSpeeds& wheel_radps);
 
-}  // namespace tandem::ctrl
+}  // namespace tandem::model

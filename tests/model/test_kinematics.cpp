@@ -1,6 +1,8 @@
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -8,12 +10,9 @@
 #include <random>
 #include <string>
 
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
+#include "model/baxter_kinematics.hpp"
 
-#include "control/baxter_kinematics.hpp"
-
-namespace tandem::ctrl {
+namespace tandem::model {
 namespace {
 
 // Portable uniform in [lo, hi): std:: distributions differ between standard libraries.
@@ -212,4 +211,4 @@ TEST(LabFk, BadArgumentsExitTwo) {
 }
 
 }  // namespace
-}  // namespace tandem::ctrl
+}  // namespace tandem::model

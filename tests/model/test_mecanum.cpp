@@ -1,11 +1,11 @@
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 
-#include <gtest/gtest.h>
+#include "model/mecanum.hpp"
 
-#include "control/mecanum.hpp"
-
-namespace tandem::ctrl {
+namespace tandem::model {
 namespace {
 
 double uniform(std::mt19937_64& rng, double lo, double hi) {
@@ -75,4 +75,4 @@ TEST(Mecanum, GeometryValidation) {
 }
 
 }  // namespace
-}  // namespace tandem::ctrl
+}  // namespace tandem::model
