@@ -31,7 +31,7 @@
 #include "app/posix_clock.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/canopen/input_node.hpp"
-#include "hal/socketcan/canopen_ids.hpp"
+#include "hal/canopen/rx_ids.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 
 namespace {
@@ -190,7 +190,7 @@ int main(int argc, char** argv) {
 
   socketcan::SocketCanOptions o;
   o.interface = a.iface;
-  o.rx_ids = socketcan::drive_rx_ids(a.nodes, 0x7F);
+  o.rx_ids = canopen::drive_rx_ids(a.nodes, 0x7F);
   std::string error;
   auto bus = socketcan::SocketCanBus::open(o, error);
   if (!bus) {

@@ -9,7 +9,7 @@
 #include "hal/canopen/master.hpp"
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_world.hpp"
-#include "hal/socketcan/canopen_ids.hpp"
+#include "hal/canopen/rx_ids.hpp"
 #include "hal/socketcan/error_frame.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 #include "model/baxter_kinematics.hpp"
@@ -161,7 +161,7 @@ std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realt
   for (int n : c.can.node_ids) nodes.push_back(static_cast<std::uint8_t>(n));
   socketcan::SocketCanOptions o;
   o.interface = c.can.interface;
-  o.rx_ids = socketcan::master_rx_ids(nodes);
+  o.rx_ids = canopen::master_rx_ids(nodes);
   if (const int p = c.operator_input.panel_node_id; p != 0) {  // the operator's panel
     o.rx_ids.push_back(canopen::kCobTpdo1 + static_cast<std::uint32_t>(p));
     o.rx_ids.push_back(canopen::kCobHeartbeat + static_cast<std::uint32_t>(p));

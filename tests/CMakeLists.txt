@@ -84,6 +84,11 @@ if(TANDEM_WITH_BENCH)
   endif()
 endif()
 
+# Dependencies point down only, in the sources and in what the production binary links.
+add_test(NAME layering
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(layering PROPERTIES LABELS "layering" TIMEOUT 60)
+
 # The Debian package of this build tree (tests/package/check_deb.sh): amd64 natively, arm64 from
 # the aarch64 cross build (its binary run under the emulator for check-config).
 if(CMAKE_CROSSCOMPILING_EMULATOR)

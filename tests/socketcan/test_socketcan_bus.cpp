@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "hal/socketcan/canopen_ids.hpp"
+#include "hal/canopen/rx_ids.hpp"
 
 namespace tandem::socketcan {
 namespace {
@@ -36,12 +36,12 @@ TEST(SocketCanBus, BadOptionsAreRejectedBeforeAnySyscall) {
 }
 
 TEST(CanopenIds, FilterListsCoverBothRoles) {
-  const auto m = master_rx_ids({1, 2});
+  const auto m = canopen::master_rx_ids({1, 2});
   EXPECT_EQ(m.size(), 10U);
   for (std::uint32_t id : {0x181U, 0x281U, 0x081U, 0x581U, 0x701U, 0x702U}) {
     EXPECT_NE(std::find(m.begin(), m.end(), id), m.end()) << id;
   }
-  const auto d = drive_rx_ids({3}, 0x7F);
+  const auto d = canopen::drive_rx_ids({3}, 0x7F);
   EXPECT_EQ(d, (std::vector<std::uint32_t>{0x000, 0x080, 0x77F, 0x203, 0x603}));
 }
 
