@@ -8,6 +8,7 @@
 #include "hal/arm_joints.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/clock.hpp"
+#include "hal/operator_input.hpp"
 #include "hal/wheel_base.hpp"
 
 namespace tandem::app {
@@ -35,6 +36,12 @@ class RobotBackend {
   // The CANopen master of the wheel bus, for another node on that bus (the operator's panel);
   // nullptr when there is none to share.
   virtual canopen::CanopenWheelBase* wheel_bus_master() { return nullptr; }
+  // Simulation: the simulated person at the robot (operator.input: scripted), who arms it at
+  // arm_at_s; nullptr when the backend has none (real drives are armed by a real person).
+  virtual std::unique_ptr<hal::OperatorInput> scripted_operator(const OperatorConfig& config) {
+    (void)config;
+    return nullptr;
+  }
   // Simulation: the run's natural length and how far the table ended from the plan's goal.
   virtual double plan_duration_s() const { return 0.0; }
   virtual bool goal_error_m(double& out) const {

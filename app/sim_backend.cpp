@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "app/socketcan_backend.hpp"
+#include "hal/sim/scripted_operator.hpp"
 #include "tools/data/csv.hpp"
 #include "tools/data/dataset.hpp"
 
@@ -135,6 +136,12 @@ void SimBackend::shutdown() {
   }
   master_->send_nmt_stop_all();
   clock.sleep_until_ns(clock.now_ns() + master_->config().sync_period_ns);
+}
+
+std::unique_ptr<hal::OperatorInput> SimBackend::scripted_operator(const OperatorConfig& config) {
+  return std::make_unique<sim::ScriptedOperator>(
+      loop_clock(), static_cast<std::int64_t>(std::llround(config.arm_at_s * 1e9)),
+      static_cast<std::int64_t>(std::llround(config.disarm_at_s * 1e9)));
 }
 
 bool SimBackend::goal_error_m(double& out) const {

@@ -59,6 +59,7 @@ class SimBackend final : public RobotBackend, private ReferenceVelocity {
   EmergencyStop& emergency_stop() override { return *estop_; }
   const ReferenceVelocity* reference() const override { return this; }
   void shutdown() override;
+  std::unique_ptr<hal::OperatorInput> scripted_operator(const OperatorConfig& config) override;
   double plan_duration_s() const override { return robot_->world().plan().duration_s; }
   bool goal_error_m(double& out) const override;
 

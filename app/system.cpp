@@ -6,7 +6,6 @@
 
 #include "app/operator_pair.hpp"
 #include "hal/canopen/input_node.hpp"
-#include "hal/sim/scripted_operator.hpp"
 
 namespace tandem::app {
 namespace {
@@ -81,9 +80,12 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
       s->operator_ = s->other_input_.get();
     }
   } else {
-    s->other_input_ = std::make_unique<sim::ScriptedOperator>(
-        b.loop_clock(), static_cast<std::int64_t>(std::llround(oc.arm_at_s * 1e9)),
-        static_cast<std::int64_t>(std::llround(oc.disarm_at_s * 1e9)));
+    s->other_input_ = b.scripted_operator(oc);
+    if (s->other_input_ == nullptr) {
+      error = c.source + ": 'operator.input': scripted: backend " + b.name() +
+              " has no simulated operator (expected socket)";
+      return nullptr;
+    }
     s->operator_ = s->other_input_.get();
   }
   const std::int64_t warm_up_ns = b.lockstep() ? 0 : std::int64_t{c.loop.warm_up_us} * 1000;

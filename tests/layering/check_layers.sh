@@ -37,10 +37,10 @@ declare -A ALLOWED=(
 # The firmware still builds its simulated backends into the same library (issue 12 item 2:
 # the simulated world becomes its own process and the production binary links none of it).
 KNOWN="app/config.cpp -> hal/sim
+app/sim_backend.cpp -> hal/sim
 app/sim_backend.cpp -> tools/data
 app/sim_backend.hpp -> hal/sim
 app/socketcan_backend.cpp -> hal/sim
-app/system.cpp -> hal/sim
 tandem links tandem_data
 tandem links tandem_sim"
 
