@@ -44,4 +44,24 @@ BusLoad wheel_bus_load(const MasterConfig& c, double bitrate_bps, double panel_p
   return load;
 }
 
+BusLoad joint_bus_load(int drives, JointMode mode, std::int64_t sync_period_ns,
+                       int drive_heartbeat_ms, int master_heartbeat_ms, double bitrate_bps) {
+  BusLoad load;
+  load.bitrate_bps = bitrate_bps;
+  const double sync_s = static_cast<double>(sync_period_ns) * 1e-9;
+  add_stream(load, {"SYNC", 0, 1, sync_s});
+  add_stream(load, {mode == JointMode::torque ? "RPDO1 controlword + target torque"
+                                              : "RPDO1 controlword + target position",
+                    joint_rpdo1_bytes(mode), drives, sync_s});
+  add_stream(load, {"TPDO1 statusword + position actual", 6, drives, sync_s});
+  add_stream(load, {"TPDO2 velocity + torque actual", 6, drives, sync_s});
+  if (drive_heartbeat_ms > 0) {
+    add_stream(load, {"joint heartbeats", 1, drives, drive_heartbeat_ms * 1e-3});
+  }
+  if (master_heartbeat_ms > 0) {
+    add_stream(load, {"master heartbeat", 1, 1, master_heartbeat_ms * 1e-3});
+  }
+  return load;
+}
+
 }  // namespace tandem::canopen

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdint>
 
+#include "hal/canopen/joint_drive.hpp"
 #include "hal/canopen/master.hpp"
 
 namespace tandem::canopen {
@@ -49,5 +50,12 @@ bool add_stream(BusLoad& load, const FrameStream& stream);
 // heartbeats every drive_heartbeat_ms, the master's every master_heartbeat_ms; plus an operator
 // panel when panel_period_s > 0 (TPDO1 of 1 byte and a heartbeat, each at that period).
 BusLoad wheel_bus_load(const MasterConfig& config, double bitrate_bps, double panel_period_s);
+
+// A bus of `drives` arm joints (joint_drive.hpp's mapping in `mode`), SYNC from the master
+// every sync_period_ns, the joints' heartbeats every drive_heartbeat_ms and the master's every
+// master_heartbeat_ms (0: not produced). Seven joints at 200 Hz fill half of a 1 Mbit/s bus,
+// so two arms need a bus each.
+BusLoad joint_bus_load(int drives, JointMode mode, std::int64_t sync_period_ns,
+                       int drive_heartbeat_ms, int master_heartbeat_ms, double bitrate_bps);
 
 }  // namespace tandem::canopen

@@ -450,17 +450,15 @@ CanFrame encode_tpdo2(std::uint8_t node, const VelocityTpdo2& p) {
   return f;
 }
 
-namespace {
 DecodeError check_pdo(const CanFrame& f, std::uint32_t base, std::uint8_t len, std::uint8_t& node) {
   if (!plain_data_frame(f)) return DecodeError::bad_frame_type;
   node = node_in(f.id, base);
   if (node == 0) return DecodeError::wrong_cob_id;
   // CiA 301: a PDO shorter than its mapping is an error; longer ones are accepted (the extra
-  // bytes are unmapped), but the wheel drives never send longer ones, so we insist on exact.
+  // bytes are unmapped), but our drives never send longer ones, so we insist on exact.
   if (f.len != len) return DecodeError::wrong_length;
   return DecodeError::ok;
 }
-}  // namespace
 
 DecodeError decode_rpdo1(const CanFrame& f, std::uint8_t& node, VelocityRpdo& out) {
   const DecodeError e = check_pdo(f, kCobRpdo1, 6, node);

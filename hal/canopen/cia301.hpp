@@ -225,6 +225,10 @@ DecodeError decode_rpdo1(const CanFrame& f, std::uint8_t& node, VelocityRpdo& ou
 DecodeError decode_tpdo1(const CanFrame& f, std::uint8_t& node, VelocityTpdo1& out);
 DecodeError decode_tpdo2(const CanFrame& f, std::uint8_t& node, VelocityTpdo2& out);
 
+// The checks every fixed-mapping PDO decoder makes: a plain data frame, a COB-ID of
+// base + node (node 1..127, returned in `node`) and exactly `len` payload bytes.
+DecodeError check_pdo(const CanFrame& f, std::uint32_t base, std::uint8_t len, std::uint8_t& node);
+
 // value / unit rounded to the nearest drive unit, saturated to the i32 range; NaN gives 0.
 std::int32_t to_drive_units(double value, double unit);
 

@@ -43,6 +43,19 @@ TEST(BusLoad, ThePanelAndFasterCyclesAdd) {
   EXPECT_EQ(wheel_bus_load(c, 1e6, 0.0).stream_count, 4);
 }
 
+TEST(BusLoad, OneArmFillsHalfABusTwoArmsNeedTwo) {
+  // Per second at 200 Hz: SYNC 200 x 55, RPDO1 (torque: 4 bytes) 1400 x 95, TPDO1 and TPDO2
+  // 1400 x 115 each, heartbeats 700 x 65 and 100 x 65.
+  const BusLoad arm = joint_bus_load(7, JointMode::torque, 5'000'000, 10, 10, 1e6);
+  EXPECT_DOUBLE_EQ(arm.bits_per_s, 200 * 55 + 1400 * 95 + 2 * 1400 * 115 + 700 * 65 + 100 * 65);
+  EXPECT_NEAR(arm.share, 0.518, 1e-12);
+  EXPECT_LT(arm.share, kMaxBusLoadShare);
+  // Position mode sends 6 bytes instead of 4 per joint.
+  EXPECT_DOUBLE_EQ(joint_bus_load(7, JointMode::position, 5'000'000, 10, 10, 1e6).bits_per_s,
+                   arm.bits_per_s + 1400 * (115 - 95));
+  EXPECT_GT(joint_bus_load(14, JointMode::torque, 5'000'000, 10, 10, 1e6).share, kMaxBusLoadShare);
+}
+
 TEST(BusLoad, BadStreamsAreRefusedAndLeaveTheSums) {
   BusLoad l;
   l.bitrate_bps = 1e6;
