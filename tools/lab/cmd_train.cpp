@@ -8,8 +8,11 @@
 #include "tools/lab/lab.hpp"
 
 #ifdef TANDEM_HAVE_TORCH
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
+#include <vector>
 
 #include "estimator/model_file.hpp"
 #include "estimator/quant.hpp"
@@ -42,7 +45,7 @@ constexpr const char* kUsage =
     "  --max-minutes M          wall budget of the whole run, resumes included (30)\n"
     "  --stage-batches N        budget of one stage; a stage over it ends training (20000)\n"
     "  --min-stage-batches N    batches every stage trains at least (300)\n"
-    "  --max-stage K            last iterated stage, <= 50 (50)\n"
+    "  --max-stage K            last iterated stage, <= 50 (50); with --paper <= 200 (200)\n"
     "  --mix F                  fraction of a batch with predicted samples in it (0.5)\n"
     "  --depth upto|exact       stage k: 1..k predicted samples, or exactly k (upto)\n"
     "  --rollout-steps K        rollout: steps unrolled and back-propagated (50)\n"
@@ -66,7 +69,25 @@ constexpr const char* kUsage =
     "                           --data sources, weights, hold-outs, --scaler and --split-seed)\n"
     "  --from-best              with --resume: start from the checkpoint's best weights, at --lr\n"
     "  --history FILE           loss history CSV (batch,stage,train_loss,val_loss)\n"
-    "  --quiet                  no progress line\n";
+    "  --report-json FILE       the run's report: end of training, stages, MSE per horizon and\n"
+    "                           its flatness (--paper: written to MODEL with .train.json anyway)\n"
+    "  --quiet                  no progress line\n"
+    "  --paper                  the paper's procedure instead of the shipped one: random initial\n"
+    "                           weights, no noise augmentation, summed squared error (batch x 6\n"
+    "                           times the mean; Adam's step does not scale with the loss, so --lr\n"
+    "                           keeps its meaning), exactly k predicted steps at stage k, the\n"
+    "                           current network's predictions made once per stage (a cache, see\n"
+    "                           --cache-stride) and mixed with original one-step windows (--mix),\n"
+    "                           no minimum batches (--threshold, --consecutive decide every\n"
+    "                           stage), stages on past 50 until one does not converge within\n"
+    "                           --stage-batches (or --max-stage, or --max-minutes); returns the\n"
+    "                           network at the end of the last converged stage. Not with\n"
+    "                           --method, --init, --freeze-linear, --input-noise-mm, --depth,\n"
+    "                           --noisy-fraction, --min-stage-batches, --accel-weight,\n"
+    "                           --checkpoint, --resume\n"
+    "  --cache-stride N         --paper: every N-th training / validation window is rolled for\n"
+    "                           a stage's cache (100: 13 862 training windows on the synthetic\n"
+    "                           study; stage k costs k forward passes per window)\n";
 
 #ifdef TANDEM_HAVE_TORCH
 
@@ -107,10 +128,60 @@ train::TrainOptions cli_defaults() {
 struct Args {
   std::vector<train::SourceSpec> sources;
   train::ScalerFit scaler = train::ScalerFit::weighted;
-  std::string out, history;
+  std::string out, history, report_json;
   long split_seed = 1;
   train::TrainOptions opt = cli_defaults();
+  bool paper = false;
+  std::vector<std::string> given;  // the valued flags on the command line
 };
+
+// The flags whose setting --paper fixes itself.
+constexpr const char* kPaperFixes[] = {"--method",         "--init",       "--input-noise-mm",
+                                       "--noisy-fraction", "--depth",      "--min-stage-batches",
+                                       "--accel-weight",   "--checkpoint", "--resume"};
+
+bool given(const Args& a, const char* flag) {
+  return std::find(a.given.begin(), a.given.end(), flag) != a.given.end();
+}
+
+// After all flags: --paper's settings, and the checks that depend on it. 0 or 2 (reported).
+int finish_paper(Args& a) {
+  const long stage = a.opt.max_stage;
+  if (!a.paper) {
+    if (given(a, "--cache-stride")) {
+      std::fprintf(stderr, "tandem-lab train: --cache-stride applies only with --paper\n");
+      return 2;
+    }
+    if (stage > est::kHorizon) {
+      std::fprintf(stderr,
+                   "tandem-lab train: --max-stage expects an integer in [0, %d] (up to %d "
+                   "with --paper), got '%ld'\n",
+                   est::kHorizon, train::kPaperMaxStage, stage);
+      return 2;
+    }
+    return 0;
+  }
+  for (const char* f : kPaperFixes) {
+    if (given(a, f)) {
+      std::fprintf(stderr,
+                   "tandem-lab train: --paper sets what %s would (the paper's procedure); "
+                   "drop %s\n",
+                   f, f);
+      return 2;
+    }
+  }
+  if (a.opt.freeze_linear || a.opt.resume_from_best) {
+    std::fprintf(stderr, "tandem-lab train: --paper starts from random weights: drop %s\n",
+                 a.opt.freeze_linear ? "--freeze-linear" : "--from-best");
+    return 2;
+  }
+  a.opt = train::paper_options(a.opt);
+  if (given(a, "--max-stage")) a.opt.max_stage = static_cast<int>(stage);
+  if (a.report_json.empty()) {
+    a.report_json = std::filesystem::path(a.out).replace_extension(".train.json").string();
+  }
+  return 0;
+}
 
 // 0 = ok, 2 = usage error (already reported).
 int parse(int argc, char** argv, Args& a) {
@@ -126,6 +197,10 @@ int parse(int argc, char** argv, Args& a) {
     }
     if (std::strcmp(f, "--from-best") == 0) {
       a.opt.resume_from_best = true;
+      continue;
+    }
+    if (std::strcmp(f, "--paper") == 0) {
+      a.paper = true;
       continue;
     }
     if (std::strcmp(f, "--train-only") == 0) {
@@ -145,6 +220,7 @@ int parse(int argc, char** argv, Args& a) {
       return 2;
     }
     const char* v = argv[++i];
+    a.given.emplace_back(f);
     long n = 0;
     bool ok = true;
     std::string err;
@@ -167,6 +243,11 @@ int parse(int argc, char** argv, Args& a) {
       a.out = v;
     } else if (std::strcmp(f, "--history") == 0) {
       a.history = v;
+    } else if (std::strcmp(f, "--report-json") == 0) {
+      a.report_json = v;
+    } else if (std::strcmp(f, "--cache-stride") == 0) {
+      ok = parse_long(f, v, 1, 1L << 30, n);
+      a.opt.paper_cache_stride = static_cast<int>(n);
     } else if (std::strcmp(f, "--checkpoint") == 0) {
       a.opt.checkpoint_path = v;
     } else if (std::strcmp(f, "--resume") == 0) {
@@ -210,7 +291,8 @@ int parse(int argc, char** argv, Args& a) {
     } else if (std::strcmp(f, "--min-stage-batches") == 0) {
       ok = parse_long(f, v, 0, 1L << 40, a.opt.min_stage_batches);
     } else if (std::strcmp(f, "--max-stage") == 0) {
-      ok = parse_long(f, v, 0, est::kHorizon, n);
+      // Checked against 50 once it is known whether --paper was given (finish_paper).
+      ok = parse_long(f, v, 0, train::kPaperMaxStage, n);
       a.opt.max_stage = static_cast<int>(n);
     } else if (std::strcmp(f, "--mix") == 0) {
       ok = parse_double(f, v, 0.0, 1.0, a.opt.mix);
@@ -245,7 +327,7 @@ int parse(int argc, char** argv, Args& a) {
     std::fprintf(stderr, "tandem-lab train: --data and --out are required\n%s", kUsage);
     return 2;
   }
-  return 0;
+  return finish_paper(a);
 }
 
 // Evenly spaced whole training windows in SI units: they set the fixed-point ranges.
@@ -264,6 +346,88 @@ std::vector<float> calibration_windows(const train::TrainData& d, int count) {
     }
   }
   return out;
+}
+
+// Why the engel stages ended, in words (also the report's "end").
+std::string end_of_training(const train::TrainReport& r, const train::TrainOptions& o) {
+  if (r.stopped_by_time) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", o.max_minutes);
+    return std::string("stopped by time (--max-minutes ") + buf + ") in stage " +
+           std::to_string(r.stages.empty() ? 0 : r.stages.back().stage);
+  }
+  if (r.failed_stage >= 0) {
+    return "stage " + std::to_string(r.failed_stage) + " did not converge within " +
+           std::to_string(o.stage_batches) + " batches";
+  }
+  if (r.reached_max_stage) {
+    return "every stage up to --max-stage " + std::to_string(o.max_stage) + " converged";
+  }
+  return "";
+}
+
+void json_array(std::ostream& f, const std::vector<double>& v) {
+  f << '[';
+  for (std::size_t i = 0; i < v.size(); ++i) f << (i == 0 ? "" : ",") << v[i];
+  f << ']';
+}
+
+void json_flatness(std::ostream& f, const std::vector<double>& mse_by_h) {
+  const train::Flatness x = train::flatness(mse_by_h);
+  f << "{\"max_over_min\":" << x.max_over_min << ",\"h50_over_h1\":" << x.last_over_first
+    << ",\"loglog_slope\":" << x.loglog_slope << '}';
+}
+
+void json_metric(std::ostream& f, const train::HorizonMetric& m) {
+  f << "{\"mlp_mse\":" << m.mlp_mse << ",\"const_vel_mse\":" << m.const_vel_mse
+    << ",\"ratio\":" << m.mlp_mse / m.const_vel_mse << ",\"mlp_by_h\":";
+  json_array(f, m.mlp_by_h);
+  f << ",\"const_vel_by_h\":";
+  json_array(f, m.const_vel_by_h);
+  f << ",\"flatness\":{\"mlp\":";
+  json_flatness(f, m.mlp_by_h);
+  f << ",\"const_vel\":";
+  json_flatness(f, m.const_vel_by_h);
+  f << "}}";
+}
+
+bool write_report_json(const std::string& path, const Args& a, const train::TrainReport& r) {
+  std::ofstream f(path);
+  if (!f) return false;
+  const train::TrainOptions& o = a.opt;
+  f << std::setprecision(9) << "{\"procedure\":\"" << (o.paper ? "paper" : "shipped")
+    << "\",\"model\":\"" << a.out << "\",\"seed\":" << o.seed << ",\"lr\":" << o.learning_rate
+    << ",\"loss\":\"" << (o.loss == train::Loss::sum ? "sum" : "mean")
+    << "\",\"threshold\":" << o.threshold << ",\"consecutive\":" << o.consecutive
+    << ",\"stage_batches\":" << o.stage_batches << ",\"min_stage_batches\":" << o.min_stage_batches
+    << ",\"max_stage\":" << o.max_stage << ",\"mix\":" << o.mix
+    << ",\"cache_stride\":" << (o.paper ? o.paper_cache_stride : 0)
+    << ",\"max_minutes\":" << o.max_minutes << ",\n"
+    << "\"one_step_converged\":" << (r.one_step_converged ? "true" : "false")
+    << ",\"stages_converged\":" << r.stages_converged << ",\"failed_stage\":";
+  if (r.failed_stage >= 0) {
+    f << r.failed_stage;
+  } else {
+    f << "null";
+  }
+  f << ",\"stopped_by_time\":" << (r.stopped_by_time ? "true" : "false")
+    << ",\"reached_max_stage\":" << (r.reached_max_stage ? "true" : "false") << ",\"end\":\""
+    << end_of_training(r, o) << "\",\"batches\":" << r.batches << ",\"seconds\":" << r.seconds
+    << ",\"eval_windows\":" << o.eval_windows << ",\n\"val\":";
+  json_metric(f, r.val);
+  f << ",\n\"train\":";
+  json_metric(f, r.train);
+  f << ",\n\"stages\":[";
+  for (std::size_t i = 0; i < r.stages.size(); ++i) {
+    const train::StageRecord& s = r.stages[i];
+    f << (i == 0 ? "\n" : ",\n") << "{\"stage\":" << s.stage << ",\"batches\":" << s.batches
+      << ",\"seconds\":" << s.seconds << ",\"converged\":" << (s.converged ? "true" : "false")
+      << ",\"cache_builds\":" << s.cache_builds << ",\"cache_windows\":" << s.cache_windows
+      << ",\"predicted_steps\":" << s.predicted_steps << ",\"cache_seconds\":" << s.cache_seconds
+      << ",\"val_mlp_mse\":" << s.val_mlp_mse << '}';
+  }
+  f << "]}\n";
+  return static_cast<bool>(f);
 }
 
 bool write_history(const std::string& path, const train::TrainReport& r) {
@@ -350,6 +514,24 @@ int run_train(int argc, char** argv) {
       r.val.const_vel_mse, r.val.mlp_mse / r.val.const_vel_mse, a.opt.eval_windows,
       r.train.mlp_mse, r.train.const_vel_mse,
       100.0 * (r.val.mlp_mse - r.train.mlp_mse) / r.train.mlp_mse, a.out.c_str());
+  if (a.paper) {
+    const train::Flatness fm = train::flatness(r.val.mlp_by_h);
+    const train::Flatness fc = train::flatness(r.val.const_vel_by_h);
+    std::printf(
+        "paper: %s; stages_converged=%d\n"
+        "paper: val MSE(h) over h1-50: mlp max/min=%.2f h50/h1=%.2f slope(log-log)=%.2f; "
+        "const_vel max/min=%.2f h50/h1=%.2f slope=%.2f\n",
+        end_of_training(r, a.opt).c_str(), r.stages_converged, fm.max_over_min, fm.last_over_first,
+        fm.loglog_slope, fc.max_over_min, fc.last_over_first, fc.loglog_slope);
+  }
+  if (!a.report_json.empty()) {
+    if (!write_report_json(a.report_json, a, r)) {
+      std::fprintf(stderr, "tandem-lab train: %s: cannot write the report (--report-json)\n",
+                   a.report_json.c_str());
+      return 1;
+    }
+    std::printf("wrote %s\n", a.report_json.c_str());
+  }
   return 0;
 }
 

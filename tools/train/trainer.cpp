@@ -11,6 +11,7 @@
 #include "tools/train/checkpoint.hpp"
 #include "tools/train/linear_init.hpp"
 #include "tools/train/net.hpp"
+#include "tools/train/paper.hpp"
 #include "tools/train/windows.hpp"
 
 namespace tandem::train {
@@ -43,6 +44,7 @@ HorizonMetric metric_on(Net& net, const WindowSet& set, const torch::Tensor& sta
   auto vstd = torch::tensor({scaler.std[0], scaler.std[1], scaler.std[2]});
   double mlp_sum = 0.0;
   double cv_sum = 0.0;
+  std::vector<double> mlp_h(est::kHorizon, 0.0), cv_h(est::kHorizon, 0.0);
   long count = 0;
   constexpr long kChunk = 256;
   for (long s0 = 0; s0 < starts.size(0); s0 += kChunk) {
@@ -55,21 +57,24 @@ HorizonMetric metric_on(Net& net, const WindowSet& set, const torch::Tensor& sta
       auto truth_v = seq.select(1, est::kWindow + h).narrow(1, 0, 3);
       auto e = (pred.narrow(1, 0, 3) - truth_v) * vstd;
       auto c = (last_v - truth_v) * vstd;
-      mlp_sum += e.pow(2).sum().item<double>();
-      cv_sum += c.pow(2).sum().item<double>();
+      const double e2 = e.pow(2).sum().item<double>();
+      const double c2 = c.pow(2).sum().item<double>();
+      mlp_sum += e2;
+      cv_sum += c2;
+      mlp_h[static_cast<std::size_t>(h)] += e2;
+      cv_h[static_cast<std::size_t>(h)] += c2;
       window = shift_in(window, pred);
     }
     count += n;
   }
   if (was_training) net->train();
   const double denom = static_cast<double>(count) * est::kHorizon * 3.0;
-  return HorizonMetric{mlp_sum / denom, cv_sum / denom};
+  for (int h = 0; h < est::kHorizon; ++h) {
+    mlp_h[static_cast<std::size_t>(h)] /= static_cast<double>(count) * 3.0;
+    cv_h[static_cast<std::size_t>(h)] /= static_cast<double>(count) * 3.0;
+  }
+  return HorizonMetric{mlp_sum / denom, cv_sum / denom, mlp_h, cv_h};
 }
-
-struct Batch {
-  torch::Tensor input;   // [B, 900]
-  torch::Tensor target;  // [B, 6]
-};
 
 // Stage k: the first round(mix * B) windows get their newest d samples replaced by the
 // network's own predictions (d = k, or uniform in 1..k), fed in one step at a time exactly as
@@ -132,11 +137,22 @@ class Run {
 
   bool start(std::string& error) {
     if (o_.batch < 2 || o_.consecutive < 1 || o_.max_stage < 0 ||
-        o_.max_stage > est::kHorizon || o_.rollout_steps < 1 || o_.threshold <= 0.0 ||
-        o_.mix < 0.0 || o_.mix > 1.0 || !(o_.accel_weight >= 0.0) || o_.eval_every_batches < 1) {
-      error = "train options: need batch >= 2, consecutive >= 1, 0 <= max_stage <= 50, "
+        o_.max_stage > (o_.paper ? kPaperMaxStage : est::kHorizon) || o_.rollout_steps < 1 ||
+        o_.threshold <= 0.0 || o_.mix < 0.0 || o_.mix > 1.0 || !(o_.accel_weight >= 0.0) ||
+        o_.eval_every_batches < 1) {
+      error = "train options: need batch >= 2, consecutive >= 1, 0 <= max_stage <= 50 (" +
+              std::to_string(kPaperMaxStage) +
+              " with paper), "
               "rollout_steps >= 1, threshold > 0, 0 <= mix <= 1, accel_weight >= 0, "
               "eval_every_batches >= 1";
+      return false;
+    }
+    if (o_.paper && (o_.method != Method::engel || o_.paper_cache_stride < 1 ||
+                     !o_.checkpoint_path.empty() || !o_.resume_path.empty())) {
+      // A resume would rebuild the stage's cache from other weights than the stage began with.
+      error =
+          "train options: paper needs method engel, paper_cache_stride >= 1 and no "
+          "checkpoint or resume (the per-stage prediction cache is not checkpointed)";
       return false;
     }
     if (!(o_.noisy_fraction >= 0.0 && o_.noisy_fraction <= 1.0) || o_.linear_stride < 1 ||
@@ -159,10 +175,14 @@ class Run {
     gen_ = at::detail::createCPUGenerator(o_.seed ^ 0x9e3779b97f4a7c15ULL);
     const int future = std::max(est::kHorizon, o_.method == Method::rollout ? o_.rollout_steps
                                                                            : o_.max_stage) + 1;
-    if (!train_w_.build(data_.train, data_.scaler, future, "training", error, &data_.train_noisy)) {
+    if (!train_w_.build(data_.train, data_.scaler, future, "training", error, &data_.train_noisy) ||
+        !val_w_.build(data_.val, data_.scaler, future, "validation", error)) {
+      if (o_.paper && o_.max_stage > est::kHorizon) {
+        error += " (max_stage " + std::to_string(o_.max_stage) + " needs trials of at least " +
+                 std::to_string(est::kWindow + future) + " samples; lower it)";
+      }
       return false;
     }
-    if (!val_w_.build(data_.val, data_.scaler, future, "validation", error)) return false;
     const bool multi = data_.source_share.size() > 1;
     if (multi && (!train_w_.set_sources(data_.train_source, data_.source_share, true, "training", error) ||
                   !val_w_.set_sources(data_.val_source, data_.source_share, false, "validation", error))) {
@@ -170,6 +190,10 @@ class Run {
     }
     metric_val_ = val_w_.fixed_starts(o_.eval_windows, o_.seed + 1);
     metric_train_ = train_w_.fixed_starts(o_.eval_windows, o_.seed + 2);
+    if (o_.paper) {
+      paper_train_starts_ = train_w_.strided_starts(o_.paper_cache_stride);
+      paper_val_starts_ = val_w_.strided_starts(o_.paper_cache_stride);
+    }
     net_ = Net(o_.activation);
     LinearOneStep linear;
     if (o_.init == Init::linear && o_.resume_path.empty()) {
@@ -221,6 +245,9 @@ class Run {
     report.stages_converged = s_.stages_converged;
     report.one_step_converged = s_.one_step_converged;
     report.stopped_by_time = stopped_by_time_;
+    report.failed_stage = failed_stage_;
+    report.reached_max_stage = o_.method == Method::engel && reached_max_stage_;
+    report.stages = stages_;
     report.batches = s_.total_batches;
     report.seconds = elapsed();
     report.history = s_.history;
@@ -252,15 +279,22 @@ class Run {
       torch::NoGradGuard ng;
       val_loss = rollout_loss(net_, val_seq, o_.rollout_steps, channel_w_).item<double>();
     } else {
-      auto b = engel_batch(net_, train_seq, k, o_.mix, o_.depth_up_to_k, gen_);
-      auto loss = weighted_mse(net_->forward(b.input), b.target, channel_w_);
+      const bool cached = o_.paper && k > 0;
+      auto b = cached ? paper_batch(train_w_, train_cache_, o_.batch, o_.mix, gen_)
+                      : engel_batch(net_, train_seq, k, o_.mix, o_.depth_up_to_k, gen_);
+      auto loss = batch_loss(net_->forward(b.input), b.target, channel_w_, o_.loss);
       adam_->zero_grad();
       loss.backward();
       freeze_carriers();
       adam_->step();
-      train_loss = loss.item<double>();
+      // Reported (and so the history) as the mean either way, comparable across losses.
+      train_loss = loss.item<double>() /
+                   (o_.loss == Loss::sum ? static_cast<double>(b.target.numel()) : 1.0);
       torch::NoGradGuard ng;
-      auto v = engel_batch(net_, val_seq, k, o_.mix, o_.depth_up_to_k, gen_);
+      // The threshold rule always sees the validation batch's mean, so --threshold means the
+      // same with either loss.
+      auto v = cached ? paper_batch(val_w_, val_cache_, o_.batch, o_.mix, gen_)
+                      : engel_batch(net_, val_seq, k, o_.mix, o_.depth_up_to_k, gen_);
       val_loss = weighted_mse(net_->forward(v.input), v.target, channel_w_).item<double>();
     }
     last_train_ = train_loss;
@@ -330,8 +364,10 @@ class Run {
     while (true) {
       if (out_of_time()) return false;
       if (s_.stage_batches >= o_.stage_batches) return false;
-      const Seqs tr = train_w_.sample(o_.batch, gen_, o_.noisy_fraction);
-      const Seqs va = val_w_.sample(o_.batch, gen_);
+      // paper stages k >= 1 draw their batches from the stage's cache instead.
+      const bool cached = o_.paper && s_.stage > 0;
+      const Seqs tr = cached ? Seqs{} : train_w_.sample(o_.batch, gen_, o_.noisy_fraction);
+      const Seqs va = cached ? Seqs{} : val_w_.sample(o_.batch, gen_);
       const double v = step(tr, va, s_.stage);
       if (!std::isfinite(v)) {
         error = "training diverged (validation loss not finite) at batch " +
@@ -352,10 +388,21 @@ class Run {
 
   bool run_engel(std::string& error) {
     while (s_.stage <= o_.max_stage) {
+      StageRecord rec;
+      rec.stage = s_.stage;
+      const auto t_stage = Clock::now();
+      const int builds_before = cache_builds_;
+      if (o_.paper && s_.stage > 0 && !out_of_time()) build_caches(rec);
       double t = 0.0;
       error.clear();
-      if (!converge_stage("engel", t, error)) {
+      rec.converged = converge_stage("engel", t, error);
+      rec.batches = s_.stage_batches;
+      rec.cache_builds = cache_builds_ - builds_before;
+      rec.seconds = std::chrono::duration<double>(Clock::now() - t_stage).count();
+      stages_.push_back(rec);
+      if (!rec.converged) {
         if (!error.empty()) return false;
+        if (!stopped_by_time_) failed_stage_ = s_.stage;
         break;  // a stage that does not converge in its budget ends the procedure
       }
       if (s_.stage == 0) {
@@ -363,14 +410,40 @@ class Run {
       } else {
         s_.stages_converged = s_.stage;
       }
-      consider_best();
+      if (o_.paper) {
+        keep_stage();
+      } else {
+        consider_best();
+      }
+      stages_.back().val_mlp_mse = last_metric_.mlp_mse;
       ++s_.stage;
       s_.stage_batches = 0;
       s_.below = 0;
       if (!o_.checkpoint_path.empty() && !save(error)) return false;
     }
+    reached_max_stage_ = s_.stage > o_.max_stage;
+    // Nothing converged: what the procedure trained is all there is to return.
+    if (o_.paper && !s_.one_step_converged) export_weights(net_, data_.scaler, best_);
     if (!std::isfinite(s_.best_metric)) consider_best();
     return true;
+  }
+
+  // paper: stage k's predictions, made once by the network as the stage begins.
+  void build_caches(StageRecord& rec) {
+    const auto t = Clock::now();
+    train_cache_ = build_prediction_cache(net_, train_w_, paper_train_starts_, s_.stage);
+    val_cache_ = build_prediction_cache(net_, val_w_, paper_val_starts_, s_.stage);
+    ++cache_builds_;
+    rec.cache_windows = train_cache_.starts.size(0);
+    rec.predicted_steps = train_cache_.steps_rolled;
+    rec.cache_seconds = std::chrono::duration<double>(Clock::now() - t).count();
+  }
+
+  // paper: the network at the end of every converged stage is the result (no pick by metric).
+  void keep_stage() {
+    last_metric_ = metric_on(net_, val_w_, metric_val_, data_.scaler);
+    s_.best_metric = last_metric_.mlp_mse;
+    export_weights(net_, data_.scaler, best_);
   }
 
   bool run_rollout(std::string& error) {
@@ -422,6 +495,13 @@ class Run {
   HorizonMetric last_metric_{};
   double last_train_ = 0.0, last_val_ = 0.0;
   bool stopped_by_time_ = false;
+  // paper: stage starts strided over the sets, and the current stage's caches.
+  torch::Tensor paper_train_starts_, paper_val_starts_;
+  PredictionCache train_cache_, val_cache_;
+  int cache_builds_ = 0;
+  int failed_stage_ = -1;
+  bool reached_max_stage_ = false;
+  std::vector<StageRecord> stages_;
   Clock::time_point t0_{}, last_ckpt_{}, last_print_{};
 };
 

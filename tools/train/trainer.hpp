@@ -15,6 +15,13 @@ enum class Method : std::uint8_t { engel, rollout };
 // acceleration / least-squares linear one-step predictor plus small random units (see
 // init_carriers in net.hpp and linear_init.hpp).
 enum class Init : std::uint8_t { random, persistence, const_accel, linear };
+// Training loss over a batch: the mean squared error (shipped) or the paper's summed squared
+// error (over outputs and batch rows: batch * 6 times the mean).
+enum class Loss : std::uint8_t { mean, sum };
+// The paper's procedure continues past the controller's horizon; every stage needs windows
+// with that many samples after their history, and stage k costs k forward passes per cached
+// window, so the cap bounds both.
+inline constexpr int kPaperMaxStage = 200;
 // The first units of every hidden layer that carry a start's signal, + and - per channel
 // (relu(y) - relu(-y) = y); init_carriers sets them, freeze_linear keeps them.
 inline constexpr int kCarrierUnits = 2 * est::kChannels;
@@ -68,6 +75,15 @@ struct TrainOptions {
   int max_stage = est::kHorizon;
   double mix = 0.5;
   bool depth_up_to_k = true;       // stage k uses depths 1..k (false: exactly k, as the paper)
+  Loss loss = Loss::mean;          // engel batches; rollout always averages
+  // The paper's iterated prediction (paper_options() sets it with all it implies, max_stage up
+  // to kPaperMaxStage): at the start of stage k >= 1 the current network rolls k steps on its
+  // own outputs from every paper_cache_stride-th training and validation window, once; that
+  // stage's batches mix these windows (their newest min(k, 150) samples predicted, target the
+  // measured sample after them) with original one-step windows, `mix` of each batch cached.
+  // The weights returned are those at the end of the last converged stage (no pick by metric).
+  bool paper = false;
+  int paper_cache_stride = 100;
   // rollout: unroll K steps on the network's own outputs, loss averaged over the K steps.
   int rollout_steps = est::kHorizon;
   long rollout_batches = 1000000;  // normally bounded by max_minutes
@@ -94,7 +110,20 @@ struct TrainOptions {
 struct HorizonMetric {
   double mlp_mse = 0.0;
   double const_vel_mse = 0.0;
+  // The same per horizon h = 1..kHorizon (index h - 1), mean over windows and vx,vy,vz.
+  std::vector<double> mlp_by_h, const_vel_by_h;
 };
+
+// How flat an MSE(h) curve is over its horizons: max / min, MSE(last) / MSE(first), and the
+// exponent p of the least-squares fit MSE ~ h^p in log-log (0 = flat; constant velocity on
+// smooth motion grows close to h^2).
+struct Flatness {
+  double max_over_min = 0.0;
+  double last_over_first = 0.0;
+  double loglog_slope = 0.0;
+};
+// Zeros when `mse_by_h` has fewer than 2 values or a value <= 0.
+Flatness flatness(const std::vector<double>& mse_by_h);
 
 struct LossPoint {
   long batch = 0;
@@ -103,10 +132,30 @@ struct LossPoint {
   double val_loss = 0.0;    // z units, validation batch
 };
 
+// One engel stage of this run (a resumed run lists only the stages it trained itself).
+struct StageRecord {
+  int stage = 0;
+  long batches = 0;
+  double seconds = 0.0;  // cache build included
+  bool converged = false;
+  // paper: how often this stage's prediction cache was built (1 for every stage k >= 1),
+  // its training windows and the forward passes rolled per window while building it (k).
+  int cache_builds = 0;
+  long cache_windows = 0;
+  int predicted_steps = 0;
+  double cache_seconds = 0.0;
+  double val_mlp_mse = 0.0;  // horizon metric after the stage converged (0 if it did not)
+};
+
 struct TrainReport {
   int stages_converged = 0;    // engel: highest stage k that converged (0 = only one-step)
   bool one_step_converged = false;
   bool stopped_by_time = false;
+  // engel: the stage that did not converge within stage_batches and so ended training (-1:
+  // none, i.e. time ran out or every stage up to max_stage converged: reached_max_stage).
+  int failed_stage = -1;
+  bool reached_max_stage = false;
+  std::vector<StageRecord> stages;
   long batches = 0;
   double seconds = 0.0;        // wall time, summed over resumes
   HorizonMetric val{};         // of the returned (best) weights
@@ -114,8 +163,16 @@ struct TrainReport {
   std::vector<LossPoint> history;  // every 100th batch, for plots
 };
 
-// Trains and returns the best weights (by validation horizon metric at stage/eval boundaries),
-// scaler included. On failure returns false and says why in `error` (no exceptions escape).
+// `base` with the paper's procedure: paper, engel, random initial weights, no noise
+// augmentation (noisy_fraction 0, input_noise_mm 0, no frozen carriers), summed squared error
+// with equal channel weights, exactly k predicted steps, no minimum batches per stage (the
+// threshold rule decides every stage) and max_stage = kPaperMaxStage. Everything else (lr,
+// threshold, consecutive, stage_batches, mix, batch, seed, ...) is kept.
+TrainOptions paper_options(TrainOptions base);
+
+// Trains and returns the best weights (by validation horizon metric at stage/eval boundaries;
+// paper: those at the end of the last converged stage), scaler included. On failure returns false
+// and says why in `error` (no exceptions escape).
 bool train_mlp(const TrainData& data, const TrainOptions& options, est::MlpWeights& out,
                TrainReport& report, std::string& error);
 

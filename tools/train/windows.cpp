@@ -179,4 +179,8 @@ torch::Tensor WindowSet::fixed_starts(int count, std::uint64_t seed) const {
   return starts_.index_select(0, pick.narrow(0, 0, n));
 }
 
+torch::Tensor WindowSet::strided_starts(long stride) const {
+  return starts_.slice(0, 0, size(), std::max(1L, stride)).clone();
+}
+
 }  // namespace tandem::train

@@ -42,6 +42,8 @@ class WindowSet {
   torch::Tensor gather(const torch::Tensor& starts) const;
   // `count` distinct-ish windows spread over the set, fixed by `seed` (for metrics).
   torch::Tensor fixed_starts(int count, std::uint64_t seed) const;
+  // Every `stride`-th window, in the order sample() indexes them (the paper's cache).
+  torch::Tensor strided_starts(long stride) const;
 
  private:
   torch::Tensor gather(const torch::Tensor& starts, const torch::Tensor& from) const;
