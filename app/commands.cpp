@@ -5,6 +5,7 @@
 #include <ostream>
 #include <thread>
 
+#include "app/canopen_config.hpp"
 #include "app/config.hpp"
 #include "app/realtime.hpp"
 #include "app/service_notify.hpp"
@@ -106,6 +107,18 @@ int check_config_command(const std::string& path, std::ostream& out, std::ostrea
   }
   out << path << ": ok (backend " << to_string(r.config.backend) << ", task " << r.config.sim.task
       << ", mode " << ctrl::to_string(r.config.control.mode) << ")\n";
+  // Every bus the configuration drives, as the validation judged it (it refuses > 70 %).
+  const Config& c = r.config;
+  const canopen::BusLoad load = wheel_bus_load(c);
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "bus %s: %zu wheel drives%s, %.0f frames/s, %.1f %% of %d kbit/s worst case "
+                "(limit %.0f %%)\n",
+                c.backend == Backend::socketcan ? c.can.interface.c_str() : "(simulated)",
+                c.can.node_ids.size(), c.operator_input.panel_node_id != 0 ? " + panel" : "",
+                load.frames_per_s, load.share * 100, c.can.bitrate_kbps,
+                canopen::kMaxBusLoadShare * 100);
+  out << line;
   return 0;
 }
 

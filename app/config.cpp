@@ -1,17 +1,17 @@
 #include "app/config.hpp"
 
-#include "hal/sim/dyad_motion.hpp"
-
 #include <yaml-cpp/yaml.h>
 
-#include <array>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
-#include <initializer_list>
-#include <limits>
+#include <iterator>
 #include <sstream>
-#include <type_traits>
-#include <utility>
+
+#include "app/canopen_config.hpp"
+#include "app/config_reader.hpp"
+#include "hal/sim/dyad_motion.hpp"
 
 namespace tandem::app {
 
@@ -40,239 +40,7 @@ const char* to_string(PredictorKind k) {
 
 namespace {
 
-// Whole-string numeric parse: "12abc", "", " 3" and out-of-range values all fail.
-template <typename T>
-bool parse_full(const std::string& s, T& out) {
-  if (s.empty() || s.front() == ' ') return false;
-  std::size_t used = 0;
-  try {
-    if constexpr (std::is_same_v<T, long long>) {
-      out = std::stoll(s, &used, 10);
-    } else if constexpr (std::is_same_v<T, unsigned long long>) {
-      if (s.front() == '-') return false;
-      out = std::stoull(s, &used, 10);
-    } else {
-      out = std::stod(s, &used);
-    }
-  } catch (...) {
-    return false;
-  }
-  return used == s.size();
-}
-
-// Reads one YAML mapping, remembers which keys were consumed, and reports the rest as unknown.
-// Every message carries file, line and the dotted key so a user can jump straight to it.
-class MapReader {
- public:
-  MapReader(const YAML::Node& node, std::string prefix, const std::string& file,
-            std::vector<std::string>& errors)
-      : node_(node), prefix_(std::move(prefix)), file_(file), errors_(errors) {}
-
-  void integer(const char* key, std::int64_t& out, std::int64_t lo, std::int64_t hi) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    std::ostringstream want;
-    want << "an integer in [" << lo << ", " << hi << "]";
-    if (!v.IsScalar()) return error(v, key, want.str(), describe(v));
-    const std::string s = v.Scalar();
-    long long parsed = 0;
-    if (!parse_full(s, parsed) || parsed < lo || parsed > hi) {
-      return error(v, key, want.str(), quote(s));
-    }
-    out = parsed;
-  }
-  void integer(const char* key, int& out, int lo, int hi) {
-    std::int64_t tmp = out;
-    integer(key, tmp, lo, hi);
-    out = static_cast<int>(tmp);
-  }
-  // Seconds in [0, 86400], or `plan` (kDurationPlan).
-  void duration(const char* key, double& out) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    const char* want = "seconds in [0, 86400] (0 = until SIGTERM) or plan (the task's whole plan)";
-    if (!v.IsScalar()) return error(v, key, want, describe(v));
-    const std::string s = v.Scalar();
-    double parsed = 0;
-    if (s == "plan") {
-      out = kDurationPlan;
-    } else if (parse_full(s, parsed) && std::isfinite(parsed) && parsed >= 0 && parsed <= 86400) {
-      out = parsed;
-    } else {
-      error(v, key, want, quote(s));
-    }
-  }
-  void unsigned64(const char* key, std::uint64_t& out) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    const char* want = "an unsigned integer in [0, 18446744073709551615]";
-    if (!v.IsScalar()) return error(v, key, want, describe(v));
-    const std::string s = v.Scalar();
-    unsigned long long parsed = 0;
-    if (!parse_full(s, parsed)) return error(v, key, want, quote(s));
-    out = parsed;
-  }
-  void number(const char* key, double& out, double lo, double hi) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    std::ostringstream want;
-    want << "a number in [" << lo << ", " << hi << "]";
-    if (!v.IsScalar()) return error(v, key, want.str(), describe(v));
-    const std::string s = v.Scalar();
-    double parsed = 0.0;
-    if (!parse_full(s, parsed) || !std::isfinite(parsed) || parsed < lo || parsed > hi) {
-      return error(v, key, want.str(), quote(s));
-    }
-    out = parsed;
-  }
-  void boolean(const char* key, bool& out) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    const std::string s = v.IsScalar() ? v.Scalar() : std::string();
-    if (s == "true") {
-      out = true;
-    } else if (s == "false") {
-      out = false;
-    } else {
-      error(v, key, "true or false", v.IsScalar() ? quote(s) : describe(v));
-    }
-  }
-  void string(const char* key, std::string& out) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    if (!v.IsScalar()) return error(v, key, "a string", describe(v));
-    out = v.Scalar();
-  }
-  template <typename E>
-  void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> options) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    const std::string s = v.IsScalar() ? v.Scalar() : std::string();
-    for (const auto& [name, value] : options) {
-      if (v.IsScalar() && s == name) {
-        out = value;
-        return;
-      }
-    }
-    std::string want = "one of ";
-    bool first = true;
-    for (const auto& o : options) {
-      want += first ? "" : ", ";
-      want += o.first;
-      first = false;
-    }
-    error(v, key, want, v.IsScalar() ? quote(s) : describe(v));
-  }
-  void int_list(const char* key, std::vector<int>& out, std::size_t count, int lo, int hi) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    std::ostringstream want;
-    want << "a list of " << count << " distinct integers in [" << lo << ", " << hi << "]";
-    if (!v.IsSequence() || v.size() != count) return error(v, key, want.str(), describe(v));
-    std::vector<int> parsed;
-    for (const auto& item : v) {
-      long long x = 0;
-      const std::string s = item.IsScalar() ? item.Scalar() : std::string();
-      bool duplicate = false;
-      const bool good = parse_full(s, x);
-      for (int p : parsed) duplicate = duplicate || p == x;
-      if (!good || x < lo || x > hi || duplicate) {
-        return error(item, key, want.str(), item.IsScalar() ? quote(s) : describe(item));
-      }
-      parsed.push_back(static_cast<int>(x));
-    }
-    out = parsed;
-  }
-  void joint_array(const char* key, std::array<double, 7>& out, double lo, double hi) {
-    number_list(key, out, "7 numbers (s0 s1 e0 e1 w0 w1 w2)", lo, hi);
-  }
-  void vec3(const char* key, std::array<double, 3>& out, double lo, double hi) {
-    number_list(key, out, "3 numbers (x y z)", lo, hi);
-  }
-  // Returns a reader for a nested mapping, or a reader over nothing when the key is absent or
-  // not a mapping (the latter is reported).
-  MapReader section(const char* key) {
-    YAML::Node v = take(key);
-    if (v && !v.IsMap() && !v.IsNull()) {
-      error(v, key, "a mapping", describe(v));
-      v = YAML::Node();
-    }
-    return MapReader(v && v.IsMap() ? v : YAML::Node(), dotted(key), file_, errors_);
-  }
-  // Unknown keys: everything in the mapping that no reader call consumed.
-  void finish() {
-    if (!node_ || !node_.IsMap()) return;
-    for (const auto& kv : node_) {
-      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
-      bool known = false;
-      for (const auto& s : seen_) known = known || s == k;
-      if (known) continue;
-      std::string expected;
-      for (const auto& s : seen_) expected += (expected.empty() ? "" : ", ") + s;
-      errors_.push_back(where(kv.first) + "unknown key '" + dotted(k.c_str()) +
-                        "' (expected one of: " + expected + ")");
-    }
-  }
-
- private:
-  template <std::size_t N>
-  void number_list(const char* key, std::array<double, N>& out, const char* what, double lo,
-                   double hi) {
-    const YAML::Node v = take(key);
-    if (!v) return;
-    std::ostringstream want;
-    want << "a list of " << what << " in [" << lo << ", " << hi << "]";
-    if (!v.IsSequence() || v.size() != N) return error(v, key, want.str(), describe(v));
-    std::array<double, N> parsed{};
-    std::size_t i = 0;
-    for (const auto& item : v) {
-      const std::string s = item.IsScalar() ? item.Scalar() : std::string();
-      if (!parse_full(s, parsed[i]) || !std::isfinite(parsed[i]) || parsed[i] < lo ||
-          parsed[i] > hi) {
-        return error(item, key, want.str(), item.IsScalar() ? quote(s) : describe(item));
-      }
-      ++i;
-    }
-    out = parsed;
-  }
-  YAML::Node take(const char* key) {
-    seen_.emplace_back(key);
-    if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    for (const auto& kv : node_) {
-      if (kv.first.IsScalar() && kv.first.Scalar() == key) return kv.second;
-    }
-    return YAML::Node(YAML::NodeType::Undefined);
-  }
-  std::string dotted(const char* key) const {
-    return prefix_.empty() ? std::string(key) : prefix_ + "." + key;
-  }
-  std::string where(const YAML::Node& n) const {
-    const YAML::Mark m = n.Mark();
-    if (m.line < 0) return file_ + ": ";
-    return file_ + ":" + std::to_string(m.line + 1) + ": ";
-  }
-  static std::string quote(const std::string& s) { return "\"" + s + "\""; }
-  static std::string describe(const YAML::Node& n) {
-    switch (n.Type()) {
-      case YAML::NodeType::Null: return "nothing (null)";
-      case YAML::NodeType::Scalar: return quote(n.Scalar());
-      case YAML::NodeType::Sequence: return "a list of " + std::to_string(n.size());
-      case YAML::NodeType::Map: return "a mapping";
-      case YAML::NodeType::Undefined: return "nothing";
-    }
-    return "?";
-  }
-  void error(const YAML::Node& n, const char* key, const std::string& want,
-             const std::string& got) {
-    errors_.push_back(where(n) + "'" + dotted(key) + "': expected " + want + ", got " + got);
-  }
-
-  YAML::Node node_;
-  std::string prefix_;
-  const std::string& file_;
-  std::vector<std::string>& errors_;
-  std::vector<std::string> seen_;
-};
+using config_detail::MapReader;
 
 void read_config(const YAML::Node& root, const std::string& file, Config& c,
                  std::vector<std::string>& errors) {
@@ -338,7 +106,29 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     MapReader r = top.section("can");
     r.string("interface", c.can.interface);
     r.int_list("node_ids", c.can.node_ids, 4, 1, 127);
-    r.integer("heartbeat_consumer_ms", c.can.heartbeat_consumer_ms, 10, 10'000);
+    r.integer("master_heartbeat_ms", c.can.master_heartbeat_ms, 1, 10'000);
+    r.integer("bitrate_kbps", c.can.bitrate_kbps, 10, 1000);
+    {
+      MapReader m = r.section("master_loss_reaction");
+      MasterLossReaction& l = c.can.master_loss_reaction;
+      m.integer("missed_heartbeats", l.missed_heartbeats, 2, 1000);
+      m.choice("abort_connection", l.abort_connection,
+               {{"fault", canopen::AbortConnection::fault_signal},
+                {"quick_stop", canopen::AbortConnection::quick_stop},
+                {"disable_voltage", canopen::AbortConnection::disable_voltage},
+                {"none", canopen::AbortConnection::no_action}});
+      m.choice("comm_error", l.comm_error,
+               {{"no_change", canopen::CommErrorBehaviour::no_change},
+                {"pre_operational", canopen::CommErrorBehaviour::pre_operational},
+                {"stopped", canopen::CommErrorBehaviour::stopped}});
+      m.finish();
+    }
+    const int consumer_ms =
+        c.can.master_heartbeat_ms * c.can.master_loss_reaction.missed_heartbeats;
+    r.retired_integer("heartbeat_consumer_ms", consumer_ms,
+                      "the drives' consumer time is derived: can.master_heartbeat_ms x "
+                      "can.master_loss_reaction.missed_heartbeats = " +
+                          std::to_string(consumer_ms) + " ms");
     r.finish();
   }
   {
@@ -455,9 +245,52 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
   top.finish();
 }
 
+// The heartbeat goes out from the loop's write(), at most once per tick and up to a tick late;
+// the drives must not take one lost heartbeat plus a late tick or two for a lost master.
+void validate_can(const Config& c, std::vector<std::string>& errors) {
+  const CanConfig& can = c.can;
+  const std::int64_t period_ms = (c.loop.period_ns + 999'999) / 1'000'000;
+  if (std::int64_t{can.master_heartbeat_ms} * 1'000'000 < c.loop.period_ns) {
+    errors.push_back(c.source + ": 'can.master_heartbeat_ms': expected at least loop.period_us (" +
+                     std::to_string(c.loop.period_ns / 1000) +
+                     " us: the loop sends one heartbeat per tick at most), got " +
+                     std::to_string(can.master_heartbeat_ms));
+  }
+  const std::int64_t lo =
+      can.master_heartbeat_ms + std::max<std::int64_t>(can.master_heartbeat_ms, 2 * period_ms);
+  if (can.heartbeat_consumer_ms < lo || can.heartbeat_consumer_ms > 0xFFFF) {
+    errors.push_back(
+        c.source + ": 'can.master_loss_reaction.missed_heartbeats': expected the drives' " +
+        "consumer time (0x1016:01 = can.master_heartbeat_ms x missed_heartbeats) in [" +
+        std::to_string(lo) + ", 65535] ms (the heartbeat period plus one lost heartbeat and " +
+        "two ticks), got " + std::to_string(can.master_loss_reaction.missed_heartbeats) + " (" +
+        std::to_string(can.heartbeat_consumer_ms) + " ms)");
+  }
+  constexpr int kRates[] = {10, 20, 50, 125, 250, 500, 800, 1000};
+  if (std::find(std::begin(kRates), std::end(kRates), can.bitrate_kbps) == std::end(kRates)) {
+    errors.push_back(c.source + ": 'can.bitrate_kbps': expected one of CiA 301's bit rates " +
+                     "10, 20, 50, 125, 250, 500, 800, 1000, got " +
+                     std::to_string(can.bitrate_kbps));
+    return;
+  }
+  const canopen::BusLoad load = wheel_bus_load(c);
+  if (load.share > canopen::kMaxBusLoadShare) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "expected a wheel bus load <= %.0f %%, got %.1f %% (%.0f frames/s, %.1f kbit/s "
+                  "worst case at loop.period_us %lld)",
+                  canopen::kMaxBusLoadShare * 100, load.share * 100, load.frames_per_s,
+                  load.bits_per_s * 1e-3, static_cast<long long>(c.loop.period_ns / 1000));
+    errors.push_back(c.source + ": 'can.bitrate_kbps': " + std::to_string(can.bitrate_kbps) +
+                     " kbit/s: " + text);
+  }
+}
+
 }  // namespace
 
 void sync_shared_fields(Config& c) {
+  c.can.heartbeat_consumer_ms =
+      c.can.master_heartbeat_ms * c.can.master_loss_reaction.missed_heartbeats;
   const double period_s = static_cast<double>(c.loop.period_ns) * 1e-9;
   c.estimator.filter.sample_period_s = period_s;
   c.control.period_s = period_s;
@@ -507,6 +340,7 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
                      ": 'operator.input': expected socket with backend socketcan (a "
                      "scripted operator arms by itself; only a simulation may), got scripted");
   }
+  validate_can(c, errors);
   if (c.operator_input.panel_node_id != 0) {
     bool clash = false;
     for (int n : c.can.node_ids) clash = clash || n == c.operator_input.panel_node_id;

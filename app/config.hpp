@@ -8,6 +8,8 @@
 #include "control/safety_monitor.hpp"
 #include "control/state_estimator.hpp"
 #include "estimator/guarded_predictor.hpp"
+#include "hal/canopen/cia301.hpp"
+#include "hal/canopen/cia402.hpp"
 
 namespace tandem::app {
 
@@ -79,10 +81,26 @@ struct SimConfig {
   std::string leader_trial;
 };
 
+// What each drive does when the controller's heartbeat stops: written to every drive at
+// start-up and read back (hal/canopen/master.hpp), never left to the drive's defaults.
+struct MasterLossReaction {
+  int missed_heartbeats = 10;  // the drives' consumer time is master_heartbeat_ms x this
+  canopen::AbortConnection abort_connection = canopen::AbortConnection::fault_signal;  // 0x6007
+  canopen::CommErrorBehaviour comm_error = canopen::CommErrorBehaviour::no_change;     // 0x1029:01
+};
+
 struct CanConfig {
   std::string interface = "vcan0";   // socketcan backend only
   std::vector<int> node_ids = {1, 2, 3, 4};  // front-left, front-right, rear-left, rear-right
-  int heartbeat_consumer_ms = 100;  // drives stop if the master's heartbeat stops this long
+  int master_heartbeat_ms = 10;  // the controller's heartbeat period (sent from the loop)
+  MasterLossReaction master_loss_reaction;
+  // Not a key: master_heartbeat_ms x master_loss_reaction.missed_heartbeats (sync_shared_fields).
+  // Each drive's 0x1016:01 time, and on the socketcan backend also how long the controller
+  // waits for a drive's own heartbeat.
+  int heartbeat_consumer_ms = 100;
+  // The bit rate the interface runs at (set with `ip link ... bitrate`, not by the firmware;
+  // one of CiA 301's rates): what the bus load check (check-config, start-up) divides by.
+  int bitrate_kbps = 1000;
 };
 
 // socketcan backend only: a scripted external push on both simulated grippers, standing in for

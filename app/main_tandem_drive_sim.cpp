@@ -12,9 +12,14 @@
 //         0x10) is read from FILE (a number, e.g. 3) every 20 ms, so a script presses buttons
 //         by writing the file. --nodes may be empty (a panel alone, in its own process).
 //
+// What a drive does when the master's heartbeat stops is what the master configured by SDO
+// (0x1016:01 consumer, 0x6007 abort connection, 0x1029:01 error behaviour; the profiles' defaults
+// until then), as on a real drive: nothing here decides it.
+//
 // Output (stdout, one line each, for scripts): `drive-sim ready`, every drive state or NMT
-// change `drive t=S node=N nmt=... state=... velocity_radps=V`, and at exit one
-// `drive-summary node=N ...` per node. Exits on SIGINT/SIGTERM or after --duration.
+// change `drive t=S node=N nmt=... state=... velocity_radps=V`, every change of those three
+// objects `drive-config t=S node=N consumer=0x... abort_connection=... comm_error=...`, and at
+// exit one `drive-summary node=N ...` per node. Exits on SIGINT/SIGTERM or after --duration.
 #include <poll.h>
 #include <signal.h>
 
@@ -136,7 +141,20 @@ struct Seen {
   canopen::NmtState nmt = canopen::NmtState::boot_up;
   canopen::DriveState state = canopen::DriveState::not_ready_to_switch_on;
   bool first = true;
+  std::uint32_t consumer = 0;
+  canopen::AbortConnection abort_connection = canopen::kAbortConnectionDefault;
+  canopen::CommErrorBehaviour comm_error = canopen::kCommErrorDefault;
 };
+
+// The reaction objects as the master left them: the values as on the bus, then their meaning.
+void print_config(double t_s, const canopen::DriveEmulator& d) {
+  std::printf(
+      "drive-config t=%.3f node=%u consumer=0x%08X abort_connection=%d comm_error=%u "
+      "(%s, %s)\n",
+      t_s, d.node_id(), static_cast<unsigned>(d.consumer_heartbeat()),
+      static_cast<int>(d.abort_connection()), static_cast<unsigned>(d.comm_error_behaviour()),
+      canopen::to_string(d.abort_connection()), canopen::to_string(d.comm_error_behaviour()));
+}
 
 }  // namespace
 
@@ -190,7 +208,12 @@ int main(int argc, char** argv) {
 
   socketcan::SocketCanOptions o;
   o.interface = a.iface;
-  o.rx_ids = canopen::drive_rx_ids(a.nodes, 0x7F);
+  // Every node's heartbeat (0x701 here, 0x702.. below): which one a drive consumes is its
+  // 0x1016:01, the master's to set, not a node id assumed here.
+  o.rx_ids = canopen::drive_rx_ids(a.nodes, 1);
+  for (std::uint32_t n = 2; n <= canopen::kMaxNodeId; ++n) {
+    o.rx_ids.push_back(canopen::kCobHeartbeat + n);
+  }
   std::string error;
   auto bus = socketcan::SocketCanBus::open(o, error);
   if (!bus) {
@@ -221,6 +244,14 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < drives.size(); ++i) {
       const auto& d = *drives[i];
       Seen& s = seen[i];
+      if (s.consumer != d.consumer_heartbeat() || s.abort_connection != d.abort_connection() ||
+          s.comm_error != d.comm_error_behaviour()) {
+        s.consumer = d.consumer_heartbeat();
+        s.abort_connection = d.abort_connection();
+        s.comm_error = d.comm_error_behaviour();
+        print_config(rel(now), d);
+        std::fflush(stdout);
+      }
       if (!s.first && s.nmt == d.nmt_state() && s.state == d.state()) continue;
       s.first = false;
       s.nmt = d.nmt_state();
@@ -286,12 +317,15 @@ int main(int argc, char** argv) {
   const hal::BusCounters bc = bus->counters();
   for (const auto& d : drives) {
     const auto& c = d->counters();
-    std::printf("drive-summary node=%u nmt=%s state=%s velocity_radps=%.4f emcy=0x%04X syncs=%" PRIu64
-                " rpdos=%" PRIu64 " sdo=%" PRIu64 " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64
-                " malformed=%" PRIu64 "\n",
-                d->node_id(), canopen::to_string(d->nmt_state()), canopen::to_string(d->state()),
-                d->actual_velocity_radps(), d->last_emcy_code(), c.syncs, c.rpdos, c.sdo_requests,
-                c.heartbeat_timeouts, c.send_failures, c.malformed);
+    std::printf(
+        "drive-summary node=%u nmt=%s state=%s velocity_radps=%.4f emcy=0x%04X syncs=%" PRIu64
+        " rpdos=%" PRIu64 " sdo=%" PRIu64 " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64
+        " malformed=%" PRIu64 " consumer=0x%08X abort_connection=%d comm_error=%u\n",
+        d->node_id(), canopen::to_string(d->nmt_state()), canopen::to_string(d->state()),
+        d->actual_velocity_radps(), d->last_emcy_code(), c.syncs, c.rpdos, c.sdo_requests,
+        c.heartbeat_timeouts, c.send_failures, c.malformed,
+        static_cast<unsigned>(d->consumer_heartbeat()), static_cast<int>(d->abort_connection()),
+        static_cast<unsigned>(d->comm_error_behaviour()));
   }
   std::printf("drive-bus-summary tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
               " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 "\n",

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "app/canopen_config.hpp"
 #include "app/socketcan_backend.hpp"
 #include "hal/sim/scripted_operator.hpp"
 #include "tools/data/csv.hpp"
@@ -73,22 +74,6 @@ std::optional<sim::RecordedLeader> load_leader_trial(const std::string& path,
     error = path + ": " + which + why;
   }
   return leader;
-}
-
-canopen::MasterConfig master_config(const Config& c) {
-  canopen::MasterConfig m;
-  for (std::size_t i = 0; i < m.node_ids.size(); ++i) {
-    m.node_ids[i] = static_cast<std::uint8_t>(c.can.node_ids[i]);
-  }
-  m.sync_period_ns = c.loop.period_ns;
-  m.drive_consumer_timeout_ms = static_cast<std::uint16_t>(c.can.heartbeat_consumer_ms);
-  // The master's own clamp is the monitor's (one limit): a command inside the filter is never
-  // refused as invalid, which the monitor would rightly call a fault.
-  m.max_velocity_radps = c.safety.max_wheel_speed_radps;
-  // Likewise a TPDO1 is stale at the monitor's own age limit (before: 2.5 periods in the
-  // simulation, so the base went stale before the monitor's drive check could name the drive).
-  m.tpdo_stale_ns = c.safety.max_tpdo_age_ns;
-  return m;
 }
 
 sim::SimRobotConfig sim_robot_config(const Config& c) {

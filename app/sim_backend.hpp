@@ -86,7 +86,6 @@ std::optional<sim::RecordedLeader> load_leader_trial(const std::string& path,
                                                      const sim::RecordedLeaderConfig& config,
                                                      std::string& note, std::string& error);
 
-canopen::MasterConfig master_config(const Config& c);
 sim::SimRobotConfig sim_robot_config(const Config& c);
 
 }  // namespace tandem::app

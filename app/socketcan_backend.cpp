@@ -4,12 +4,13 @@
 #include <cinttypes>
 #include <cstdio>
 
+#include "app/canopen_config.hpp"
 #include "app/posix_clock.hpp"
 #include "app/sim_backend.hpp"
 #include "hal/canopen/master.hpp"
+#include "hal/canopen/rx_ids.hpp"
 #include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_world.hpp"
-#include "hal/canopen/rx_ids.hpp"
 #include "hal/socketcan/error_frame.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 #include "model/baxter_kinematics.hpp"
@@ -19,9 +20,10 @@ namespace {
 
 // On a real bus the master judges the drives with the limits the config states, not with the
 // in-memory defaults: the drives' heartbeats are consumed with the same time the drives use for
-// the master's (can.heartbeat_consumer_ms, CiA 301 practice), and a TPDO1 is stale at the safety
-// monitor's safety.max_tpdo_age_ms (one limit for one thing). A drive that goes silent is caught
-// by the TPDO age first (20 ms in config/vcan.yaml); the heartbeat is the NMT-state check.
+// the master's (can.heartbeat_consumer_ms, derived from can.master_heartbeat_ms and
+// can.master_loss_reaction.missed_heartbeats; CiA 301 practice), and a TPDO1 is stale at the
+// safety monitor's safety.max_tpdo_age_ms (one limit for one thing). A drive that goes silent is
+// caught by the TPDO age first (20 ms in config/vcan.yaml); the heartbeat is the NMT-state check.
 canopen::MasterConfig socketcan_master_config(const Config& c) {
   canopen::MasterConfig m = master_config(c);
   m.drive_heartbeat_timeout_ns = static_cast<std::int64_t>(c.can.heartbeat_consumer_ms) * 1'000'000;

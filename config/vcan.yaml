@@ -22,8 +22,17 @@ operator:
 can:
   interface: vcan0
   node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right
-  heartbeat_consumer_ms: 100   # both ways: each drive's 0x1016:01 (drives stop 100 ms after the
-                               # controller) and the controller's timeout for the drives' heartbeats
+  master_heartbeat_ms: 10      # the controller's heartbeat period (sent from the loop)
+  bitrate_kbps: 1000           # the rate `ip link` set (vcan has none): check-config's bus load
+  master_loss_reaction:        # what each drive does when that heartbeat stops: written to every
+                               # drive at start-up and read back (a drive that differs stops it)
+    missed_heartbeats: 10      # consumer time 0x1016:01 = 10 x 10 ms = 100 ms, also the
+                               # controller's timeout for the drives' heartbeats
+    abort_connection: fault    # 0x6007: fault | quick_stop | disable_voltage | none (never on a
+                               # robot: the wheels keep their last speed). fault ramps down by the
+                               # drive's fault reaction and latches: nothing moves before a reset
+    comm_error: no_change      # 0x1029:01: no_change | pre_operational | stopped; no_change keeps
+                               # the TPDOs going, so a controller that comes back sees the fault
 
 loop:
   period_us: 5000            # 200 Hz; the estimator's window assumes exactly this

@@ -171,6 +171,18 @@ const char* to_string(NmtState s) {
   return "unknown";
 }
 
+const char* to_string(CommErrorBehaviour b) {
+  switch (b) {
+    case CommErrorBehaviour::pre_operational:
+      return "pre-operational";
+    case CommErrorBehaviour::no_change:
+      return "no state change";
+    case CommErrorBehaviour::stopped:
+      return "stopped";
+  }
+  return static_cast<std::uint8_t>(b) >= 0x80 ? "manufacturer-specific" : "reserved";
+}
+
 CanFrame encode_heartbeat(std::uint8_t node, NmtState state) {
   CanFrame f = make_frame(kCobHeartbeat + node, 1);
   f.data[0] = static_cast<std::uint8_t>(state);

@@ -95,6 +95,18 @@ struct Heartbeat {
 CanFrame encode_heartbeat(std::uint8_t node, NmtState state);
 DecodeError decode_heartbeat(const CanFrame& f, Heartbeat& out);
 
+// Error behaviour 0x1029:01 (u8), "communication error" (e.g. a heartbeat consumer timeout): the
+// NMT state the node goes to. 0 changes only from operational; 3..0x7F reserved, 0x80..0xFF
+// manufacturer-specific. CiA 301 default: 0.
+enum class CommErrorBehaviour : std::uint8_t {
+  pre_operational = 0,
+  no_change = 1,
+  stopped = 2,
+};
+inline constexpr CommErrorBehaviour kCommErrorDefault = CommErrorBehaviour::pre_operational;
+// "pre-operational", "no state change", "stopped"; "reserved" / "manufacturer-specific" else.
+const char* to_string(CommErrorBehaviour b);
+
 // -------------------------------------------------------------------------------------- EMCY
 struct Emcy {
   std::uint8_t node = 0;
@@ -113,6 +125,7 @@ inline constexpr std::uint16_t kEmcyGeneric = 0x1000;
 inline constexpr std::uint16_t kEmcyOverCurrent = 0x2310;
 inline constexpr std::uint16_t kEmcyOverVoltage = 0x3210;
 inline constexpr std::uint16_t kEmcyOverTemperature = 0x4210;
+inline constexpr std::uint16_t kEmcyCommunication = 0x8100;  // communication, generic
 inline constexpr std::uint16_t kEmcyHeartbeat = 0x8130;  // life guard / heartbeat error
 // Error register bits (0x1001).
 inline constexpr std::uint8_t kErrRegGeneric = 0x01;

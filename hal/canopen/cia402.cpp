@@ -78,6 +78,20 @@ const char* to_string(DriveState s) {
   return "unknown";
 }
 
+const char* to_string(AbortConnection a) {
+  switch (a) {
+    case AbortConnection::no_action:
+      return "no action";
+    case AbortConnection::fault_signal:
+      return "fault signal";
+    case AbortConnection::disable_voltage:
+      return "disable voltage";
+    case AbortConnection::quick_stop:
+      return "quick stop";
+  }
+  return static_cast<std::int16_t>(a) < 0 ? "manufacturer-specific" : "reserved";
+}
+
 Command decode_controlword(std::uint16_t c) {
   if ((c & 0x02) == 0) return Command::disable_voltage;  // 0xxx xx0x
   if ((c & 0x04) == 0) return Command::quick_stop;       // 0xxx x01x

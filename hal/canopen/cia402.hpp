@@ -14,6 +14,20 @@ using hal::DriveState;
 enum class OperationMode : std::int8_t { profile_velocity = 3, cyclic_sync_velocity = 9 };
 inline constexpr std::uint16_t kProfileNumber402 = 0x0192;  // low 16 bits of 0x1000
 
+// Abort connection option code 0x6007 (int16): what the power stage does when the drive loses
+// its master (heartbeat consumer timeout; in the emulator also NMT stop / pre-operational or
+// reset communication while enabled). Values 2 and 3 act as that controlword command would.
+// Negative values are manufacturer-specific, 4..32767 reserved. CiA 402 default: 1.
+enum class AbortConnection : std::int16_t {
+  no_action = 0,
+  fault_signal = 1,
+  disable_voltage = 2,
+  quick_stop = 3,
+};
+inline constexpr AbortConnection kAbortConnectionDefault = AbortConnection::fault_signal;
+// "no action", "fault signal", ...; "manufacturer-specific" / "reserved" outside 0..3.
+const char* to_string(AbortConnection a);
+
 // Statusword 0x6041 bits.
 namespace sw {
 inline constexpr std::uint16_t kReadyToSwitchOn = 1U << 0;

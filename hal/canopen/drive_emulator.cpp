@@ -24,20 +24,23 @@ void DriveEmulator::reset_application() {
   mode_ = 0;
   target_units_ = 0;
   error_register_ = 0;
+  abort_connection_ = kAbortConnectionDefault;
   rpdo_pending_ = false;
   state_ = DriveState::not_ready_to_switch_on;
 }
 
 void DriveEmulator::reset_communication(std::int64_t now_ns) {
+  // The master's connection ends here: the reaction comes before the 0x1xxx objects reset.
+  if (state_ == DriveState::operation_enabled) abort_connection_reaction(kEmcyCommunication);
   producer_hb_ms_ = 0;
   consumer_hb_ = 0;
+  comm_error_ = kCommErrorDefault;
   consumer_armed_ = false;
   consumer_timed_out_ = false;
   rpdo_pending_ = false;
   booted_ = false;
   nmt_ = NmtState::boot_up;
   boot_at_ns_ = now_ns + params_.boot_delay_ns;
-  if (state_ == DriveState::operation_enabled) state_ = DriveState::quick_stop_active;
 }
 
 void DriveEmulator::power_cycle(std::int64_t now_ns) {
@@ -101,6 +104,54 @@ void DriveEmulator::enter_fault(std::uint16_t code, std::uint8_t reg) {
   send_emcy(code, error_register_);
 }
 
+void DriveEmulator::abort_connection_reaction(std::uint16_t emcy_code) {
+  switch (abort_connection_) {
+    case AbortConnection::fault_signal:
+      enter_fault(emcy_code, kErrRegCommunication);
+      return;
+    case AbortConnection::disable_voltage:
+      state_ = next_state(state_, cw::kDisableVoltage, false, false);
+      return;
+    case AbortConnection::quick_stop:
+      state_ = next_state(state_, cw::kQuickStop, false, false);
+      return;
+    case AbortConnection::no_action:
+      return;
+  }
+}
+
+void DriveEmulator::on_consumer_timeout() {
+  consumer_timed_out_ = true;
+  ++counters_.heartbeat_timeouts;
+  if (abort_connection_ == AbortConnection::fault_signal) {
+    enter_fault(kEmcyHeartbeat, kErrRegCommunication);  // its EMCY is the heartbeat event's
+  } else {
+    // CiA 301 signals the heartbeat event whatever the power stage does about it.
+    error_register_ =
+        static_cast<std::uint8_t>(error_register_ | kErrRegGeneric | kErrRegCommunication);
+    send_emcy(kEmcyHeartbeat, error_register_);
+    abort_connection_reaction(kEmcyHeartbeat);
+  }
+  if (comm_error_ == CommErrorBehaviour::pre_operational && nmt_ == NmtState::operational) {
+    nmt_ = NmtState::pre_operational;
+    rpdo_pending_ = false;
+  } else if (comm_error_ == CommErrorBehaviour::stopped) {
+    nmt_ = NmtState::stopped;
+    rpdo_pending_ = false;
+  }
+}
+
+void DriveEmulator::on_consumer_heartbeat() {
+  if (!consumer_timed_out_) return;
+  consumer_timed_out_ = false;
+  // A fault keeps its error register until the fault reset; otherwise the error is gone now.
+  const bool in_fault = state_ == DriveState::fault || state_ == DriveState::fault_reaction_active;
+  if (!in_fault && (error_register_ & kErrRegCommunication) != 0) {
+    error_register_ = 0;
+    send_emcy(kEmcyNoError, 0);
+  }
+}
+
 void DriveEmulator::apply_controlword(std::uint16_t c) {
   const bool edge = (c & cw::kFaultResetBit) != 0 && (controlword_ & cw::kFaultResetBit) == 0;
   const bool cause = fault_persistent_ || consumer_timed_out_;
@@ -152,7 +203,7 @@ void DriveEmulator::on_frame(const hal::CanFrame& f, std::int64_t now_ns) {
       }
       consumer_armed_ = true;
       consumer_last_ns_ = now_ns;
-      consumer_timed_out_ = false;
+      on_consumer_heartbeat();
       return;
     }
     default:
@@ -173,8 +224,8 @@ void DriveEmulator::handle_nmt(const hal::CanFrame& f, std::int64_t now_ns) {
       break;
     case NmtCommand::stop:
     case NmtCommand::enter_pre_operational:
-      // Losing operational while the power stage runs: 0x6007 = 3, quick stop.
-      if (state_ == DriveState::operation_enabled) state_ = DriveState::quick_stop_active;
+      // Without PDOs the drive is cut off from its master while the power stage may run.
+      if (state_ == DriveState::operation_enabled) abort_connection_reaction(kEmcyCommunication);
       nmt_ = m.command == NmtCommand::stop ? NmtState::stopped : NmtState::pre_operational;
       rpdo_pending_ = false;
       break;
@@ -260,6 +311,15 @@ std::uint32_t DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t sub, std
       value = producer_hb_ms_;
       size = 2;
       break;
+    case 0x1029:
+      if (sub > 1) return sdo_abort::kNoSubindex;
+      value = sub == 0 ? 1U : static_cast<std::uint32_t>(comm_error_);  // sub 0: highest sub
+      size = 1;
+      return 0;
+    case 0x6007:
+      value = static_cast<std::uint16_t>(abort_connection_);
+      size = 2;
+      break;
     case 0x6040:
       value = controlword_;
       size = 2;
@@ -308,7 +368,12 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
       if (sub == 0) return sdo_abort::kReadOnly;
       want = 4;
       break;
+    case 0x1029:
+      if (sub == 0) return sdo_abort::kReadOnly;
+      want = 1;
+      break;
     case 0x1017:
+    case 0x6007:
     case 0x6040:
       want = 2;
       break;
@@ -334,7 +399,7 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
     default:
       return sdo_abort::kNoObject;
   }
-  if (sub != (index == 0x1016 ? 1 : 0)) return sdo_abort::kNoSubindex;
+  if (sub != (index == 0x1016 || index == 0x1029 ? 1 : 0)) return sdo_abort::kNoSubindex;
   if (!writable) return sdo_abort::kReadOnly;
   if (size != 0 && size > want) return sdo_abort::kLengthTooHigh;
   if (size != 0 && size < want) return sdo_abort::kLengthTooLow;
@@ -348,6 +413,18 @@ std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, st
       producer_hb_ms_ = static_cast<std::uint16_t>(value);
       next_hb_ns_ = now_ns_ + static_cast<std::int64_t>(producer_hb_ms_) * kMs;
       break;
+    case 0x1029:
+      if (value > static_cast<std::uint32_t>(CommErrorBehaviour::stopped))
+        return sdo_abort::kInvalidValue;
+      comm_error_ = static_cast<CommErrorBehaviour>(value);
+      break;
+    case 0x6007: {
+      const auto code = static_cast<std::int16_t>(value & 0xFFFF);
+      if (code < 0 || code > static_cast<std::int16_t>(AbortConnection::quick_stop))
+        return sdo_abort::kInvalidValue;
+      abort_connection_ = static_cast<AbortConnection>(code);
+      break;
+    }
     case 0x6040:
       apply_controlword(static_cast<std::uint16_t>(value));
       break;
@@ -434,9 +511,7 @@ void DriveEmulator::check_timers(std::int64_t now_ns) {
   const std::int64_t timeout_ns = static_cast<std::int64_t>(consumer_hb_ & 0xFFFF) * kMs;
   if (consumer_armed_ && timeout_ns > 0 && !consumer_timed_out_ &&
       now_ns - consumer_last_ns_ > timeout_ns) {
-    consumer_timed_out_ = true;
-    ++counters_.heartbeat_timeouts;
-    enter_fault(kEmcyHeartbeat, kErrRegCommunication);
+    on_consumer_timeout();
   }
 }
 

@@ -6,11 +6,11 @@
 // Behaviour:
 // - NMT slave: boot-up message boot_delay_ns after power-on / reset; pre-operational ->
 //   operational on NMT start; stopped: no SDO, PDO, EMCY (heartbeat continues). Reset node
-//   restores every object, reset communication the 0x1xxx objects. NMT stop or pre-operational
-//   while the power stage is enabled performs a quick stop (0x6007 abort connection = 3).
-// - SDO server (expedited) for 0x1000, 0x1001, 0x1016:01, 0x1017, 0x6040, 0x6041, 0x6060,
-//   0x6061, 0x6064, 0x606C, 0x60FF, with CiA 301 abort codes for unknown objects, wrong
-//   sub-index, read-only, length mismatch and invalid values.
+//   restores every object, reset communication the 0x1xxx objects.
+// - SDO server (expedited) for 0x1000, 0x1001, 0x1016:01, 0x1017, 0x1029:01, 0x6007, 0x6040,
+//   0x6041, 0x6060, 0x6061, 0x6064, 0x606C, 0x60FF, with CiA 301 abort codes for unknown
+//   objects, wrong sub-index, read-only, length mismatch and invalid values (0x6007 accepts
+//   0..3, 0x1029:01 0..2: no manufacturer-specific values).
 // - PDOs (operational only): RPDO1 (controlword + target velocity) is latched on receipt and
 //   applied at the next SYNC; after each SYNC the drive samples and sends TPDO1 (statusword +
 //   velocity actual) and TPDO2 (position actual). Mapping in cia301.hpp.
@@ -20,8 +20,15 @@
 // - Velocity loop: first-order lag towards the target (time constant) with an acceleration
 //   limit; position integrates velocity. Outside operation enabled the target is zero.
 // - Heartbeat producer (0x1017) and consumer (0x1016:01 = node << 16 | time ms): monitoring
-//   starts with the first heartbeat from that node; a late heartbeat raises EMCY 0x8130 and a
-//   fault (its cause clears when heartbeats resume, so a fault reset then succeeds).
+//   starts with the first heartbeat from that node. A late heartbeat sends EMCY 0x8130 and
+//   reacts as the master configured it, with the profiles' defaults until then:
+//   0x6007 abort connection (default 1): 1 fault (the cause clears when heartbeats resume, so a
+//   fault reset then succeeds), 2 disable voltage (switch on disabled, coasting), 3 quick stop
+//   (quick stop active, then switch on disabled), 0 nothing; 0x1029:01 communication error
+//   (default 0): 0 pre-operational (from operational only), 1 no NMT change, 2 stopped. Without
+//   a fault, resumed heartbeats clear the error register with an EMCY 0x0000.
+// - The same 0x6007 reaction when the connection ends otherwise while operation is enabled: NMT
+//   stop or pre-operational (no more PDOs) and reset communication (EMCY 0x8100 with a fault).
 // Not thread-safe: one thread calls on_frame / advance_to / the injection hooks.
 #include <cstdint>
 
@@ -92,6 +99,8 @@ class DriveEmulator {
   std::int8_t mode_of_operation() const { return mode_; }
   std::uint16_t producer_heartbeat_ms() const { return producer_hb_ms_; }
   std::uint32_t consumer_heartbeat() const { return consumer_hb_; }
+  AbortConnection abort_connection() const { return abort_connection_; }
+  CommErrorBehaviour comm_error_behaviour() const { return comm_error_; }
   std::uint16_t last_emcy_code() const { return last_emcy_; }
   const DriveEmulatorCounters& counters() const { return counters_; }
   const DriveParams& params() const { return params_; }
@@ -106,6 +115,9 @@ class DriveEmulator {
   void handle_sync();
   void apply_controlword(std::uint16_t cw);
   void enter_fault(std::uint16_t code, std::uint8_t reg);
+  void abort_connection_reaction(std::uint16_t emcy_code);
+  void on_consumer_timeout();
+  void on_consumer_heartbeat();
   void integrate(double dt_s);
   void check_timers(std::int64_t now_ns);
   std::uint32_t sdo_read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
@@ -136,6 +148,8 @@ class DriveEmulator {
   std::int8_t mode_ = 0;              // 0x6060 / 0x6061
   std::int32_t target_units_ = 0;     // 0x60FF
   std::uint8_t error_register_ = 0;   // 0x1001
+  AbortConnection abort_connection_ = kAbortConnectionDefault;  // 0x6007
+  CommErrorBehaviour comm_error_ = kCommErrorDefault;           // 0x1029:01
 
   // RPDO latched until SYNC
   bool rpdo_pending_ = false;

@@ -28,6 +28,24 @@ std::string sdo_failure(std::uint8_t node, int wheel, const char* what, std::uin
   return s;
 }
 
+// A configuration value as a message shows it: the number and what it means.
+std::string describe_value(std::uint16_t index, std::uint32_t v) {
+  switch (index) {
+    case 0x6007: {
+      const auto code = static_cast<std::int16_t>(v & 0xFFFF);
+      return std::to_string(code) + " (" + to_string(static_cast<AbortConnection>(code)) + ")";
+    }
+    case 0x1029:
+      return std::to_string(v & 0xFF) + " (" +
+             to_string(static_cast<CommErrorBehaviour>(v & 0xFF)) + ")";
+    case 0x1016:
+      return hex(v, 8) + " (node " + std::to_string((v >> 16) & 0x7F) + ", " +
+             std::to_string(v & 0xFFFF) + " ms)";
+    default:
+      return std::to_string(v);
+  }
+}
+
 const char* mode_name(OperationMode m) {
   return m == OperationMode::cyclic_sync_velocity ? "cyclic synchronous velocity"
                                                   : "profile velocity";
@@ -91,10 +109,12 @@ bool config_error(const MasterConfig& c, std::string& error) {
             " ms";
     return true;
   }
-  if (c.master_heartbeat_ms > 0 && c.drive_consumer_timeout_ms <= c.master_heartbeat_ms) {
+  if (c.master_heartbeat_ms > 0 && c.drive_consumer_timeout_ms < 2 * c.master_heartbeat_ms) {
     error =
         "MasterConfig.drive_consumer_timeout_ms = " + std::to_string(c.drive_consumer_timeout_ms) +
-        ": expected more than master_heartbeat_ms = " + std::to_string(c.master_heartbeat_ms);
+        ": expected at least 2 x master_heartbeat_ms = " +
+        std::to_string(2 * c.master_heartbeat_ms) +
+        " (one lost heartbeat must not stop the drives)";
     return true;
   }
   return false;
@@ -164,7 +184,7 @@ void CanopenWheelBase::on_frame(const hal::CanFrame& f) {
       if (h.state == NmtState::boot_up) {
         d.booted = true;
         if (started_) {
-          d.rebooted = true;  // its configuration (0x6060, 0x1016, 0x1017) is gone
+          d.rebooted = true;  // its configuration (0x6060, 0x6007, 0x1016, 0x1017, 0x1029) is gone
           ++counters_.boot_ups;
         }
       }
@@ -227,6 +247,33 @@ bool CanopenWheelBase::wait_for(std::int64_t timeout_ns, bool (CanopenWheelBase:
   }
 }
 
+bool CanopenWheelBase::write_verified(int w, const char* what, std::uint16_t index,
+                                      std::uint8_t sub, std::uint32_t value, std::uint8_t size,
+                                      std::string& error) {
+  const std::uint8_t n = drives_[static_cast<std::size_t>(w)].node;
+  const std::string object = "object " + hex(index, 4) + ":" + hex(sub, 2);
+  const auto failed = [&](const char* step, const SdoResult& r) {
+    error = node_prefix(n, w) + step + " of the " + what + " (" + object +
+            ") = " + describe_value(index, value) + " failed: " + r.detail();
+    if (r.error == SdoError::aborted) error += " (abort code " + hex(r.abort_code, 8) + ")";
+    return false;
+  };
+  SdoResult r = sdo_.download(n, index, sub, value, size);
+  if (!r.ok()) return failed("SDO download", r);
+  std::uint32_t back = 0;
+  r = sdo_.upload(n, index, sub, back, size);
+  if (!r.ok()) return failed("SDO upload (read-back)", r);
+  // A drive may take a write and keep another value (clamped, or overridden by its own
+  // parameter set): only the value read back is the drive's behaviour.
+  const std::uint32_t mask = size >= 4 ? 0xFFFFFFFFU : (1U << (8U * size)) - 1U;
+  if ((back & mask) != (value & mask)) {
+    error = node_prefix(n, w) + object + " (" + what + "): wrote " + describe_value(index, value) +
+            ", read back " + describe_value(index, back & mask);
+    return false;
+  }
+  return true;
+}
+
 bool CanopenWheelBase::configure_drive(int w, std::string& error) {
   const std::uint8_t n = drives_[static_cast<std::size_t>(w)].node;
   std::uint32_t v = 0;
@@ -261,16 +308,19 @@ bool CanopenWheelBase::configure_drive(int w, std::string& error) {
     error = sdo_failure(n, w, "SDO download of the producer heartbeat time", 0x1017, 0, r);
     return false;
   }
+  // The reaction before the consumer that triggers it.
+  const auto abort_code = static_cast<std::uint16_t>(config_.abort_connection);
+  if (!write_verified(w, "abort connection option code", 0x6007, 0, abort_code, 2, error))
+    return false;
+  const auto comm_error = static_cast<std::uint8_t>(config_.comm_error);
+  if (!write_verified(w, "error behaviour on a communication error", 0x1029, 1, comm_error, 1,
+                      error))
+    return false;
   const std::uint32_t consumer = config_.master_heartbeat_ms == 0
                                      ? 0U
                                      : (static_cast<std::uint32_t>(config_.master_node_id) << 16) |
                                            config_.drive_consumer_timeout_ms;
-  r = sdo_.download(n, 0x1016, 1, consumer, 4);
-  if (!r.ok()) {
-    error = sdo_failure(n, w, "SDO download of the consumer heartbeat time", 0x1016, 1, r);
-    return false;
-  }
-  return true;
+  return write_verified(w, "consumer heartbeat time", 0x1016, 1, consumer, 4, error);
 }
 
 bool CanopenWheelBase::start(std::string& error) {

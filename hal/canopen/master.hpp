@@ -3,9 +3,12 @@
 //
 // Start-up (start(), blocking, before the loop): NMT reset (node or communication) to all,
 // wait for every boot-up, then per drive by SDO: check 0x1000 is a CiA 402 device, write 0x6060
-// (mode) and check 0x6061, write 0x1017 (drive heartbeat period), write 0x1016:01 (consumer of
-// the master's heartbeat), NMT start, and wait until each drive's heartbeat says operational.
-// Every failure is one readable message naming node, object and what was expected.
+// (mode) and check 0x6061, write 0x1017 (drive heartbeat period), then what the drive does when
+// it loses the master, each written and read back: 0x6007 (abort connection option code),
+// 0x1029:01 (error behaviour on a communication error) and 0x1016:01 (consumer of the master's
+// heartbeat); NMT start, and wait until each drive's heartbeat says operational.
+// Every failure is one readable message naming node, object and what was expected; a drive that
+// refuses one of the read-back objects or reads back another value than written stops start().
 //
 // Cycle (read()/write(), non-blocking, no allocation):
 //   read():  drains the bus; TPDO1 0x180+n (statusword 0x6041 u16, velocity actual 0x606C i32),
@@ -54,7 +57,15 @@ struct MasterConfig {
   std::uint8_t master_node_id = 0x7F;            // heartbeat id the drives consume
   std::uint16_t master_heartbeat_ms = 10;        // master heartbeat producer period
   std::uint16_t drive_heartbeat_ms = 10;         // written to 0x1017 on every drive
-  std::uint16_t drive_consumer_timeout_ms = 50;  // written to 0x1016:01 on every drive
+  // Written to 0x1016:01 on every drive: how long it waits for the master's heartbeat. The app
+  // derives it from master_heartbeat_ms (can.master_loss_reaction.missed_heartbeats); start()
+  // refuses less than two producer periods, so that one lost heartbeat does not stop the robot.
+  std::uint16_t drive_consumer_timeout_ms = 50;
+  // What every drive does when that heartbeat stops: its power stage (0x6007) and its NMT
+  // state (0x1029:01). Not the profiles' defaults (fault signal, pre-operational): a drive that
+  // stays operational keeps sending its TPDOs, so a master that comes back sees the fault.
+  AbortConnection abort_connection = AbortConnection::fault_signal;
+  CommErrorBehaviour comm_error = CommErrorBehaviour::no_change;
   std::int64_t drive_heartbeat_timeout_ns = 35'000'000;  // master side: drive heartbeat late
   std::int64_t tpdo_stale_ns = 0;  // TPDO1 older than this is stale; 0 = 2.5 sync periods
   std::int64_t sdo_timeout_ns = 50'000'000;
@@ -145,6 +156,8 @@ class CanopenWheelBase final : public hal::WheelBase, private FrameSink {
   FrameSink* foreign_ = nullptr;
   bool all_operational() const;
   bool configure_drive(int wheel, std::string& error);
+  bool write_verified(int wheel, const char* what, std::uint16_t index, std::uint8_t sub,
+                      std::uint32_t value, std::uint8_t size, std::string& error);
   void send_counted(const hal::CanFrame& f, int& failures);
 
   hal::CanBus& bus_;

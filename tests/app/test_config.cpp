@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 
+#include "app/canopen_config.hpp"
 #include "app/config.hpp"
 
 using tandem::app::kDurationPlan;
@@ -347,4 +349,149 @@ TEST(Config, DurationSecondsZeroOrPlan) {
       only_error("backend: socketcan\nsim:\n  duration_s: plan\n")
           .find("'sim.duration_s': expected seconds (0 = until SIGTERM): plan needs backend sim"),
       std::string::npos);
+}
+
+TEST(Config, MasterLossReactionDefaultsAndShippedConfigs) {
+  using tandem::canopen::AbortConnection;
+  using tandem::canopen::CommErrorBehaviour;
+  const auto d = load_config_string("backend: sim\n", "t.yaml");
+  ASSERT_TRUE(d.ok()) << d.errors[0];
+  EXPECT_EQ(d.config.can.master_heartbeat_ms, 10);
+  EXPECT_EQ(d.config.can.master_loss_reaction.missed_heartbeats, 10);
+  EXPECT_EQ(d.config.can.heartbeat_consumer_ms, 100);  // derived
+  EXPECT_EQ(d.config.can.master_loss_reaction.abort_connection, AbortConnection::fault_signal);
+  EXPECT_EQ(d.config.can.master_loss_reaction.comm_error, CommErrorBehaviour::no_change);
+  for (const char* path : {"config/vcan.yaml", "config/robot.yaml"}) {
+    const auto r = load_config_file(path);
+    for (const auto& e : r.errors) ADD_FAILURE() << path << ": " << e;
+    EXPECT_EQ(r.config.can.heartbeat_consumer_ms, 100) << path;
+    EXPECT_EQ(r.config.can.master_loss_reaction.abort_connection, AbortConnection::fault_signal);
+    EXPECT_EQ(r.config.can.master_loss_reaction.comm_error, CommErrorBehaviour::no_change);
+  }
+}
+
+TEST(Config, BusLoadIsCheckedAtTheConfiguredBitRate) {
+  auto r = load_config_string("loop:\n  period_us: 5000\n", "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_EQ(r.config.can.bitrate_kbps, 1000);
+  EXPECT_NEAR(wheel_bus_load(r.config).share, 0.3035, 1e-9);  // 4 drives at 200 Hz
+  r = load_config_string("can:\n  bitrate_kbps: 500\n", "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_NEAR(wheel_bus_load(r.config).share, 0.607, 1e-9);
+  // 250 kbit/s cannot carry four drives at 200 Hz: refused, naming the field and the load.
+  r = load_config_string("can:\n  bitrate_kbps: 250\n", "t.yaml");
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_NE(r.errors[0].find("t.yaml: 'can.bitrate_kbps': 250 kbit/s: expected a wheel bus load "
+                             "<= 70 %, got 121.4 % (3100 frames/s, 303.5 kbit/s worst case at "
+                             "loop.period_us 5000)"),
+            std::string::npos)
+      << r.errors[0];
+  // ... unless the loop is slower: 100 Hz halves the cyclic part.
+  r = load_config_string("can:\n  bitrate_kbps: 500\nloop:\n  period_us: 10000\n", "t.yaml");
+  for (const auto& e : r.errors) EXPECT_EQ(e.find("bitrate_kbps"), std::string::npos) << e;
+  r = load_config_string("can:\n  bitrate_kbps: 600\n", "t.yaml");
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_NE(r.errors[0].find("'can.bitrate_kbps': expected one of CiA 301's bit rates 10, 20, 50, "
+                             "125, 250, 500, 800, 1000, got 600"),
+            std::string::npos)
+      << r.errors[0];
+}
+
+TEST(Config, MasterLossReactionValuesAreRead) {
+  using tandem::canopen::AbortConnection;
+  using tandem::canopen::CommErrorBehaviour;
+  const std::pair<const char*, AbortConnection> aborts[] = {
+      {"fault", AbortConnection::fault_signal},
+      {"quick_stop", AbortConnection::quick_stop},
+      {"disable_voltage", AbortConnection::disable_voltage},
+      {"none", AbortConnection::no_action}};
+  const std::pair<const char*, CommErrorBehaviour> comms[] = {
+      {"no_change", CommErrorBehaviour::no_change},
+      {"pre_operational", CommErrorBehaviour::pre_operational},
+      {"stopped", CommErrorBehaviour::stopped}};
+  for (const auto& [a_name, a] : aborts) {
+    for (const auto& [c_name, c] : comms) {
+      const auto r = load_config_string(
+          std::string("can:\n  master_heartbeat_ms: 20\n  master_loss_reaction:\n"
+                      "    missed_heartbeats: 4\n    abort_connection: ") +
+              a_name + "\n    comm_error: " + c_name + "\n",
+          "t.yaml");
+      ASSERT_TRUE(r.ok()) << r.errors[0];
+      EXPECT_EQ(r.config.can.master_loss_reaction.abort_connection, a) << a_name;
+      EXPECT_EQ(r.config.can.master_loss_reaction.comm_error, c) << c_name;
+      EXPECT_EQ(r.config.can.master_heartbeat_ms, 20);
+      EXPECT_EQ(r.config.can.heartbeat_consumer_ms, 80);  // 20 ms x 4
+    }
+  }
+}
+
+TEST(Config, MasterLossReactionInvalidChoicesNameFileFieldAndTheAllowedValues) {
+  std::string e = only_error("can:\n  master_loss_reaction:\n    abort_connection: brake\n");
+  EXPECT_NE(e.find("t.yaml:3: 'can.master_loss_reaction.abort_connection': expected one of "
+                   "fault, quick_stop, disable_voltage, none, got \"brake\""),
+            std::string::npos)
+      << e;
+  e = only_error("can:\n  master_loss_reaction:\n    comm_error: 2\n");
+  EXPECT_NE(e.find("t.yaml:3: 'can.master_loss_reaction.comm_error': expected one of "
+                   "no_change, pre_operational, stopped, got \"2\""),
+            std::string::npos)
+      << e;
+  e = only_error("can:\n  master_loss_reaction:\n    abort: fault\n");
+  EXPECT_NE(e.find("t.yaml:3: unknown key 'can.master_loss_reaction.abort' (expected one of: "
+                   "missed_heartbeats, abort_connection, comm_error)"),
+            std::string::npos)
+      << e;
+  e = only_error("can:\n  master_loss_reaction: fault\n");
+  EXPECT_NE(e.find("'can.master_loss_reaction': expected a mapping"), std::string::npos) << e;
+}
+
+// The consumer time is derived, and must exceed the heartbeat period by a lost heartbeat and
+// two loop periods (5 ms here).
+TEST(Config, ConsumerTimeNeedsAMarginOverTheHeartbeatPeriod) {
+  std::string e = only_error("can:\n  master_loss_reaction:\n    missed_heartbeats: 1\n");
+  EXPECT_NE(e.find("t.yaml:3: 'can.master_loss_reaction.missed_heartbeats': expected an integer "
+                   "in [2, 1000], got \"1\""),
+            std::string::npos)
+      << e;
+  EXPECT_TRUE(load_config_string("can:\n  master_loss_reaction:\n    missed_heartbeats: 2\n",
+                                 "t.yaml")
+                  .ok());  // 20 ms = 10 + max(10, 2 x 5)
+  e = only_error(
+      "can:\n  master_heartbeat_ms: 5\n  master_loss_reaction:\n"
+      "    missed_heartbeats: 2\n");
+  EXPECT_NE(e.find("t.yaml: 'can.master_loss_reaction.missed_heartbeats': expected the drives' "
+                   "consumer time (0x1016:01 = can.master_heartbeat_ms x missed_heartbeats) in "
+                   "[15, 65535] ms"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("got 2 (10 ms)"), std::string::npos) << e;
+  e = only_error(
+      "can:\n  master_heartbeat_ms: 1000\n  master_loss_reaction:\n"
+      "    missed_heartbeats: 100\n");
+  EXPECT_NE(e.find("[2000, 65535] ms"), std::string::npos) << e;
+  e = only_error(
+      "can:\n  master_heartbeat_ms: 4\n  master_loss_reaction:\n"
+      "    missed_heartbeats: 10\n");
+  EXPECT_NE(e.find("'can.master_heartbeat_ms': expected at least loop.period_us (5000 us"),
+            std::string::npos)
+      << e;
+}
+
+// An installed config keeps the old key across upgrades: with the value the new keys give it
+// still loads, with any other it is refused naming its replacement.
+TEST(Config, OldHeartbeatConsumerKeyOnlyWithTheDerivedValue) {
+  EXPECT_TRUE(load_config_string("can:\n  heartbeat_consumer_ms: 100\n", "t.yaml").ok());
+  const std::string e = only_error("can:\n  heartbeat_consumer_ms: 2000\n");
+  EXPECT_NE(e.find("t.yaml:2: 'can.heartbeat_consumer_ms': expected 100 or no such key (the "
+                   "drives' consumer time is derived: can.master_heartbeat_ms x "
+                   "can.master_loss_reaction.missed_heartbeats = 100 ms), got \"2000\""),
+            std::string::npos)
+      << e;
+  EXPECT_TRUE(load_config_string("can:\n  heartbeat_consumer_ms: 2000\n  master_loss_reaction:\n"
+                                 "    missed_heartbeats: 200\n",
+                                 "t.yaml")
+                  .ok());
+  // Not offered as a key in the unknown-key list.
+  const std::string u = only_error("can:\n  interfac: can0\n");
+  EXPECT_EQ(u.find("heartbeat_consumer_ms"), std::string::npos) << u;
 }

@@ -59,7 +59,55 @@ struct Rig {
     cycle(cw::kEnableOperation, 0);
     ASSERT_EQ(drive.state(), DriveState::operation_enabled);
   }
+  // SDO download; the abort code, 0 when acknowledged.
+  std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
+                      std::uint8_t size) {
+    const hal::CanFrame a = sdo(encode_sdo_download_request(1, index, sub, value, size));
+    return a.data[0] == 0x60 ? 0U : get_u32(&a.data[4]);
+  }
+  std::uint32_t read(std::uint16_t index, std::uint8_t sub) {
+    const hal::CanFrame a = sdo(encode_sdo_upload_request(1, index, sub));
+    EXPECT_NE(a.data[0], 0x80) << "upload aborted";
+    return get_u32(&a.data[4]);
+  }
+  // Operational, 0x1016:01 = master 0x7F / 50 ms, then the given reaction objects (nullptr: the
+  // drive's own default), enabled and running at 3 rad/s while the master's heartbeat comes
+  // every 10 ms; then it stops. Returns the time of the last heartbeat; the bus is empty.
+  std::int64_t run_then_lose_master(const AbortConnection* abort_connection,
+                                    const CommErrorBehaviour* comm_error) {
+    make_operational();
+    EXPECT_EQ(write(0x1016, 1, 0x007F0032, 4), 0U);
+    if (abort_connection != nullptr) {
+      EXPECT_EQ(write(0x6007, 0, static_cast<std::uint16_t>(*abort_connection), 2), 0U);
+    }
+    if (comm_error != nullptr) {
+      EXPECT_EQ(write(0x1029, 1, static_cast<std::uint8_t>(*comm_error), 1), 0U);
+    }
+    enable();
+    feed(encode_rpdo1(1, {cw::kEnableOperation, 3000}));
+    feed(encode_sync());
+    for (int i = 0; i < 50; ++i) {
+      feed(encode_heartbeat(0x7F, NmtState::operational));
+      run_to(now + 10 * kMs);
+    }
+    feed(encode_heartbeat(0x7F, NmtState::operational));
+    EXPECT_NEAR(drive.actual_velocity_radps(), 3.0, 1e-3);
+    EXPECT_EQ(drive.state(), DriveState::operation_enabled);
+    bus.take();
+    return now;
+  }
 };
+
+// The EMCYs among `frames` (decoded), in order.
+std::vector<Emcy> emcys(const std::vector<hal::CanFrame>& frames) {
+  std::vector<Emcy> out;
+  for (const auto& f : frames) {
+    Emcy e;
+    if (classify(f).kind == FrameKind::emcy && decode_emcy(f, e) == DecodeError::ok)
+      out.push_back(e);
+  }
+  return out;
+}
 
 TEST(DriveEmulator, BootsIntoPreOperationalWithBootUpMessage) {
   FakeBus bus;
@@ -201,6 +249,7 @@ TEST(DriveEmulator, HeartbeatProducerPeriod) {
 TEST(DriveEmulator, ConsumerHeartbeatTimeoutFaultsAndRecovers) {
   Rig r;
   r.make_operational();
+  ASSERT_EQ(r.write(0x1029, 1, 1, 1), 0U);  // no NMT change: the fault reset goes by RPDO
   r.sdo(encode_sdo_download_request(1, 0x1016, 1, 0x007F0032, 4));  // master 0x7F, 50 ms
   r.enable();
   r.feed(encode_heartbeat(0x7F, NmtState::operational));
@@ -280,9 +329,10 @@ TEST(DriveEmulator, KilledDriveIsSilentAndCorruptionShowsInStatusword) {
   EXPECT_EQ(r.drive.nmt_state(), NmtState::pre_operational);
 }
 
-TEST(DriveEmulator, NmtStopWhileEnabledQuickStopsAndResetNodeReboots) {
+TEST(DriveEmulator, NmtStopWhileEnabledReactsAsConfiguredAndResetNodeReboots) {
   Rig r;
   r.make_operational();
+  ASSERT_EQ(r.write(0x6007, 0, 3, 2), 0U);  // quick stop
   r.enable();
   r.feed(encode_rpdo1(1, {cw::kEnableOperation, 3000}));
   r.feed(encode_sync());
@@ -297,6 +347,172 @@ TEST(DriveEmulator, NmtStopWhileEnabledQuickStopsAndResetNodeReboots) {
   EXPECT_EQ(r.drive.mode_of_operation(), 0);
   r.run_to(r.now + 3 * kMs);
   EXPECT_EQ(r.drive.nmt_state(), NmtState::pre_operational);
+  EXPECT_EQ(r.drive.abort_connection(), kAbortConnectionDefault);  // reset with the application
+  // With the default, fault signal, the same NMT stop is a fault (EMCY 0x8100).
+  r.make_operational();
+  r.enable();
+  r.cycle(cw::kEnableOperation, 3000);
+  r.run_to(r.now + 300 * kMs);
+  r.bus.take();
+  r.feed(encode_nmt(NmtCommand::stop, 0));
+  EXPECT_EQ(r.drive.state(), DriveState::fault_reaction_active);
+  const auto e = emcys(r.bus.take());
+  ASSERT_EQ(e.size(), 1U);
+  EXPECT_EQ(e[0].error_code, kEmcyCommunication);
+  r.run_to(r.now + 200 * kMs);
+  EXPECT_EQ(r.drive.state(), DriveState::fault);
+  EXPECT_LT(std::fabs(r.drive.actual_velocity_radps()), 0.01);
+}
+
+TEST(DriveEmulator, ReactionObjectsHaveTheProfilesDefaultsAndResetWithTheirArea) {
+  Rig r;
+  EXPECT_EQ(r.read(0x6007, 0), 1U);  // CiA 402: fault signal
+  EXPECT_EQ(r.read(0x1029, 0), 1U);  // highest sub-index
+  EXPECT_EQ(r.read(0x1029, 1), 0U);  // CiA 301: pre-operational
+  EXPECT_EQ(r.read(0x1016, 1), 0U);  // no consumer
+  EXPECT_EQ(r.drive.abort_connection(), AbortConnection::fault_signal);
+  EXPECT_EQ(r.drive.comm_error_behaviour(), CommErrorBehaviour::pre_operational);
+  ASSERT_EQ(r.write(0x6007, 0, 2, 2), 0U);
+  ASSERT_EQ(r.write(0x1029, 1, 2, 1), 0U);
+  EXPECT_EQ(r.read(0x6007, 0), 2U);
+  EXPECT_EQ(r.read(0x1029, 1), 2U);
+  // Reset communication restores the 0x1xxx objects only, reset node every object.
+  r.feed(encode_nmt(NmtCommand::reset_communication, 0));
+  r.run_to(r.now + 3 * kMs);
+  EXPECT_EQ(r.read(0x1029, 1), 0U);
+  EXPECT_EQ(r.read(0x6007, 0), 2U);
+  r.feed(encode_nmt(NmtCommand::reset_node, 0));
+  r.run_to(r.now + 3 * kMs);
+  EXPECT_EQ(r.read(0x6007, 0), 1U);
+}
+
+TEST(DriveEmulator, ReactionObjectsRefuseWhatTheyDoNotImplement) {
+  Rig r;
+  EXPECT_EQ(r.write(0x6007, 0, 4, 2), sdo_abort::kInvalidValue);       // reserved
+  EXPECT_EQ(r.write(0x6007, 0, 0xFFFF, 2), sdo_abort::kInvalidValue);  // -1: manufacturer's
+  EXPECT_EQ(r.write(0x6007, 0, 1, 1), sdo_abort::kLengthTooLow);       // int16
+  EXPECT_EQ(r.write(0x6007, 1, 1, 2), sdo_abort::kNoSubindex);
+  EXPECT_EQ(r.write(0x1029, 1, 3, 1), sdo_abort::kInvalidValue);
+  EXPECT_EQ(r.write(0x1029, 1, 0x80, 1), sdo_abort::kInvalidValue);
+  EXPECT_EQ(r.write(0x1029, 0, 1, 1), sdo_abort::kReadOnly);
+  EXPECT_EQ(r.write(0x1029, 2, 1, 1), sdo_abort::kNoSubindex);
+  EXPECT_EQ(r.write(0x1029, 1, 1, 2), sdo_abort::kLengthTooHigh);
+  EXPECT_EQ(r.drive.abort_connection(), AbortConnection::fault_signal);  // unchanged
+  EXPECT_EQ(r.drive.comm_error_behaviour(), CommErrorBehaviour::pre_operational);
+}
+
+// 0x6007 decides the power stage's reaction to a lost master heartbeat (0x1029:01 = no change
+// here, so only the power stage differs); the EMCY 0x8130 goes out whatever it is.
+TEST(DriveEmulator, LostMasterWithAbortConnectionFaultSignal) {
+  Rig r;
+  const AbortConnection a = AbortConnection::fault_signal;
+  const CommErrorBehaviour c = CommErrorBehaviour::no_change;
+  const std::int64_t last = r.run_then_lose_master(&a, &c);
+  r.run_to(last + 51 * kMs);
+  EXPECT_EQ(r.drive.counters().heartbeat_timeouts, 1U);
+  EXPECT_EQ(r.drive.state(), DriveState::fault_reaction_active);
+  const auto e = emcys(r.bus.take());
+  ASSERT_EQ(e.size(), 1U);
+  EXPECT_EQ(e[0].error_code, kEmcyHeartbeat);
+  r.run_to(r.now + 100 * kMs);  // 3 rad/s at 80 rad/s^2: 38 ms
+  EXPECT_EQ(r.drive.state(), DriveState::fault);
+  EXPECT_LT(std::fabs(r.drive.actual_velocity_radps()), 0.01);
+  EXPECT_EQ(r.drive.nmt_state(), NmtState::operational);
+}
+
+TEST(DriveEmulator, LostMasterWithAbortConnectionQuickStop) {
+  Rig r;
+  const AbortConnection a = AbortConnection::quick_stop;
+  const CommErrorBehaviour c = CommErrorBehaviour::no_change;
+  const std::int64_t last = r.run_then_lose_master(&a, &c);
+  r.run_to(last + 51 * kMs);
+  EXPECT_EQ(r.drive.state(), DriveState::quick_stop_active);
+  auto e = emcys(r.bus.take());
+  ASSERT_EQ(e.size(), 1U);
+  EXPECT_EQ(e[0].error_code, kEmcyHeartbeat);
+  EXPECT_NE(e[0].error_register & kErrRegCommunication, 0);
+  r.run_to(r.now + 20 * kMs);
+  EXPECT_GT(std::fabs(r.drive.actual_velocity_radps()), 0.5);  // still ramping
+  r.run_to(r.now + 80 * kMs);
+  EXPECT_EQ(r.drive.state(), DriveState::switch_on_disabled);
+  EXPECT_LT(std::fabs(r.drive.actual_velocity_radps()), 0.01);
+  // Heartbeats back: not a fault, so the error is reset at once (EMCY 0x0000).
+  r.bus.take();
+  r.feed(encode_heartbeat(0x7F, NmtState::operational));
+  e = emcys(r.bus.take());
+  ASSERT_EQ(e.size(), 1U);
+  EXPECT_EQ(e[0].error_code, kEmcyNoError);
+  EXPECT_EQ(r.drive.state(), DriveState::switch_on_disabled);
+}
+
+TEST(DriveEmulator, LostMasterWithAbortConnectionDisableVoltage) {
+  Rig r;
+  const AbortConnection a = AbortConnection::disable_voltage;
+  const CommErrorBehaviour c = CommErrorBehaviour::no_change;
+  const std::int64_t last = r.run_then_lose_master(&a, &c);
+  r.run_to(last + 51 * kMs);
+  EXPECT_EQ(r.drive.state(), DriveState::switch_on_disabled);  // at once: power off
+  EXPECT_GT(std::fabs(r.drive.actual_velocity_radps()), 2.5);  // coasting from 3 rad/s
+  ASSERT_EQ(emcys(r.bus.take()).size(), 1U);
+  r.run_to(r.now + 500 * kMs);
+  EXPECT_LT(std::fabs(r.drive.actual_velocity_radps()), 0.01);
+  EXPECT_EQ(r.drive.state(), DriveState::switch_on_disabled);
+}
+
+TEST(DriveEmulator, LostMasterWithAbortConnectionNoAction) {
+  Rig r;
+  const AbortConnection a = AbortConnection::no_action;
+  const CommErrorBehaviour c = CommErrorBehaviour::no_change;
+  const std::int64_t last = r.run_then_lose_master(&a, &c);
+  r.run_to(last + 300 * kMs);
+  EXPECT_EQ(r.drive.counters().heartbeat_timeouts, 1U);
+  EXPECT_EQ(r.drive.state(), DriveState::operation_enabled);
+  EXPECT_NEAR(r.drive.actual_velocity_radps(), 3.0, 1e-3);  // keeps running: never on a robot
+  const auto e = emcys(r.bus.take());
+  ASSERT_EQ(e.size(), 1U);
+  EXPECT_EQ(e[0].error_code, kEmcyHeartbeat);
+}
+
+// 0x1029:01 decides the NMT reaction (0x6007 = no action here, so only the NMT state differs).
+TEST(DriveEmulator, LostMasterWithCommErrorPerValue) {
+  const AbortConnection a = AbortConnection::no_action;
+  {
+    Rig r;
+    const CommErrorBehaviour c = CommErrorBehaviour::pre_operational;
+    r.run_to(r.run_then_lose_master(&a, &c) + 51 * kMs);
+    EXPECT_EQ(r.drive.nmt_state(), NmtState::pre_operational);
+    EXPECT_TRUE(r.cycle(cw::kEnableOperation, 0).empty());  // no PDOs any more
+    EXPECT_EQ(r.read(0x1029, 1), 0U);                       // SDO still served
+  }
+  {
+    Rig r;
+    const CommErrorBehaviour c = CommErrorBehaviour::no_change;
+    r.run_to(r.run_then_lose_master(&a, &c) + 51 * kMs);
+    EXPECT_EQ(r.drive.nmt_state(), NmtState::operational);
+    EXPECT_EQ(r.cycle(cw::kEnableOperation, 3000).size(), 2U);  // TPDO1 + TPDO2
+  }
+  {
+    Rig r;
+    const CommErrorBehaviour c = CommErrorBehaviour::stopped;
+    r.run_to(r.run_then_lose_master(&a, &c) + 51 * kMs);
+    EXPECT_EQ(r.drive.nmt_state(), NmtState::stopped);
+    const auto out = r.bus.take();
+    ASSERT_EQ(emcys(out).size(), 1U);  // sent before it stopped
+    r.feed(encode_sdo_upload_request(1, 0x1029, 1));
+    EXPECT_TRUE(r.bus.take().empty());  // stopped: no SDO
+  }
+}
+
+// Never configured: the profiles' defaults act, fault signal and pre-operational.
+TEST(DriveEmulator, LostMasterBeforeConfigurationReactsWithTheDefaults) {
+  Rig r;
+  const std::int64_t last = r.run_then_lose_master(nullptr, nullptr);
+  r.run_to(last + 51 * kMs);
+  EXPECT_EQ(r.drive.state(), DriveState::fault_reaction_active);
+  EXPECT_EQ(r.drive.nmt_state(), NmtState::pre_operational);
+  r.run_to(r.now + 100 * kMs);
+  EXPECT_EQ(r.drive.state(), DriveState::fault);
+  EXPECT_LT(std::fabs(r.drive.actual_velocity_radps()), 0.01);
 }
 
 TEST(DriveEmulator, MalformedRpdoIsCountedAndIgnored) {

@@ -38,7 +38,10 @@ case $case_name in
     expect_rc "$(run run --config config/sim.yaml --task dance)" 2
     expect_err "config/sim.yaml: 'sim.task': expected one of" ;;
   check_ok)
-    expect_rc "$(run check-config config/sim.yaml)" 0; expect_out "config/sim.yaml: ok" ;;
+    expect_rc "$(run check-config config/sim.yaml)" 0; expect_out "config/sim.yaml: ok"
+    expect_out "bus (simulated): 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)"
+    expect_rc "$(run check-config config/robot.yaml)" 0
+    expect_out "bus can0: 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)" ;;
   check_bad)
     sed -e 's/^  period_us: 5000.*/  period_us: fast/' -e 's/^  mode: follow.*/  mode: lead/' \
       config/sim.yaml >"$tmp/bad.yaml"

@@ -79,7 +79,7 @@ widen() {  # KEY FROM TO: exactly one line `KEY: FROM` must exist
   sed -i -E "s/^( +$1: +)$2( |\$)/\1$3\2/" "$root/config/vcan-tcg.yaml"
 }
 cp "$config" "$root/config/vcan-tcg.yaml"
-widen heartbeat_consumer_ms 100 2000
+widen missed_heartbeats 10 200
 widen missed_periods 3 400
 widen stop_retry_us 1000 5000
 widen max_joint_age_ms 20 1000

@@ -17,7 +17,7 @@ CFG=config/vcan-tcg.yaml
 key() { sed -n "s/^ *$1: *\([0-9]*\).*/\1/p" $CFG | head -n 1; }
 # The limits the reactions are judged against, as the firmware reads them.
 TPDO_AGE_MS=$(key max_tpdo_age_ms)
-CONSUMER_MS=$(key heartbeat_consumer_ms)
+CONSUMER_MS=$(( $(key master_heartbeat_ms) * $(key missed_heartbeats) ))
 # Slack for a reaction measured on the capture: one period plus a TCG stall of the loop.
 SLACK_MS=300
 # The guest does not hold 5 ms under TCG on a shared 2-core host (late ticks skip periods, the
@@ -381,7 +381,8 @@ if want operator; then
 fi
 # ------------- the firmware frozen (SIGSTOP, all its threads) while the wheels turn: who stops
 # the drives and when. Nothing in the process can act, so it must be the drives' own heartbeat
-# consumer (EMCY 0x8130, quick stop) within can.heartbeat_consumer_ms of the last frame the
+# consumer (EMCY 0x8130, then the reaction the master configured: 0x6007 fault) within the
+# consumer time (can.master_heartbeat_ms x master_loss_reaction.missed_heartbeats) of the last frame the
 # firmware sent. After SIGCONT the firmware finds them in fault and never re-enables them.
 if want sigstop; then
   candump -L vcan0 > $L/stop.can 2>&1 &

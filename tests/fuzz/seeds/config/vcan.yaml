@@ -8,7 +8,11 @@ backend: socketcan
 can:
   interface: vcan0
   node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right
-  heartbeat_consumer_ms: 100   # written to each drive's 0x1016:01: drives stop 100 ms after the controller
+  master_heartbeat_ms: 10
+  master_loss_reaction:
+    missed_heartbeats: 10      # 0x1016:01 = 100 ms
+    abort_connection: fault    # 0x6007
+    comm_error: no_change      # 0x1029:01
 
 loop:
   period_us: 5000            # 200 Hz; the estimator's window assumes exactly this
