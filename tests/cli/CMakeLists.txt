@@ -9,3 +9,14 @@ foreach(_c ${_cases})
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_${_c} PROPERTIES LABELS "cli" TIMEOUT 120)
 endforeach()
+
+# tools/sweep.sh and `tandem-lab aggregate` on hand-made eval outputs: exact mean and sd,
+# resuming an interrupted sweep, the errors (tests/cli/sweep_test.sh).
+if(TARGET tandem-lab)
+  foreach(_c aggregate_exact resume errors)
+    add_test(NAME sweep_${_c}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:tandem-lab> ${_c}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(sweep_${_c} PROPERTIES LABELS "cli" TIMEOUT 180)
+  endforeach()
+endif()
