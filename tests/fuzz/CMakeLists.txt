@@ -7,12 +7,15 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 set(_san -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 set(_src ${PROJECT_SOURCE_DIR})
-file(GLOB _fuzz_lib_src CONFIGURE_DEPENDS ${_src}/control/*.cpp)
-# Only the estimator files the loaders need.
+file(GLOB _fuzz_lib_src CONFIGURE_DEPENDS ${_src}/control/*.cpp ${_src}/model/*.cpp)
+# Only the estimator files the loaders (and control's state estimator) need.
 list(APPEND _fuzz_lib_src ${_src}/estimator/model_file.cpp ${_src}/estimator/quant.cpp
-     ${_src}/estimator/reference_model.cpp)
+     ${_src}/estimator/reference_model.cpp ${_src}/estimator/causal_filter.cpp)
+# The config loader validates the CANopen settings (bus load) with the master's own mapping.
 list(APPEND _fuzz_lib_src ${_src}/hal/canopen/cia301.cpp ${_src}/hal/canopen/cia402.cpp
-     ${_src}/hal/socketcan/error_frame.cpp ${_src}/hal/sim/dyad_motion.cpp ${_src}/app/config.cpp)
+     ${_src}/hal/canopen/bus_load.cpp ${_src}/hal/canopen/joint_drive.cpp
+     ${_src}/hal/socketcan/error_frame.cpp ${_src}/hal/sim/dyad_motion.cpp ${_src}/app/config.cpp
+     ${_src}/app/config_reader.cpp ${_src}/app/canopen_config.cpp)
 add_library(tandem_fuzz_under_test STATIC ${_fuzz_lib_src})
 target_include_directories(tandem_fuzz_under_test PUBLIC ${_src})
 # -Wno-error: other modules' clang-only warnings (reported to their owners) must not stop the
