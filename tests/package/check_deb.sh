@@ -23,7 +23,10 @@ for f in ./usr/bin/tandem ./lib/systemd/system/tandem.service ./etc/tandem/robot
 done
 # Nothing from the simulator's tools or the lab: the firmware and its files only.
 ! grep -qE 'tandem-lab|tandem-drive-sim|tandem-bench' "$work/files" || fail "a tool in the package"
-dpkg-deb --ctrl-tarfile "$deb" | tar -t | grep -q '^./conffiles$' || fail "no conffiles"
+# Listed to a file first: `grep -q` in the pipe quits at the first match, tar then dies of
+# SIGPIPE and pipefail would call that a missing conffiles now and then.
+dpkg-deb --ctrl-tarfile "$deb" | tar -t >"$work/control_files" || fail "control archive of $deb"
+grep -q '^./conffiles$' "$work/control_files" || fail "no conffiles"
 
 root=$work/root
 mkdir -p "$root/var/lib/dpkg/info" "$root/var/lib/dpkg/updates"
@@ -31,9 +34,9 @@ touch "$root/var/lib/dpkg/status"
 force=(--force-script-chrootless --force-depends --force-not-root)
 [[ $arch == "$(dpkg --print-architecture)" ]] || force+=(--force-architecture)
 dpkg --root="$root" "${force[@]}" -i "$deb" >"$work/install.log" 2>&1 || { cat "$work/install.log"; fail "dpkg -i"; }
-dpkg --root="$root" -s tandem | grep -q '^Status: install ok installed' || fail "not installed"
+grep -q '^Status: install ok installed' <<<"$(dpkg --root="$root" -s tandem)" || fail "not installed"
 want_machine=$([[ $arch == arm64 ]] && echo AArch64 || echo X86-64)
-readelf -h "$root/usr/bin/tandem" | grep -q "Machine:.*$want_machine" || fail "binary is not $want_machine"
+grep -q "Machine:.*$want_machine" <<<"$(readelf -h "$root/usr/bin/tandem")" || fail "binary is not $want_machine"
 
 # systemd needs its own targets in the root to resolve the unit's dependencies.
 cp -n /lib/systemd/system/*.target /lib/systemd/system/*.slice "$root/lib/systemd/system/" 2>/dev/null
