@@ -23,6 +23,9 @@
 #                        measured 17 Dec 2026 on this 2-core machine shared with other builds
 #                        and trainings (load 4-9): 43.5 min, four of six trainings stopped by
 #                        time; the last two runs, on a quieter machine, took 8.5 min together
+#   --batches N          batch budget of one training (train --max-batches), 0 = none (0): a
+#                        load-independent end; with it, make --minutes generous so that the
+#                        batches, not the clock, end every run, and runs repeat under any load
 #   --jobs N             runs in parallel, each training and eval with --threads 1 (2)
 #   --stride N           eval window stride (50, as docs/results.md)
 #   --sets LIST          eval sets (val,test,test_noise)
@@ -44,7 +47,7 @@ die() { echo "sweep.sh: $*" >&2; exit 2; }
 SYNTH=$1 REAL=$2 OUT=$3
 shift 3
 HERE=$(cd "$(dirname "$0")" && pwd)
-SPLITS="1,2,3" SEEDS="1,2" VARIANTS=shipped MIN=6 JOBS=2 STRIDE=50 SETS=val,test,test_noise
+SPLITS="1,2,3" SEEDS="1,2" VARIANTS=shipped MIN=6 BATCHES=0 JOBS=2 STRIDE=50 SETS=val,test,test_noise
 CONFIG=$HERE/../config/sim.yaml LAB=$HERE/../build/release/bin/tandem-lab EXTRA="" TABLE_ONLY=0
 while [[ $# -gt 0 ]]; do
   [[ $1 == --table-only || $# -ge 2 ]] || die "option $1 needs a value"
@@ -53,6 +56,7 @@ while [[ $# -gt 0 ]]; do
     --train-seeds) SEEDS=$2; shift 2 ;;
     --variants) VARIANTS=$2; shift 2 ;;
     --minutes) MIN=$2; shift 2 ;;
+    --batches) BATCHES=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
     --stride) STRIDE=$2; shift 2 ;;
     --sets) SETS=$2; shift 2 ;;
@@ -85,6 +89,7 @@ done
 [[ $STRIDE =~ ^[1-9][0-9]*$ ]] || die "--stride expects a positive integer, got '$STRIDE'"
 [[ $MIN =~ ^([0-9]+\.?[0-9]*|\.[0-9]+)$ ]] && awk -v m="$MIN" 'BEGIN { exit !(m > 0) }' \
   || die "--minutes expects a number of minutes > 0, got '$MIN'"
+[[ $BATCHES =~ ^[0-9]+$ ]] || die "--batches expects a whole number of batches >= 0, got '$BATCHES'"
 [[ -x $LAB ]] || die "--lab '$LAB': not an executable (build it: cmake --build --preset release --target tandem-lab)"
 # Help texts captured first: `cmd | grep -q` under pipefail fails when grep's early exit
 # SIGPIPEs the writer.
@@ -112,7 +117,7 @@ OUT=$(realpath "$OUT")
 # procedure (--paper fixes method, init, loss, depth, noise, stage rule) on the paper's kind of
 # data, the synthetic dyad study alone.
 train_args() {  # $1 = variant, $2 = split seed, $3 = training seed
-  local common="--split-seed $2 --seed $3 --threads 1 --quiet --max-minutes $MIN"
+  local common="--split-seed $2 --seed $3 --threads 1 --quiet --max-minutes $MIN --max-batches $BATCHES"
   case $1 in
     shipped) echo "--data $SYNTH:0.5 --data $REAL:0.5 --train-only --method engel --freeze-linear \
 --threshold 0.05 --accel-weight 0.1 --stage-batches 15000 --min-stage-batches 200 $common" ;;
@@ -143,7 +148,7 @@ run_one() {  # $1 = variant, $2 = split seed, $3 = training seed
   echo "$((SECONDS - t0))" > "$w/eval_seconds"
   echo "sweep.sh: $v split$s seed$t: train $(cat "$w/train_seconds") s, eval $(cat "$w/eval_seconds") s" >&2
 }
-export SYNTH REAL OUT MIN STRIDE SETS CONFIG LAB EXTRA
+export SYNTH REAL OUT MIN BATCHES STRIDE SETS CONFIG LAB EXTRA
 export -f train_args run_one
 
 T0=$SECONDS

@@ -91,7 +91,7 @@ case $case_name in
     expect_file "$tmp/out_dir/runs.csv" "shipped,split3_seed1,3,1,"
     expect_file "$tmp/out_dir/runs.csv" ",73,50,0"
     # Both commands of a run got its split seed, training the shipped recipe's flags.
-    grep -q -- "train .*--split-seed 2 --seed 1 --threads 1 --quiet --max-minutes 6 --out $tmp/out_dir/shipped/split2_seed1/model.tdm" "$tmp/calls" \
+    grep -q -- "train .*--split-seed 2 --seed 1 --threads 1 --quiet --max-minutes 6 --max-batches 0 --out $tmp/out_dir/shipped/split2_seed1/model.tdm" "$tmp/calls" \
       || fail "train call: $(grep '^train' "$tmp/calls")"
     grep -q -- "--freeze-linear --threshold 0.05 --accel-weight 0.1 --stage-batches 15000 --min-stage-batches 200" "$tmp/calls" \
       || fail "train lacks the shipped recipe: $(grep '^train' "$tmp/calls")"
@@ -135,6 +135,8 @@ case $case_name in
     expect_err "--split-seeds expects non-negative integers separated by commas or spaces, got '1,x'"
     expect_rc "$(sweep --minutes 0)" 2
     expect_err "--minutes expects a number of minutes > 0, got '0'"
+    expect_rc "$(sweep --batches -5)" 2
+    expect_err "--batches expects a whole number of batches >= 0, got '-5'"
     expect_rc "$(sweep --lab /nonexistent)" 2
     expect_err "--lab '/nonexistent': not an executable"
     expect_rc "$(sweep --table-only)" 2

@@ -162,6 +162,31 @@ TEST(Trainer, SameSeedSameWeights) {
   EXPECT_NE(a.w[0], c.w[0]);
 }
 
+// The batch budget ends a run at the same batch whatever the machine's load, and is reported
+// apart from the wall-clock budget; the weights are those of an uninterrupted run's start.
+TEST(Trainer, BatchBudgetStopsAtTheSameBatchEveryTime) {
+  TrainOptions o = tiny_options();
+  o.max_stage = 3;
+  TrainReport full;
+  est::MlpWeights w;
+  std::string err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, w, full, err)) << err;
+  ASSERT_GT(full.batches, 40);
+  EXPECT_FALSE(full.stopped_by_batches);
+  o.max_batches = full.batches / 2;
+  TrainReport a, b;
+  est::MlpWeights wa, wb;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, wa, a, err)) << err;
+  ASSERT_TRUE(train_mlp(tiny_data(), o, wb, b, err)) << err;
+  EXPECT_TRUE(a.stopped_by_batches);
+  EXPECT_TRUE(a.stopped_by_time);  // the same ending as a time budget
+  EXPECT_EQ(a.failed_stage, -1);
+  EXPECT_EQ(a.batches, o.max_batches);
+  EXPECT_EQ(b.batches, a.batches);
+  EXPECT_LE(a.stages_converged, full.stages_converged);
+  for (int l = 0; l < est::MlpWeights::kLayers; ++l) EXPECT_EQ(wa.w[l], wb.w[l]) << "layer " << l;
+}
+
 TEST(Trainer, RolloutLossFalls) {
   TrainOptions o = tiny_options();
   o.method = Method::rollout;

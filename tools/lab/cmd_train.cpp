@@ -26,7 +26,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: tandem-lab train --data DIR[:WEIGHT] [--data DIR[:WEIGHT] ...] --out MODEL [options]\n"
-    "  --data DIR[:WEIGHT]      a data set (tools/data/FORMAT.md), repeatable; WEIGHT (finite > 0,\n"
+    "  --data DIR[:WEIGHT]      a data set (tools/data/FORMAT.md), repeatable; WEIGHT (finite > "
+    "0,\n"
     "                           default 1) is the source's share of the training windows sampled\n"
     "                           per batch, of the linear start's least-squares fit and of the\n"
     "                           validation metric's windows, whatever its number of windows:\n"
@@ -37,12 +38,16 @@ constexpr const char* kUsage =
     "  --train-only             (after a --data) all of that source's dyads train, none validate\n"
     "  --scaler weighted|first  z-score fitted on the training data weighted like the batches\n"
     "                           (default) or on the first --data source's training dyads only\n"
-    "  --method engel|rollout   engel: one-step then iterated stages (default); rollout: K-step loss\n"
+    "  --method engel|rollout   engel: one-step then iterated stages (default); rollout: K-step "
+    "loss\n"
     "  --seed N                 network init, batch sampling and the noisy copy (default 1)\n"
     "  --split-seed N           dyad split, must match eval's (default 1)\n"
     "  --threshold X            validation-batch MSE (z units) that counts as converged (0.01)\n"
     "  --consecutive N          batches in a row under the threshold (5)\n"
     "  --max-minutes M          wall budget of the whole run, resumes included (30)\n"
+    "  --max-batches N          batch budget of the whole run, resumes included; 0 = none (0).\n"
+    "                           Load-independent, unlike --max-minutes: use both, the first ends "
+    "it\n"
     "  --stage-batches N        budget of one stage; a stage over it ends training (20000)\n"
     "  --min-stage-batches N    batches every stage trains at least (300)\n"
     "  --max-stage K            last iterated stage, <= 50 (50); with --paper <= 200 (200)\n"
@@ -54,14 +59,17 @@ constexpr const char* kUsage =
     "  --init linear|persistence|const-accel|random  start weights (linear, default: the ridge\n"
     "                           least-squares one-step linear predictor, carried by 12 units per\n"
     "                           layer; persistence: the newest sample, i.e. constant velocity)\n"
-    "  --input-noise-mm X       noise augmentation: a copy of the training trials with white noise\n"
-    "                           of X mm on the positions (1.5x the robot's sensors), 0 = none (1.5)\n"
+    "  --input-noise-mm X       noise augmentation: a copy of the training trials with white "
+    "noise\n"
+    "                           of X mm on the positions (1.5x the robot's sensors), 0 = none "
+    "(1.5)\n"
     "  --noisy-fraction F       share of SGD training windows fed from that copy (0.5); the\n"
     "                           linear start is always fitted on both copies 1:1\n"
     "  --freeze-linear          keep the 12 carrier units of the start fixed; the other 88 units\n"
     "                           per layer learn what the start misses (not with --init random)\n"
     "  --accel-weight X         loss weight of ax,ay,az relative to vx,vy,vz (1)\n"
-    "  --eval-every N           rollout: horizon metric (and best-model pick) every N batches (250)\n"
+    "  --eval-every N           rollout: horizon metric (and best-model pick) every N batches "
+    "(250)\n"
     "  --lr X  --batch N  --threads N (1: runs repeat bit for bit)\n"
     "  --checkpoint FILE        write a checkpoint every minute and after every stage\n"
     "  --resume FILE            continue a checkpointed run (same method, activation, --init,\n"
@@ -286,6 +294,8 @@ int parse(int argc, char** argv, Args& a) {
       a.opt.consecutive = static_cast<int>(n);
     } else if (std::strcmp(f, "--max-minutes") == 0) {
       ok = parse_double(f, v, 0.0, 1e5, a.opt.max_minutes);
+    } else if (std::strcmp(f, "--max-batches") == 0) {
+      ok = parse_long(f, v, 0, 1L << 40, a.opt.max_batches);
     } else if (std::strcmp(f, "--stage-batches") == 0) {
       ok = parse_long(f, v, 0, 1L << 40, a.opt.stage_batches);
     } else if (std::strcmp(f, "--min-stage-batches") == 0) {
@@ -350,6 +360,10 @@ std::vector<float> calibration_windows(const train::TrainData& d, int count) {
 
 // Why the engel stages ended, in words (also the report's "end").
 std::string end_of_training(const train::TrainReport& r, const train::TrainOptions& o) {
+  if (r.stopped_by_batches) {
+    return "stopped by the batch budget (--max-batches " + std::to_string(o.max_batches) +
+           ") in stage " + std::to_string(r.stages.empty() ? 0 : r.stages.back().stage);
+  }
   if (r.stopped_by_time) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%g", o.max_minutes);
@@ -402,7 +416,7 @@ bool write_report_json(const std::string& path, const Args& a, const train::Trai
     << ",\"stage_batches\":" << o.stage_batches << ",\"min_stage_batches\":" << o.min_stage_batches
     << ",\"max_stage\":" << o.max_stage << ",\"mix\":" << o.mix
     << ",\"cache_stride\":" << (o.paper ? o.paper_cache_stride : 0)
-    << ",\"max_minutes\":" << o.max_minutes << ",\n"
+    << ",\"max_minutes\":" << o.max_minutes << ",\"max_batches\":" << o.max_batches << ",\n"
     << "\"one_step_converged\":" << (r.one_step_converged ? "true" : "false")
     << ",\"stages_converged\":" << r.stages_converged << ",\"failed_stage\":";
   if (r.failed_stage >= 0) {
@@ -411,6 +425,7 @@ bool write_report_json(const std::string& path, const Args& a, const train::Trai
     f << "null";
   }
   f << ",\"stopped_by_time\":" << (r.stopped_by_time ? "true" : "false")
+    << ",\"stopped_by_batches\":" << (r.stopped_by_batches ? "true" : "false")
     << ",\"reached_max_stage\":" << (r.reached_max_stage ? "true" : "false") << ",\"end\":\""
     << end_of_training(r, o) << "\",\"batches\":" << r.batches << ",\"seconds\":" << r.seconds
     << ",\"eval_windows\":" << o.eval_windows << ",\n\"val\":";

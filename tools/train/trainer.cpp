@@ -245,6 +245,7 @@ class Run {
     report.stages_converged = s_.stages_converged;
     report.one_step_converged = s_.one_step_converged;
     report.stopped_by_time = stopped_by_time_;
+    report.stopped_by_batches = stopped_by_batches_;
     report.failed_stage = failed_stage_;
     report.reached_max_stage = o_.method == Method::engel && reached_max_stage_;
     report.stages = stages_;
@@ -260,7 +261,12 @@ class Run {
   double elapsed() const {
     return s_.elapsed_s + std::chrono::duration<double>(Clock::now() - t0_).count();
   }
+  // Either budget ends the run the same way (best weights kept, the stage not counted as failed).
   bool out_of_time() {
+    if (o_.max_batches > 0 && s_.total_batches >= o_.max_batches) {
+      stopped_by_batches_ = true;
+      stopped_by_time_ = true;
+    }
     if (elapsed() >= o_.max_minutes * 60.0) stopped_by_time_ = true;
     return stopped_by_time_;
   }
@@ -495,6 +501,7 @@ class Run {
   HorizonMetric last_metric_{};
   double last_train_ = 0.0, last_val_ = 0.0;
   bool stopped_by_time_ = false;
+  bool stopped_by_batches_ = false;
   // paper: stage starts strided over the sets, and the current stage's caches.
   torch::Tensor paper_train_starts_, paper_val_starts_;
   PredictionCache train_cache_, val_cache_;

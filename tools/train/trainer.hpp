@@ -88,6 +88,9 @@ struct TrainOptions {
   int rollout_steps = est::kHorizon;
   long rollout_batches = 1000000;  // normally bounded by max_minutes
   double max_minutes = 30.0;       // wall budget for the whole run (resumes included)
+  // Batch budget for the whole run (resumes included), 0 = none. Unlike max_minutes it does not
+  // depend on how loaded the machine is, so a sweep's runs repeat bit for bit under any load.
+  long max_batches = 0;
   std::string checkpoint_path;     // empty: no checkpoints
   double checkpoint_every_s = 60.0;
   std::string resume_path;         // empty: start fresh
@@ -151,6 +154,7 @@ struct TrainReport {
   int stages_converged = 0;    // engel: highest stage k that converged (0 = only one-step)
   bool one_step_converged = false;
   bool stopped_by_time = false;
+  bool stopped_by_batches = false;  // max_batches reached (stopped_by_time is set too)
   // engel: the stage that did not converge within stage_batches and so ended training (-1:
   // none, i.e. time ran out or every stage up to max_stage converged: reached_max_stage).
   int failed_stage = -1;
