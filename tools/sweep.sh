@@ -166,13 +166,15 @@ specs=() missing=() summary=""
 # A field of the trainer's summary line "method=engel batches=N seconds=S ... stages_converged=K
 # stopped_by_time=B" (empty when the log has none, e.g. a run trained elsewhere).
 field() { sed -n "s/.*[ ^]$1=\([^ ]*\).*/\1/p" <<< " $summary"; }
-echo "variant,run,split_seed,train_seed,train_s,eval_s,batches,stages_converged,stopped_by_time" > "$OUT/runs.csv"
+# The stage that no longer converged (the paper's procedure; the shipped one stops at its cap, "").
+failed_stage() { sed -n 's/.*"failed_stage": *\([0-9-]*\).*/\1/p' "$1" 2>/dev/null | head -1; }
+echo "variant,run,split_seed,train_seed,train_s,eval_s,batches,stages_converged,stopped_by_time,failed_stage" > "$OUT/runs.csv"
 for v in "${VARIANT_LIST[@]}"; do for s in "${SPLIT_LIST[@]}"; do for t in "${SEED_LIST[@]}"; do
   w=$OUT/$v/split${s}_seed$t
   if [[ ! -f $w/eval/results.json ]]; then missing+=("$v/split${s}_seed$t"); continue; fi
   specs+=("$v/split${s}_seed$t=$w/eval/results.json")
   summary=$( { tr '\r' '\n' < "$w/train.log"; } 2>/dev/null | grep -m1 'batches=' || true)
-  echo "$v,split${s}_seed$t,$s,$t,$(cat "$w/train_seconds" 2>/dev/null || true),$(cat "$w/eval_seconds" 2>/dev/null || true),$(field batches),$(field stages_converged),$(field stopped_by_time)" >> "$OUT/runs.csv"
+  echo "$v,split${s}_seed$t,$s,$t,$(cat "$w/train_seconds" 2>/dev/null || true),$(cat "$w/eval_seconds" 2>/dev/null || true),$(field batches),$(field stages_converged),$(field stopped_by_time),$(failed_stage "$w/model.train.json")" >> "$OUT/runs.csv"
 done; done; done
 [[ ${#missing[@]} -eq 0 ]] || echo "sweep.sh: no results for ${missing[*]} (not in the aggregate)" >&2
 [[ ${#specs[@]} -gt 0 || $FAILED == 0 ]] || { echo "sweep.sh: no run finished, nothing to aggregate" >&2; exit 1; }
@@ -188,9 +190,9 @@ note="tools/sweep.sh: split seeds ${SPLIT_LIST[*]} x training seeds ${SEED_LIST[
   echo
   echo "## Runs ($OUT/runs.csv)"
   echo
-  echo "| variant | run | train s | eval s | batches | stages converged | stopped by time |"
-  echo "|---|---|---|---|---|---|---|"
-  tail -n +2 "$OUT/runs.csv" | awk -F, '{ printf "| %s | %s | %s | %s | %s | %s | %s |\n", $1, $2, $5, $6, $7, $8, $9 }'
+  echo "| variant | run | train s | eval s | batches | stages converged | stopped by time | failed stage |"
+  echo "|---|---|---|---|---|---|---|---|"
+  tail -n +2 "$OUT/runs.csv" | awk -F, '{ printf "| %s | %s | %s | %s | %s | %s | %s | %s |\n", $1, $2, $5, $6, $7, $8, $9, ($10 == "" ? "-" : $10) }'
 } >> "$OUT/sweep.md"
 cat "$OUT/sweep.md"
 echo "sweep.sh: wrote $OUT/sweep.json and $OUT/sweep.md" >&2

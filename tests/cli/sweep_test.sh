@@ -45,16 +45,21 @@ case \$1 in
     [[ \${2:-} == --help ]] && { echo "  --split-seed N"; exit 0; }
     [[ -z \${FAKE_TRAIN_FAIL:-} ]] || { echo "fake train failed" >&2; exit 1; }
     echo "method=engel batches=7\$(arg --split-seed "\$@") seconds=1.5 one_step_converged=1 stages_converged=50 stopped_by_time=0" >&2
-    echo "split=\$(arg --split-seed "\$@") seed=\$(arg --seed "\$@")" > "\$(arg --out "\$@")" ;;
+    echo "split=\$(arg --split-seed "\$@") seed=\$(arg --seed "\$@")" > "\$(arg --out "\$@")"
+    # MODEL.train.json as the trainer writes it; the sweep takes failed_stage from it.
+    out=\$(arg --out "\$@"); echo "{\"stages_converged\":9,\"failed_stage\":1\$(arg --split-seed "\$@"),\"end\":\"x\"}" > "\${out%.tdm}.train.json" ;;
   eval)
     k=\$(arg --split-seed "\$@") out=\$(arg --out "\$@")
     grep -qx "split=\$k seed=1" "\$(arg --model "\$@")" || { echo "eval: split seed \$k, model \$(cat "\$(arg --model "\$@")")" >&2; exit 1; }
     mkdir -p "\$out"
     curve() { awk -v f="\$1" -v c="\$2" 'BEGIN { for (h = 1; h <= 100; ++h) printf "%s%.17g", (h > 1 ? ", " : ""), f * h + c }'; }
+    square() { awk 'BEGIN { for (h = 1; h <= 100; ++h) printf "%s%d", (h > 1 ? ", " : ""), h * h }'; }
     set_json() {  # \$1 = name, \$2 = mlp factor per h
       printf ' "%s": {\n' "\$1"
       printf '  "mlp_float": {"mse": [%s], "mse_true": [%s]},\n' "\$(curve "\$2" 0)" "\$(curve \$((2 * \$2)) 0)"
       printf '  "const_vel": {"mse": [%s], "mse_true": [%s]},\n' "\$(curve 0 2)" "\$(curve 0 4)"
+      printf '  "const_accel": {"mse": [%s], "mse_true": [%s]},\n' "\$(square)" "\$(square)"
+      printf '  "kalman_ca": {"mse": [%s], "mse_true": [%s]},\n' "\$(curve 0 1)" "\$(curve 0 1)"
       printf '  "runtime": {"mse": [%s], "mse_true": [%s]}}' "\$(curve 0 "\$k")" "\$(curve 0 \$((2 * k)))"
     }
     { echo "{"; set_json test "\$k"; echo ","; set_json test_noise \$((2 * k)); echo ","
@@ -88,8 +93,14 @@ case $case_name in
     expect_file "$md" "| const_vel, (m/s)^2 | 2.000 +- 0 (3 runs) | 2.000 +- 0 (3 runs) | 4.000 +- 0 (3 runs) | 4.000 +- 0 (3 runs) |"
     expect_file "$md" "| mlp_float | 2.000 +- 1 | 20.0 +- 10 | 50.0 +- 25 | 100 +- 50 | 200 +- 100 | 51.0 +- 26 |"
     expect_file "$md" "| shipped | split2_seed1 |"
+    # The best baseline per column: const_accel (h^2) ties kalman_ca (1) at h1 and is named
+    # first; from h10 on kalman_ca (1) wins; mlp_float / best = k at h1, 10 k at h10.
+    expect_file "$md" "| test, filtered | const_accel: 2.000 +- 1 | kalman_ca: 20.0 +- 10 | kalman_ca: 50.0 +- 25 |"
+    # Growth over h1-50: mlp_float = k h has slope 1 and h50/h1 = 50 in every run.
+    grep -qE -- "^\| mlp_float \| 1\.000 \+- [0-9.e-]+ \| 50\.0 \+- 0 \|" "$md" || fail "sweep.md lacks the growth row of mlp_float"
     expect_file "$tmp/out_dir/runs.csv" "shipped,split3_seed1,3,1,"
-    expect_file "$tmp/out_dir/runs.csv" ",73,50,0"
+    expect_file "$tmp/out_dir/runs.csv" ",73,50,0,13"
+    expect_file "$md" "| 73 | 50 | 0 | 13 |"
     # Both commands of a run got its split seed, training the shipped recipe's flags.
     grep -q -- "train .*--split-seed 2 --seed 1 --threads 1 --quiet --max-minutes 6 --max-batches 0 --out $tmp/out_dir/shipped/split2_seed1/model.tdm" "$tmp/calls" \
       || fail "train call: $(grep '^train' "$tmp/calls")"

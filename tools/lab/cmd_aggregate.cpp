@@ -8,6 +8,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -16,9 +17,12 @@
 #include <string>
 #include <vector>
 
+#include "tools/lab/aggregate.hpp"
 #include "tools/lab/lab.hpp"
 
 namespace tandem::lab {
+using namespace agg;
+namespace agg {
 namespace {
 
 constexpr const char* kUsage =
@@ -38,43 +42,6 @@ constexpr const char* kUsage =
 
 struct AggregateError : std::runtime_error {
   using std::runtime_error::runtime_error;
-};
-
-using Curve = std::vector<double>;
-struct Row {
-  std::string predictor;
-  Curve mse, mse_true;  // mse_true empty when the eval had no true targets
-};
-struct SetCurves {
-  std::string name;
-  std::vector<Row> rows;
-};
-struct Run {
-  std::string label, file;
-  std::vector<SetCurves> sets;
-};
-struct Variant {
-  std::string name;
-  std::vector<Run> runs;
-};
-
-// A metric: one horizon (from == to) or the mean over from..to.
-struct Metric {
-  int from_h = 1, to_h = 1;
-  // snprintf, not string operator+: GCC 12 reports a false -Wrestrict on the chained form.
-  std::string key() const {
-    char b[32];
-    if (from_h == to_h)
-      std::snprintf(b, sizeof b, "h%d", from_h);
-    else
-      std::snprintf(b, sizeof b, "h%d-%d", from_h, to_h);
-    return b;
-  }
-  double of(const Curve& c) const {
-    double s = 0;
-    for (int h = from_h; h <= to_h; ++h) s += c.at(static_cast<std::size_t>(h - 1));
-    return s / (to_h - from_h + 1);
-  }
 };
 
 Curve read_curve(const YAML::Node& n, const std::string& where) {
@@ -163,10 +130,8 @@ void check_same_layout(const Variant& v, const std::string& ratio_to, int need_h
   }
 }
 
-struct Stat {
-  double mean = 0, sd = NAN;  // sd: sample standard deviation; NaN for one value
-  std::vector<double> values;
-};
+}  // namespace
+
 Stat stat_of(std::vector<double> v) {
   Stat s;
   for (double x : v) s.mean += x;
@@ -185,10 +150,6 @@ Stat stat_of(std::vector<double> v) {
   return s;
 }
 
-// One predictor of one set, one target: per metric, absolute MSE and ratio to the reference.
-struct Cell {
-  std::vector<Stat> mse, ratio;  // indexed like the metrics
-};
 Cell cell(const Variant& v, std::size_t set, std::size_t pred, std::size_t ref, bool use_true,
           const std::vector<Metric>& metrics) {
   Cell c;
@@ -207,13 +168,16 @@ Cell cell(const Variant& v, std::size_t set, std::size_t pred, std::size_t ref, 
   return c;
 }
 
+namespace {
 std::string num(double v) {
   if (std::isnan(v)) return "null";
   char b[32];
   std::snprintf(b, sizeof b, "%.9g", std::isfinite(v) ? v : 1e300);  // JSON has no Infinity
   return b;
 }
+}  // namespace
 
+namespace {
 // Means in the style of docs/results.md: 3 decimals near 1 (ratios), else 3 significant
 // digits kept (0.0200, not 0.02); spreads with 2 significant digits.
 std::string short_num(double v) {
@@ -228,6 +192,7 @@ std::string short_num(double v) {
   if (!s.empty() && s.back() == '.') s.pop_back();  // "%#g" keeps the point of "123."
   return s;
 }
+}  // namespace
 // Spreads of 10 and more are rounded to 2 significant digits without an exponent (130, not
 // 1.3e+02): they sit next to means printed that way.
 std::string pm(const Stat& s) {
@@ -245,19 +210,20 @@ std::string runs_text(std::size_t n) {
   return std::to_string(n) + (n == 1 ? " run" : " runs");
 }
 
-struct Options {
-  std::string out, ratio_to = "const_vel", note;
-  std::vector<Metric> metrics;
-};
-
+namespace {
 const Row& row0(const Variant& v, std::size_t s, std::size_t p) {
   return v.runs[0].sets[s].rows[p];
 }
+}  // namespace
 std::size_t index_of(const SetCurves& s, const std::string& pred) {
   for (std::size_t p = 0; p < s.rows.size(); ++p)
     if (s.rows[p].predictor == pred) return p;
   return s.rows.size();
 }
+
+}  // namespace agg
+
+namespace {
 
 void write_json(std::ostream& o, const std::vector<Variant>& vs, const Options& opt) {
   o << "{\n \"ratio_to\": \"" << opt.ratio_to << "\",\n \"metrics\": [";
@@ -303,110 +269,6 @@ void write_json(std::ostream& o, const std::vector<Variant>& vs, const Options& 
     o << "}}";
   }
   o << "}\n}\n";
-}
-
-// The last metric is the summary one (the mean over horizons) when --mean-h is given.
-void write_md(std::ostream& o, const std::vector<Variant>& vs, const Options& opt) {
-  const std::size_t mean_m = opt.metrics.size() - 1;
-  const std::string mkey = opt.metrics[mean_m].key();
-  o << "# Seed sweep\n\n";
-  if (!opt.note.empty()) o << opt.note << "\n\n";
-  o << "mean +- sd over the runs (sample sd); ratio = MSE / " << opt.ratio_to
-    << "'s MSE on the same windows of the same run (< 1: better), the " << mkey
-    << " ratio is the ratio of the means; absolute MSE in (m/s)^2. Targets: filtered = the "
-       "causal filter's velocity (what the robot measures), true = the motion's velocity.\n";
-  for (const Variant& v : vs) {
-    const auto& sets = v.runs[0].sets;
-    const std::size_t n = v.runs.size();
-    o << "\n## Variant " << v.name << " (" << runs_text(n) << ": ";
-    for (std::size_t r = 0; r < n; ++r) o << (r ? ", " : "") << v.runs[r].label;
-    o << ")\n\n### " << mkey << " / " << opt.ratio_to << ", mean +- sd (" << runs_text(n)
-      << ")\n\n| predictor |";
-    std::size_t cols = 0;
-    for (const bool t : {false, true}) {
-      for (std::size_t s = 0; s < sets.size(); ++s) {
-        if (t && sets[s].rows[0].mse_true.empty()) continue;
-        o << ' ' << sets[s].name << (t ? ", true" : "") << " |";
-        ++cols;
-      }
-    }
-    o << "\n|---|";
-    for (std::size_t c = 0; c < cols; ++c) o << "---|";
-    o << '\n';
-    for (std::size_t p = 0; p < sets[0].rows.size(); ++p) {
-      const std::string& pred = sets[0].rows[p].predictor;
-      const bool is_ref = pred == opt.ratio_to;
-      o << "| " << pred << (is_ref ? ", (m/s)^2" : "") << " |";
-      for (const bool t : {false, true}) {
-        for (std::size_t s = 0; s < sets.size(); ++s) {
-          if (t && sets[s].rows[0].mse_true.empty()) continue;
-          const std::size_t ps = index_of(sets[s], pred);
-          if (ps == sets[s].rows.size()) {
-            o << " - |";
-            continue;
-          }
-          const Cell c = cell(v, s, ps, index_of(sets[s], opt.ratio_to), t, {opt.metrics[mean_m]});
-          o << ' ' << pm(is_ref ? c.mse[0] : c.ratio[0]) << " (" << runs_text(n) << ") |";
-        }
-      }
-      o << '\n';
-    }
-    for (std::size_t s = 0; s < sets.size(); ++s) {
-      for (const bool t : {false, true}) {
-        if (t && sets[s].rows[0].mse_true.empty()) continue;
-        const std::size_t ref = index_of(sets[s], opt.ratio_to);
-        for (const bool ratio : {true, false}) {
-          o << "\n### " << sets[s].name << ", " << (t ? "true" : "filtered") << " target, "
-            << (ratio ? "ratio to " + opt.ratio_to : std::string("MSE (m/s)^2")) << " ("
-            << runs_text(n) << ")\n\n| predictor |";
-          for (const Metric& m : opt.metrics) o << ' ' << m.key() << " |";
-          o << "\n|---|";
-          for (std::size_t m = 0; m < opt.metrics.size(); ++m) o << "---|";
-          o << '\n';
-          for (std::size_t p = 0; p < sets[s].rows.size(); ++p) {
-            if (ratio && p == ref) continue;  // 1 by definition
-            const Cell c = cell(v, s, p, ref, t, opt.metrics);
-            o << "| " << sets[s].rows[p].predictor << " |";
-            for (const Stat& st : ratio ? c.ratio : c.mse) o << ' ' << pm(st) << " |";
-            o << '\n';
-          }
-        }
-      }
-    }
-  }
-  if (vs.size() < 2) return;
-  // Variants side by side on the summary metric, for the sets and predictors they share.
-  const auto& sets = vs[0].runs[0].sets;
-  for (std::size_t s = 0; s < sets.size(); ++s) {
-    o << "\n## Variants compared: " << sets[s].name << ", " << mkey << " / " << opt.ratio_to
-      << " (filtered target)\n\n| predictor |";
-    for (const Variant& v : vs) o << ' ' << v.name << " |";
-    o << "\n|---|";
-    for (std::size_t k = 0; k < vs.size(); ++k) o << "---|";
-    o << '\n';
-    for (const Row& row : sets[s].rows) {
-      if (row.predictor == opt.ratio_to) continue;
-      o << "| " << row.predictor << " |";
-      for (const Variant& v : vs) {
-        const auto& vsets = v.runs[0].sets;
-        std::size_t vs_i = vsets.size();
-        for (std::size_t k = 0; k < vsets.size(); ++k)
-          if (vsets[k].name == sets[s].name) vs_i = k;
-        bool found = false;
-        if (vs_i < vsets.size()) {
-          for (std::size_t p = 0; p < vsets[vs_i].rows.size(); ++p) {
-            if (vsets[vs_i].rows[p].predictor != row.predictor) continue;
-            const Cell c =
-                cell(v, vs_i, p, index_of(vsets[vs_i], opt.ratio_to), false, {opt.metrics[mean_m]});
-            o << ' ' << pm(c.ratio[0]) << " (" << runs_text(v.runs.size()) << ") |";
-            found = true;
-          }
-        }
-        if (!found) o << " - |";
-      }
-      o << '\n';
-    }
-  }
 }
 
 bool parse_int(const std::string& s, int lo, int hi, int& out) {
