@@ -113,10 +113,16 @@ tandem_link(tandem_socketcan tandem_hal)
 tandem_module(tandem_ctl_socket hal/ctl_socket)
 tandem_link(tandem_ctl_socket tandem_hal Threads::Threads)
 tandem_module(tandem_app app)
-tandem_link(tandem_app tandem_hal tandem_canopen tandem_sim tandem_socketcan tandem_ctl_socket tandem_control
+tandem_link(tandem_app tandem_hal tandem_canopen tandem_socketcan tandem_ctl_socket tandem_control
             tandem_estimator yaml-cpp Threads::Threads)
-# tools/data's trial CSV reader and resampler, for `tandem run --leader-trial` (app/sim_backend).
-tandem_link(tandem_app tandem_data)
+# Until the arm joints are on CAN (issue 12 item 1) the socketcan backend holds simulated arms
+# (sim::SimArms) in the firmware process: the one link from the production firmware to the
+# simulation left (tests/layering lists it).
+tandem_link(tandem_app tandem_sim)
+# The firmware with the simulated robot (tandem-sim) and the simulated drives' process
+# (tandem-drive-sim): app/sim. tools/data's trial reader is for `--leader-trial`.
+tandem_module(tandem_app_sim app/sim)
+tandem_link(tandem_app_sim tandem_app tandem_sim tandem_data)
 
 # The firmware process and the offline lab; each folder's main_*.cpp becomes one executable.
 function(tandem_executables dir)
@@ -131,6 +137,7 @@ function(tandem_executables dir)
 endfunction()
 
 tandem_executables(app tandem_app)
+tandem_executables(app/sim tandem_app_sim)
 
 # The robot computer's Debian package (cpack -G DEB in a build tree; docs/deployment.md): the
 # firmware, its service, the robot config and the shipped model. Built for amd64 by the release

@@ -11,7 +11,9 @@ const char* usage() {
          "             [--summary-json FILE] [--realtime] [--quiet]\n"
          "  tandem check-config FILE\n"
          "  tandem ctl [--socket PATH | --config FILE] arm|disarm|reset|estop|status\n"
-         "  tandem help\n";
+         "  tandem help\n"
+         "tandem is the production firmware (backend socketcan); tandem-sim takes the same\n"
+         "commands and also runs the simulated robot (backend sim, e.g. config/sim.yaml).\n";
 }
 
 namespace {

@@ -9,9 +9,9 @@
 #include <iterator>
 #include <sstream>
 
+#include "app/backend_registry.hpp"
 #include "app/canopen_config.hpp"
 #include "app/config_reader.hpp"
-#include "hal/sim/dyad_motion.hpp"
 
 namespace tandem::app {
 
@@ -361,13 +361,12 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
     errors.push_back(f + ": 'operator.disarm_at_s': expected 0 (never) or later than arm_at_s (" +
                      std::to_string(c.operator_input.arm_at_s) + ")");
   }
-  sim::Task task{};
-  if (c.backend == Backend::sim && !sim::parse_task(c.sim.task, task)) {
-    std::string names;
-    for (int i = 0; i < sim::kTaskCount; ++i) {
-      names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
-    }
-    errors.push_back(f + ": 'sim.task': expected one of " + names + ", got \"" + c.sim.task + "\"");
+  // The binary's backend judges what only it knows (a simulated task's name); a backend this
+  // binary does not contain is refused here, before anything starts.
+  if (const BackendEntry* b = find_backend(c.backend)) {
+    if (b->check) b->check(c, errors);
+  } else {
+    errors.push_back(missing_backend_error(c));
   }
   if (!c.sim.leader_trial.empty() && c.backend != Backend::sim) {
     errors.push_back(f + ": 'sim.leader_trial': expected \"\" unless backend is sim, got \"" +

@@ -4,9 +4,10 @@
 #include <cinttypes>
 #include <cstdio>
 
+#include "app/backend_registry.hpp"
+#include "app/can_estop.hpp"
 #include "app/canopen_config.hpp"
 #include "app/posix_clock.hpp"
-#include "app/sim_backend.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/canopen/rx_ids.hpp"
 #include "hal/sim/sim_arms.hpp"
@@ -174,6 +175,10 @@ std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realt
     return nullptr;
   }
   return std::make_unique<SocketCanBackend>(c, std::move(bus));
+}
+
+void register_socketcan_backend() {
+  register_backend({Backend::socketcan, make_socketcan_backend, nullptr});
 }
 
 }  // namespace tandem::app

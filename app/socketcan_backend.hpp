@@ -17,5 +17,7 @@ namespace tandem::app {
 // cannot be opened or the config does not fit.
 std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realtime,
                                                      std::string& error);
+// Adds it to the binary's backends (app/backend_registry.hpp): the production firmware's main().
+void register_socketcan_backend();
 
 }  // namespace tandem::app

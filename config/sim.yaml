@@ -1,5 +1,6 @@
 # tandem: closed-loop simulation (lockstep: runs as fast as the CPU allows, bit-identical per seed).
-# Every key is checked at start-up; unknown keys are errors. `tandem check-config config/sim.yaml`.
+# Runs in tandem-sim (the firmware linked with the simulation; the production `tandem` refuses it).
+# Every key is checked at start-up; unknown keys are errors. `tandem-sim check-config config/sim.yaml`.
 backend: sim
 
 # Who arms the robot: nothing enables the drives before an accepted arm command. `scripted` is

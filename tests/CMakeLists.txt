@@ -33,7 +33,7 @@ tandem_test_folder(control tandem_control)
 tandem_test_folder(hal tandem_hal)
 tandem_test_folder(canopen tandem_canopen)
 tandem_test_folder(sim tandem_sim)
-tandem_test_folder(app tandem_app)
+tandem_test_folder(app tandem_app_sim)
 if(CMAKE_CROSSCOMPILING_EMULATOR AND TEST app_test_closed_loop)
   # One closed-loop tick is ~400x slower under qemu-user: the emulated run keeps one follow and
   # one intent task plus determinism; the native and ASan runs cover every task.

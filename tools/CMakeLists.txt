@@ -37,8 +37,9 @@ set(TANDEM_HAVE_TORCH ${_have_torch} PARENT_SCOPE)
 file(GLOB _lab_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lab/*.cpp)
 if(_lab_src)
   add_executable(tandem-lab ${_lab_src})
-  # tandem_app: `eval`'s runtime row is built by the firmware's own config loader and factory.
-  target_link_libraries(tandem-lab PRIVATE tandem_data tandem_app)
+  # tandem_app_sim: `eval`'s runtime row is built by the firmware's own config loader and
+  # factory, for configs of either backend (config/sim.yaml is the usual one).
+  target_link_libraries(tandem-lab PRIVATE tandem_data tandem_app_sim)
   if(_have_torch)
     target_link_libraries(tandem-lab PRIVATE tandem_train)
     target_compile_definitions(tandem-lab PRIVATE TANDEM_HAVE_TORCH=1)

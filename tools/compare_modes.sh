@@ -10,7 +10,7 @@
 # Defaults: all twelve tasks x seeds 1-4 (48 runs per mode), no recorded leaders, 2 jobs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=out/compare config=config/sim.yaml jobs=2 tandem=build/release/bin/tandem
+out=out/compare config=config/sim.yaml jobs=2 tandem=build/release/bin/tandem-sim
 tasks="lateral_left lateral_right forward backward rotate_ccw rotate_cw hallway_left hallway_right lift_forward lift_lateral open_short open_long"
 seeds="1 2 3 4"
 trials="" table_only=0
@@ -27,7 +27,7 @@ while (( $# )); do
     *) echo "compare_modes.sh: unknown argument '$1' (--out --config --tasks --seeds --leader-trials --jobs --tandem)" >&2; exit 2 ;;
   esac
 done
-[[ -x $tandem ]] || { echo "compare_modes.sh: $tandem not built (cmake --build --preset release --target tandem)" >&2; exit 2; }
+[[ -x $tandem ]] || { echo "compare_modes.sh: $tandem not built (cmake --build --preset release --target tandem-sim)" >&2; exit 2; }
 [[ -f $config ]] || { echo "compare_modes.sh: config '$config' not found" >&2; exit 2; }
 for f in $trials; do [[ -f $f ]] || { echo "compare_modes.sh: leader trial '$f' not found" >&2; exit 2; }; done
 mkdir -p "$out/runs"

@@ -16,9 +16,9 @@ while (( $# )); do
 done
 tools/deps.sh base plot
 cmake --preset release >/dev/null
-cmake --build --preset release --target tandem
+cmake --build --preset release --target tandem-sim
 out=out/demo; mkdir -p "$out"
-build/release/bin/tandem run --config config/sim.yaml --task "$task" --mode "$mode" \
+build/release/bin/tandem-sim run --config config/sim.yaml --task "$task" --mode "$mode" \
   --duration "$duration" --seed "$seed" --log "$out/log.csv" --summary-json "$out/summary.json"
 echo "== summary ($out/summary.json)"; cat "$out/summary.json"; echo
 tools/plot_run.sh "$out/log.csv" "$out/run.png"

@@ -32,7 +32,7 @@ for p in "${presets[@]}"; do
   if [[ $p == release ]]; then
     # Timing is measured and reported, never asserted: the machines are shared and noisy.
     echo "== test.sh: timing jitter (loop vs cyclictest, idle and under load)"
-    tests/timing/jitter.sh --seconds 10 --load --tandem build/release/bin/tandem \
+    tests/timing/jitter.sh --seconds 10 --load --tandem build/release/bin/tandem-sim \
       || echo "== test.sh: WARNING: jitter.sh failed (rc=$?); timing was not measured"
   fi
 done

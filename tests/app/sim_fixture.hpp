@@ -8,7 +8,7 @@
 #include <string>
 
 #include "app/config.hpp"
-#include "app/sim_backend.hpp"
+#include "app/sim/sim_backend.hpp"
 #include "app/system.hpp"
 
 namespace tandem::app::testing {

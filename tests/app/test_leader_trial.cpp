@@ -12,7 +12,7 @@
 
 #include "app/cli.hpp"
 #include "app/config.hpp"
-#include "app/sim_backend.hpp"
+#include "app/sim/sim_backend.hpp"
 #include "hal/sim/dyad_motion.hpp"
 #include "sim_fixture.hpp"
 #include "support/alloc_counter.hpp"

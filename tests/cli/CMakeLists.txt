@@ -1,11 +1,13 @@
-# Tests of the `tandem` binary itself: arguments, exit codes, messages, summary JSON, signals.
+# Tests of the firmware binaries themselves (tandem-sim; tandem in case `production`): arguments,
+# exit codes, messages, summary JSON, signals.
 # One ctest per case so a failure names what broke.
 set(_cases help no_args missing_config bad_duration bad_mode bad_seed unknown_option bad_task
-    check_ok check_bad run_summary leader_trial leader_trial_bad sigint sigterm realtime ctl sd_notify
-    watchdog_device)
+    check_ok check_bad production run_summary leader_trial leader_trial_bad sigint sigterm realtime
+    ctl sd_notify watchdog_device)
 foreach(_c ${_cases})
   add_test(NAME cli_${_c}
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:tandem> ${_c}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:tandem-sim> ${_c}
+                   $<TARGET_FILE:tandem>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_${_c} PROPERTIES LABELS "cli" TIMEOUT 120)
 endforeach()

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Usage: cli_test.sh TANDEM_BINARY CASE   (run from the repository root)
+# Usage: cli_test.sh TANDEM_SIM_BINARY CASE [TANDEM_BINARY]   (run from the repository root)
+# Every case runs tandem-sim (the firmware with the simulated robot) except `production`, which
+# runs the production binary tandem (third argument).
 set -uo pipefail
 tandem=$1
 case_name=$2
+production=${3:-}
 tmp=$(mktemp -d /tmp/tandem_cli.XXXXXX)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -42,6 +45,18 @@ case $case_name in
     expect_out "bus (simulated): 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)"
     expect_rc "$(run check-config config/robot.yaml)" 0
     expect_out "bus can0: 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)" ;;
+  production)
+    # The production firmware has the real backend only: a simulation config is refused at
+    # load, naming the binary that has the simulation; the robot's config is fine.
+    [[ -x $production ]] || fail "the production case needs the tandem binary as third argument"
+    tandem=$production
+    expect_rc "$(run check-config config/robot.yaml)" 0; expect_out "config/robot.yaml: ok (backend socketcan"
+    expect_rc "$(run check-config config/sim.yaml)" 2
+    expect_err "config/sim.yaml: 'backend': sim is not in this binary"
+    expect_err "the simulated robot runs in tandem-sim"
+    expect_rc "$(run run --config config/sim.yaml --duration 1)" 2
+    expect_err "config/sim.yaml: 'backend': sim is not in this binary"
+    expect_rc "$(run help)" 0; expect_out "tandem-sim takes the same" ;;
   check_bad)
     sed -e 's/^  period_us: 5000.*/  period_us: fast/' -e 's/^  mode: follow.*/  mode: lead/' \
       config/sim.yaml >"$tmp/bad.yaml"

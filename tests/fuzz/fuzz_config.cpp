@@ -5,7 +5,20 @@
 #include <cstdlib>
 #include <string>
 
+#include "app/backend_registry.hpp"
 #include "app/config.hpp"
+
+namespace {
+// Both backends "present" (never built here), so that configs of either kind can load and the
+// loader's checks past the backend are reached; the sim's task check lives with the simulation.
+std::unique_ptr<tandem::app::RobotBackend> no_backend(const tandem::app::Config&, bool,
+                                                      std::string&) {
+  return nullptr;
+}
+const bool kRegistered =
+    (tandem::app::register_backend({tandem::app::Backend::sim, no_backend, nullptr}),
+     tandem::app::register_backend({tandem::app::Backend::socketcan, no_backend, nullptr}), true);
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace tandem::app;

@@ -7,6 +7,7 @@
 #   hal/sim                         -> hal, hal/canopen, model, estimator (never control/)
 #   control                         -> model, estimator, hal
 #   app                             -> control, model, estimator, hal and its real backends
+#   app/sim                         -> app, hal/sim and tools/data (the firmware with the simulation)
 #   (tools/ and tests/ are not modules of the firmware and are not checked)
 #
 # KNOWN lists the arrows that still run the wrong way, one "file -> folder" per line, each with
@@ -32,16 +33,12 @@ declare -A ALLOWED=(
   [hal/sim]="hal hal/canopen hal/sim model estimator"
   [control]="control model estimator hal"
   [app]="app control model estimator hal hal/canopen hal/socketcan hal/ctl_socket"
+  [app/sim]="app/sim app control model estimator hal hal/canopen hal/socketcan hal/ctl_socket hal/sim tools/data"
 )
 
-# The firmware still builds its simulated backends into the same library (issue 12 item 2:
-# the simulated world becomes its own process and the production binary links none of it).
-KNOWN="app/config.cpp -> hal/sim
-app/sim_backend.cpp -> hal/sim
-app/sim_backend.cpp -> tools/data
-app/sim_backend.hpp -> hal/sim
-app/socketcan_backend.cpp -> hal/sim
-tandem links tandem_data
+# The socketcan backend still holds simulated arms in the firmware process until the arm joints
+# are on CAN (issue 12 item 1); then the production binary links no simulation code at all.
+KNOWN="app/socketcan_backend.cpp -> hal/sim
 tandem links tandem_sim"
 
 found=""

@@ -5,7 +5,7 @@
 #   tests/timing/jitter.sh [--seconds N] [--load] [--tandem PATH] [--priority P]
 #                          [--set SECTION.KEY=VALUE]... [--no-log]
 #
-# Runs `tandem run --realtime` (sim backend paced by the wall clock, full estimator, SCHED_FIFO
+# Runs `tandem-sim run --realtime` (sim backend paced by the wall clock, full estimator, SCHED_FIFO
 # at P, mlockall, 5 ms period) and `cyclictest -m -p P -i 5000` for the same N seconds at the
 # same time, first idle, then (with --load) again next to `stress-ng` on every CPU. Prints
 # wake-up latency (median, p99, p99.9, max; us) of both, the ratio of the p99s and the loop's
@@ -30,11 +30,11 @@ while [ $# -gt 0 ]; do
   esac
 done
 if [ -z "$tandem" ]; then
-  for c in "${TANDEM_BIN:-}" "$root/build/release/bin/tandem" $(ls -t "$root"/build/*/bin/tandem 2>/dev/null); do
+  for c in "${TANDEM_BIN:-}" "$root/build/release/bin/tandem-sim" $(ls -t "$root"/build/*/bin/tandem-sim 2>/dev/null); do
     [ -n "$c" ] && [ -x "$c" ] && { tandem=$c; break; }
   done
 fi
-[ -x "${tandem:-}" ] || { echo "jitter.sh: no tandem binary (build it, or pass --tandem PATH)" >&2; exit 1; }
+[ -x "${tandem:-}" ] || { echo "jitter.sh: no tandem-sim binary (build it, or pass --tandem PATH)" >&2; exit 1; }
 command -v cyclictest >/dev/null || { echo "jitter.sh: cyclictest missing (apt-get install rt-tests)" >&2; exit 1; }
 [ $load = 0 ] || command -v stress-ng >/dev/null || { echo "jitter.sh: stress-ng missing (apt-get install stress-ng)" >&2; exit 1; }
 period_us=5000

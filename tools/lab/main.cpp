@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "app/sim/sim_backend.hpp"
 #include "tools/lab/lab.hpp"
 
 namespace tandem::lab {
@@ -12,6 +13,8 @@ std::vector<Command>& commands() {
 }  // namespace tandem::lab
 
 int main(int argc, char** argv) {
+  // eval's runtime row loads firmware configs of either backend (config/sim.yaml mostly).
+  tandem::app::register_sim_backends();
   using tandem::lab::commands;
   auto& cmds = commands();
   std::sort(cmds.begin(), cmds.end(),

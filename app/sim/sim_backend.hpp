@@ -4,6 +4,7 @@
 #include <string>
 
 #include "app/backend.hpp"
+#include "app/can_estop.hpp"
 #include "app/posix_clock.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/sim/recorded_leader.hpp"
@@ -25,24 +26,6 @@ class PacedClock final : public hal::Clock {
   sim::SimClock& sim_;
   PosixClock wall_;
   std::int64_t offset_ns_;  // wall - sim at start-up
-};
-
-// The watchdog's stop: engage() runs on the watchdog thread and sends quick-stop and NMT stop on
-// a bus that thread may use while the loop is stuck. On SocketCAN that is the bus itself (send()
-// is thread-safe). In simulation it is the sim bus's injection port (hal/sim/sim_can_bus.hpp),
-// posting as the controller's endpoint; the bus takes the frames onto the wire on its own
-// delivery path, so the loop's tick code never forwards them. In lockstep, simulated time is
-// frozen while the loop stalls: the frames are on the bus at once and act as soon as simulated
-// time moves again.
-class CanEmergencyStop final : public EmergencyStop {
- public:
-  CanEmergencyStop(hal::CanBus& bus, const canopen::MasterConfig& config)
-      : bus_(bus), config_(config) {}
-  int engage() override;
-
- private:
-  hal::CanBus& bus_;  // used by the watchdog thread only (an injection port's only producer)
-  canopen::MasterConfig config_;
 };
 
 class SimBackend final : public RobotBackend, private ReferenceVelocity {
@@ -87,5 +70,11 @@ std::optional<sim::RecordedLeader> load_leader_trial(const std::string& path,
                                                      std::string& note, std::string& error);
 
 sim::SimRobotConfig sim_robot_config(const Config& c);
+
+// The lockstep (or wall-paced) simulated robot in the firmware process; nullptr with `error`
+// naming the key when the config does not fit.
+std::unique_ptr<RobotBackend> make_sim_backend(const Config& c, bool realtime, std::string& error);
+// `tandem-sim` and the tests: the real backend (socketcan) and the simulated one (sim).
+void register_sim_backends();
 
 }  // namespace tandem::app

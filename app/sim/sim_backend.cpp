@@ -1,9 +1,10 @@
-#include "app/sim_backend.hpp"
+#include "app/sim/sim_backend.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
+#include "app/backend_registry.hpp"
 #include "app/canopen_config.hpp"
 #include "app/socketcan_backend.hpp"
 #include "hal/sim/scripted_operator.hpp"
@@ -19,11 +20,6 @@ std::int64_t PacedClock::now_ns() const { return wall_.now_ns() - offset_ns_; }
 void PacedClock::sleep_until_ns(std::int64_t deadline_ns) {
   sim_.sleep_until_ns(deadline_ns);
   wall_.sleep_until_ns(deadline_ns + offset_ns_);
-}
-
-int CanEmergencyStop::engage() {
-  return canopen::CanopenWheelBase::send_quick_stop_all(bus_, config_) +
-         canopen::CanopenWheelBase::send_nmt_stop_all(bus_);
 }
 
 namespace {
@@ -162,8 +158,22 @@ ReferenceVelocity::InBase SimBackend::in_base_frame() const {
   return r;
 }
 
-std::unique_ptr<RobotBackend> make_backend(const Config& c, bool realtime, std::string& error) {
-  if (c.backend == Backend::socketcan) return make_socketcan_backend(c, realtime, error);
+namespace {
+
+void check_sim_config(const Config& c, std::vector<std::string>& errors) {
+  sim::Task task{};
+  if (sim::parse_task(c.sim.task, task)) return;
+  std::string names;
+  for (int i = 0; i < sim::kTaskCount; ++i) {
+    names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
+  }
+  errors.push_back(c.source + ": 'sim.task': expected one of " + names + ", got \"" + c.sim.task +
+                   "\"");
+}
+
+}  // namespace
+
+std::unique_ptr<RobotBackend> make_sim_backend(const Config& c, bool realtime, std::string& error) {
   sim::Task task{};
   if (!sim::parse_task(c.sim.task, task)) {
     error = c.source + ": 'sim.task': unknown task \"" + c.sim.task + "\"";
@@ -184,6 +194,11 @@ std::unique_ptr<RobotBackend> make_backend(const Config& c, bool realtime, std::
   }
   if (!note.empty()) std::fprintf(stderr, "tandem: %s\n", note.c_str());
   return std::make_unique<SimBackend>(c, task, realtime, &*leader);
+}
+
+void register_sim_backends() {
+  register_socketcan_backend();
+  register_backend({Backend::sim, make_sim_backend, check_sim_config});
 }
 
 }  // namespace tandem::app
