@@ -58,8 +58,9 @@ const Chain kChain = [] {
 }();
 
 // Walks the chain once; when `jacobian` is non-null also fills the geometric Jacobian of the
-// point `tip_offset_m` along the last frame's z.
-ArmPose walk(Arm arm, const JointVector& q, double tip_offset_m, Jacobian6x7* jacobian) {
+// point `tip_offset_m` along the last frame's z; when `frames` is non-null every link's frame.
+ArmPose walk(Arm arm, const JointVector& q, double tip_offset_m, Jacobian6x7* jacobian,
+             ChainFrames* frames = nullptr) {
   const Fixed& mount = kChain.mount[static_cast<int>(arm)];
   Eigen::Matrix3d r = mount.rotation;
   Eigen::Vector3d p = mount.translation_m;
@@ -78,6 +79,16 @@ ArmPose walk(Arm arm, const JointVector& q, double tip_offset_m, Jacobian6x7* ja
     const Eigen::Vector3d x = r.col(0);
     r.col(0) = c * x + s * r.col(1);
     r.col(1) = c * r.col(1) - s * x;
+    if (frames != nullptr) {
+      frames->link[static_cast<std::size_t>(i)].rotation = r;
+      frames->link[static_cast<std::size_t>(i)].position_m = p;
+    }
+  }
+  if (frames != nullptr) {
+    frames->axis = axis;
+    frames->origin = origin;
+    frames->hand.rotation = r;
+    frames->hand.position_m = p + r.col(2) * kHandOffsetM;
   }
   ArmPose pose;
   pose.rotation = r;
@@ -138,6 +149,10 @@ Jacobian6x7 gripper_jacobian(Arm arm, const JointVector& q, double gripper_offse
 void gripper_pose_and_jacobian(Arm arm, const JointVector& q, double gripper_offset_m,
                                ArmPose& pose, Jacobian6x7& jacobian) {
   pose = walk(arm, q, gripper_offset_m, &jacobian);
+}
+
+void chain_frames(Arm arm, const JointVector& q, ChainFrames& out) {
+  walk(arm, q, 0.0, nullptr, &out);
 }
 
 }  // namespace tandem::model

@@ -53,6 +53,17 @@ Jacobian6x7 gripper_jacobian(Arm arm, const JointVector& q, double gripper_offse
 void gripper_pose_and_jacobian(Arm arm, const JointVector& q, double gripper_offset_m,
                                ArmPose& pose, Jacobian6x7& jacobian);
 
+// Every frame of the chain at q, base frame: link i is the child of joint i (upper_shoulder,
+// lower_shoulder, upper_elbow, lower_elbow, upper_forearm, lower_forearm, wrist), then the hand;
+// axis/origin: joint i's axis and a point on it (what Jacobians and gravity are built from).
+struct ChainFrames {
+  std::array<ArmPose, kArmJoints> link;
+  ArmPose hand;
+  std::array<Eigen::Vector3d, kArmJoints> axis;
+  std::array<Eigen::Vector3d, kArmJoints> origin;
+};
+void chain_frames(Arm arm, const JointVector& q, ChainFrames& out);
+
 // Convenience for callers holding std::array joint data (hal::JointArray has this shape).
 inline JointVector to_joint_vector(const std::array<double, kArmJoints>& a) {
   return Eigen::Map<const JointVector>(a.data());
