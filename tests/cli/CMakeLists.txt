@@ -13,9 +13,10 @@ foreach(_c ${_cases})
 endforeach()
 
 # tools/sweep.sh and `tandem-lab aggregate` on hand-made eval outputs: exact mean and sd,
-# resuming an interrupted sweep, the errors (tests/cli/sweep_test.sh).
+# resuming an interrupted sweep, the errors, the tables put into a document
+# (tests/cli/sweep_test.sh).
 if(TARGET tandem-lab)
-  foreach(_c aggregate_exact resume errors)
+  foreach(_c aggregate_exact resume errors results_tables)
     add_test(NAME sweep_${_c}
              COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh $<TARGET_FILE:tandem-lab> ${_c}
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
