@@ -214,7 +214,8 @@ const char* sdo_abort_to_string(std::uint32_t abort_code);
 // Generic PDO frame (COB-ID + up to 8 payload bytes; longer payloads are truncated to 8).
 CanFrame encode_pdo(std::uint32_t cob_id, const std::uint8_t* data, std::uint8_t len);
 
-// The fixed mapping the wheel drives use (documented in master.hpp):
+// The wheel drives' mapping (configured by SDO at start-up, cia402_master.hpp; also the drive
+// emulator's default, and what the emergency quick stop sends):
 //   RPDO1 0x200+node, 6 bytes: controlword 0x6040 (u16) | target velocity 0x60FF (i32)
 //   TPDO1 0x180+node, 6 bytes: statusword 0x6041 (u16)  | velocity actual 0x606C (i32)
 //   TPDO2 0x280+node, 4 bytes: position actual 0x6064 (i32)

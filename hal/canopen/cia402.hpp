@@ -10,8 +10,14 @@ namespace tandem::canopen {
 
 using hal::DriveState;
 
-// Modes of operation (0x6060 / 0x6061) the wheel drives support.
-enum class OperationMode : std::int8_t { profile_velocity = 3, cyclic_sync_velocity = 9 };
+// Modes of operation (0x6060 / 0x6061): the wheels' velocity modes, the joints' cyclic
+// synchronous position and torque modes.
+enum class OperationMode : std::int8_t {
+  profile_velocity = 3,
+  cyclic_sync_position = 8,
+  cyclic_sync_velocity = 9,
+  cyclic_sync_torque = 10,
+};
 inline constexpr std::uint16_t kProfileNumber402 = 0x0192;  // low 16 bits of 0x1000
 
 // Abort connection option code 0x6007 (int16): what the power stage does when the drive loses

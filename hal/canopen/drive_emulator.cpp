@@ -17,15 +17,20 @@ double clamp_abs(double v, double limit) {
 DriveEmulator::DriveEmulator(std::uint8_t node_id, hal::CanBus& bus, const DriveParams& params)
     : node_(node_id), bus_(bus), params_(params) {
   reset_application();
+  reset_pdos();
 }
 
 void DriveEmulator::reset_application() {
   controlword_ = 0;
   mode_ = 0;
   target_units_ = 0;
+  target_torque_ = 0;
+  target_position_ = 0;
+  max_torque_ = params_.joint_max_torque_per_mille;
+  torque_actual_ = 0;
   error_register_ = 0;
   abort_connection_ = kAbortConnectionDefault;
-  rpdo_pending_ = false;
+  clear_pending_rpdos();
   state_ = DriveState::not_ready_to_switch_on;
 }
 
@@ -37,7 +42,7 @@ void DriveEmulator::reset_communication(std::int64_t now_ns) {
   comm_error_ = kCommErrorDefault;
   consumer_armed_ = false;
   consumer_timed_out_ = false;
-  rpdo_pending_ = false;
+  reset_pdos();  // 0x1400..0x1A01 are communication objects too
   booted_ = false;
   nmt_ = NmtState::boot_up;
   boot_at_ns_ = now_ns + params_.boot_delay_ns;
@@ -74,16 +79,18 @@ std::uint16_t DriveEmulator::statusword() const {
   std::uint16_t s = encode_statusword(state_);
   if (!booted_ && state_ == DriveState::not_ready_to_switch_on) return s;
   s = static_cast<std::uint16_t>(s | sw::kRemote);
-  if (state_ == DriveState::operation_enabled &&
+  if (params_.kind == DriveKind::velocity && state_ == DriveState::operation_enabled &&
       std::fabs(velocity_radps_ - target_radps_) < params_.stopped_threshold_radps * 10.0)
     s = static_cast<std::uint16_t>(s | sw::kTargetReached);
   return s;
 }
 
 std::int32_t DriveEmulator::velocity_units() const {
+  if (params_.kind == DriveKind::joint) return position_increments(joint_axis(), velocity_radps_);
   return to_drive_units(velocity_radps_, params_.velocity_unit_radps);
 }
 std::int32_t DriveEmulator::position_units() const {
+  if (params_.kind == DriveKind::joint) return position_increments(joint_axis(), position_rad_);
   return to_drive_units(position_rad_, params_.position_unit_rad);
 }
 
@@ -134,10 +141,10 @@ void DriveEmulator::on_consumer_timeout() {
   }
   if (comm_error_ == CommErrorBehaviour::pre_operational && nmt_ == NmtState::operational) {
     nmt_ = NmtState::pre_operational;
-    rpdo_pending_ = false;
+    clear_pending_rpdos();
   } else if (comm_error_ == CommErrorBehaviour::stopped) {
     nmt_ = NmtState::stopped;
-    rpdo_pending_ = false;
+    clear_pending_rpdos();
   }
 }
 
@@ -167,6 +174,8 @@ void DriveEmulator::apply_controlword(std::uint16_t c) {
 void DriveEmulator::on_frame(const hal::CanFrame& f, std::int64_t now_ns) {
   if (killed_ || !booted_) return;
   ++counters_.frames_in;
+  // RPDOs first: their COB-IDs are configurable, so classify() cannot tell them.
+  if (nmt_ == NmtState::operational && receive_rpdo(f)) return;
   const CobId c = classify(f);
   switch (c.kind) {
     case FrameKind::nmt:
@@ -175,19 +184,6 @@ void DriveEmulator::on_frame(const hal::CanFrame& f, std::int64_t now_ns) {
     case FrameKind::sync:
       if (nmt_ == NmtState::operational && decode_sync(f) == DecodeError::ok) handle_sync();
       return;
-    case FrameKind::rpdo1: {
-      if (c.node != node_ || nmt_ != NmtState::operational) return;
-      std::uint8_t node = 0;
-      VelocityRpdo p;
-      if (decode_rpdo1(f, node, p) != DecodeError::ok) {
-        ++counters_.malformed;
-        return;
-      }
-      ++counters_.rpdos;
-      rpdo_ = p;
-      rpdo_pending_ = true;
-      return;
-    }
     case FrameKind::sdo_request:
       if (c.node == node_ && (nmt_ == NmtState::pre_operational || nmt_ == NmtState::operational))
         handle_sdo(f);
@@ -227,7 +223,7 @@ void DriveEmulator::handle_nmt(const hal::CanFrame& f, std::int64_t now_ns) {
       // Without PDOs the drive is cut off from its master while the power stage may run.
       if (state_ == DriveState::operation_enabled) abort_connection_reaction(kEmcyCommunication);
       nmt_ = m.command == NmtCommand::stop ? NmtState::stopped : NmtState::pre_operational;
-      rpdo_pending_ = false;
+      clear_pending_rpdos();
       break;
     case NmtCommand::reset_node:
       reset_application();
@@ -241,14 +237,24 @@ void DriveEmulator::handle_nmt(const hal::CanFrame& f, std::int64_t now_ns) {
 
 void DriveEmulator::handle_sync() {
   ++counters_.syncs;
-  if (rpdo_pending_) {
-    rpdo_pending_ = false;
-    target_units_ = rpdo_.target_velocity;
-    apply_controlword(rpdo_.controlword);
+  // Every pending synchronous RPDO's objects, then the last controlword among them: a target
+  // is in place when the command that enables its use takes effect.
+  bool have_cw = false;
+  std::uint16_t c = 0;
+  for (int i = 0; i < kEmulatorPdos; ++i) {
+    PdoSlot& s = rpdo_[static_cast<std::size_t>(i)];
+    if (!s.pending) continue;
+    s.pending = false;
+    std::uint16_t slot_cw = 0;
+    apply_rpdo_values(i, &slot_cw);
+    if (find_entry(s.config, 0x6040) >= 0) {
+      have_cw = true;
+      c = slot_cw;
+    }
   }
+  if (have_cw) apply_controlword(c);
   // Sampled after applying, so a controlword shows its effect in the same cycle's TPDO.
-  send(encode_tpdo1(node_, {static_cast<std::uint16_t>(statusword() ^ sw_xor_), velocity_units()}));
-  send(encode_tpdo2(node_, {position_units()}));
+  send_tpdos();
 }
 
 void DriveEmulator::handle_sdo(const hal::CanFrame& f) {
@@ -285,166 +291,6 @@ void DriveEmulator::handle_sdo(const hal::CanFrame& f) {
   send(encode_sdo_abort(node_, r.index, r.subindex, abort, true));
 }
 
-std::uint32_t DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
-                                      std::uint8_t& size) const {
-  const bool sub0 = sub == 0;
-  switch (index) {
-    case 0x1000:
-      value = params_.device_type;
-      size = 4;
-      break;
-    case 0x1001:
-      value = error_register_;
-      size = 1;
-      break;
-    case 0x1016:
-      if (sub == 0) {
-        value = 1;
-        size = 1;
-        return 0;
-      }
-      if (sub != 1) return sdo_abort::kNoSubindex;
-      value = consumer_hb_;
-      size = 4;
-      return 0;
-    case 0x1017:
-      value = producer_hb_ms_;
-      size = 2;
-      break;
-    case 0x1029:
-      if (sub > 1) return sdo_abort::kNoSubindex;
-      value = sub == 0 ? 1U : static_cast<std::uint32_t>(comm_error_);  // sub 0: highest sub
-      size = 1;
-      return 0;
-    case 0x6007:
-      value = static_cast<std::uint16_t>(abort_connection_);
-      size = 2;
-      break;
-    case 0x6040:
-      value = controlword_;
-      size = 2;
-      break;
-    case 0x6041:
-      value = static_cast<std::uint16_t>(statusword() ^ sw_xor_);
-      size = 2;
-      break;
-    case 0x6060:
-    case 0x6061:
-      value = static_cast<std::uint8_t>(mode_);
-      size = 1;
-      break;
-    case 0x6064:
-      value = static_cast<std::uint32_t>(position_units());
-      size = 4;
-      break;
-    case 0x606C:
-      value = static_cast<std::uint32_t>(velocity_units());
-      size = 4;
-      break;
-    case 0x60FF:
-      value = static_cast<std::uint32_t>(target_units_);
-      size = 4;
-      break;
-    default:
-      return sdo_abort::kNoObject;
-  }
-  return sub0 ? 0 : sdo_abort::kNoSubindex;
-}
-
-std::uint32_t DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
-                                       std::uint8_t size) {
-  std::uint8_t want = 0;
-  bool writable = true;
-  switch (index) {
-    case 0x1000:
-      want = 4;
-      writable = false;
-      break;
-    case 0x1001:
-      want = 1;
-      writable = false;
-      break;
-    case 0x1016:
-      if (sub == 0) return sdo_abort::kReadOnly;
-      want = 4;
-      break;
-    case 0x1029:
-      if (sub == 0) return sdo_abort::kReadOnly;
-      want = 1;
-      break;
-    case 0x1017:
-    case 0x6007:
-    case 0x6040:
-      want = 2;
-      break;
-    case 0x6041:
-      want = 2;
-      writable = false;
-      break;
-    case 0x6060:
-      want = 1;
-      break;
-    case 0x6061:
-      want = 1;
-      writable = false;
-      break;
-    case 0x6064:
-    case 0x606C:
-      want = 4;
-      writable = false;
-      break;
-    case 0x60FF:
-      want = 4;
-      break;
-    default:
-      return sdo_abort::kNoObject;
-  }
-  if (sub != (index == 0x1016 || index == 0x1029 ? 1 : 0)) return sdo_abort::kNoSubindex;
-  if (!writable) return sdo_abort::kReadOnly;
-  if (size != 0 && size > want) return sdo_abort::kLengthTooHigh;
-  if (size != 0 && size < want) return sdo_abort::kLengthTooLow;
-  switch (index) {
-    case 0x1016:
-      consumer_hb_ = value;
-      consumer_armed_ = false;  // monitoring restarts with the next heartbeat
-      consumer_timed_out_ = false;
-      break;
-    case 0x1017:
-      producer_hb_ms_ = static_cast<std::uint16_t>(value);
-      next_hb_ns_ = now_ns_ + static_cast<std::int64_t>(producer_hb_ms_) * kMs;
-      break;
-    case 0x1029:
-      if (value > static_cast<std::uint32_t>(CommErrorBehaviour::stopped))
-        return sdo_abort::kInvalidValue;
-      comm_error_ = static_cast<CommErrorBehaviour>(value);
-      break;
-    case 0x6007: {
-      const auto code = static_cast<std::int16_t>(value & 0xFFFF);
-      if (code < 0 || code > static_cast<std::int16_t>(AbortConnection::quick_stop))
-        return sdo_abort::kInvalidValue;
-      abort_connection_ = static_cast<AbortConnection>(code);
-      break;
-    }
-    case 0x6040:
-      apply_controlword(static_cast<std::uint16_t>(value));
-      break;
-    case 0x6060: {
-      const auto m = static_cast<std::int8_t>(value & 0xFF);
-      if (m != static_cast<std::int8_t>(OperationMode::profile_velocity) &&
-          m != static_cast<std::int8_t>(OperationMode::cyclic_sync_velocity))
-        return sdo_abort::kInvalidValue;
-      mode_ = m;
-      break;
-    }
-    case 0x60FF:
-      target_units_ = static_cast<std::int32_t>(value);
-      break;
-    default:
-      break;
-  }
-  return 0;
-}
-
 void DriveEmulator::advance_to(std::int64_t now_ns) {
   if (!started_) {
     started_ = true;
@@ -459,6 +305,10 @@ void DriveEmulator::advance_to(std::int64_t now_ns) {
 }
 
 void DriveEmulator::integrate(double dt_s) {
+  if (params_.kind == DriveKind::joint) {
+    integrate_joint(dt_s);
+    return;
+  }
   const bool mode_ok = mode_ == static_cast<std::int8_t>(OperationMode::profile_velocity) ||
                        mode_ == static_cast<std::int8_t>(OperationMode::cyclic_sync_velocity);
   const bool enabled = state_ == DriveState::operation_enabled && mode_ok && !killed_;

@@ -4,6 +4,7 @@
 // value.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
@@ -27,10 +28,10 @@ struct Rig {
   // Sees every frame a drive sends to the master; false drops it.
   std::function<bool(hal::CanFrame&)> tamper;
 
-  Rig() {
+  explicit Rig(const DriveParams& params = {}) {
     master_bus.peer = &drive_bus;
     for (std::uint8_t n = 1; n <= 4; ++n)
-      drives.push_back(std::make_unique<DriveEmulator>(n, drive_bus));
+      drives.push_back(std::make_unique<DriveEmulator>(n, drive_bus, params));
     clock.on_sleep = [this](std::int64_t now) {
       hal::CanFrame f;
       while (drive_bus.receive(f)) {
@@ -199,6 +200,134 @@ TEST(MasterStartup, AConsumerTimeBelowTwoHeartbeatPeriodsIsRefusedBeforeTheBus) 
   EXPECT_TRUE(contains(error, "drive_consumer_timeout_ms = 39")) << error;
   EXPECT_TRUE(contains(error, "at least 2 x master_heartbeat_ms = 40")) << error;
   EXPECT_TRUE(r.master_bus.sent.empty());
+}
+
+bool same_pdo(const PdoConfig& a, const PdoConfig& b) {
+  if (a.cob_id != b.cob_id || a.transmission_type != b.transmission_type || a.count != b.count)
+    return false;
+  for (int k = 0; k < a.count; ++k)
+    if (!(a.entries[static_cast<std::size_t>(k)] == b.entries[static_cast<std::size_t>(k)]))
+      return false;
+  return true;
+}
+
+// Drives with common factory defaults (RPDO1 controlword only, TPDO1 statusword only, TPDO2
+// off) can only be driven after the master has configured the mapping it decodes.
+TEST(MasterStartup, ConfiguresEveryPdoByTheCia301SequenceThenDrivesFactoryDefaultDrives) {
+  DriveParams bare;
+  bare.bare_default_mapping = true;
+  Rig r(bare);
+  CanopenWheelBase base(r.master_bus, r.clock, MasterConfig{});
+  std::string error;
+  ASSERT_TRUE(base.start(error)) << error;
+  for (const auto& d : r.drives) {
+    const VelocityPdos want = velocity_pdos(d->node_id());
+    EXPECT_TRUE(same_pdo(d->rpdo_config(0), want.rpdo1)) << int{d->node_id()};
+    EXPECT_TRUE(same_pdo(d->tpdo_config(0), want.tpdo1)) << int{d->node_id()};
+    EXPECT_TRUE(same_pdo(d->tpdo_config(1), want.tpdo2)) << int{d->node_id()};
+  }
+  // Node 3's RPDO1: each download, in CiA 301's order, followed by the read-back of it.
+  std::vector<SdoRequest> q;
+  for (const SdoRequest& x : requests_to(r.master_bus.sent, 3))
+    if (x.index == 0x1400 || x.index == 0x1600) q.push_back(x);
+  struct Step {
+    std::uint16_t index;
+    std::uint8_t sub;
+    std::uint32_t value;
+  };
+  const Step steps[] = {{0x1400, 1, 0x80000203}, {0x1400, 2, 1},          {0x1600, 0, 0},
+                        {0x1600, 1, 0x60400010}, {0x1600, 2, 0x60FF0020}, {0x1600, 0, 2},
+                        {0x1400, 1, 0x00000203}};
+  ASSERT_EQ(q.size(), 2 * std::size(steps));
+  for (std::size_t i = 0; i < std::size(steps); ++i) {
+    EXPECT_EQ(q[2 * i].kind, SdoKind::download) << i;
+    EXPECT_EQ(q[2 * i].index, steps[i].index) << i;
+    EXPECT_EQ(q[2 * i].subindex, steps[i].sub) << i;
+    EXPECT_EQ(q[2 * i].value, steps[i].value) << i;
+    EXPECT_EQ(q[2 * i + 1].kind, SdoKind::upload) << i;
+    EXPECT_EQ(q[2 * i + 1].subindex, steps[i].sub) << i;
+  }
+  // And then it runs: enabled, at the commanded velocities, positions counting.
+  hal::WheelCommand cmd;
+  cmd.request = hal::DriveRequest::enable;
+  cmd.velocity_radps = {1.0, -1.0, 2.0, 0.5};
+  hal::WheelBaseState st;
+  hal::Status s = hal::Status::failed;
+  for (int i = 0; i < 300; ++i) {
+    s = base.read(st);
+    base.write(cmd);
+    r.clock.sleep_until_ns(r.clock.now + 5'000'000);
+  }
+  s = base.read(st);
+  EXPECT_EQ(s, hal::Status::ok);
+  for (int w = 0; w < hal::kWheels; ++w) {
+    const auto i = static_cast<std::size_t>(w);
+    EXPECT_EQ(st.drive[i].state, hal::DriveState::operation_enabled) << w;
+    EXPECT_NEAR(st.velocity_radps[i], cmd.velocity_radps[i], 2e-3) << w;
+    EXPECT_NEAR(st.position_rad[i], r.drives[i]->actual_position_rad(), 0.02) << w;
+    EXPECT_GT(std::fabs(st.position_rad[i]), 0.5) << w;
+  }
+  EXPECT_EQ(base.counters().malformed, 0U);
+}
+
+TEST(MasterStartup, ADriveThatRefusesAMappingEntryStopsStartUpNamingIt) {
+  Rig r;
+  r.tamper = [](hal::CanFrame& f) {
+    SdoResponse s;
+    if (f.id == kCobSdoTx + 2 && decode_sdo_response(f, s) == DecodeError::ok &&
+        s.kind == SdoKind::download && s.index == 0x1A00 && s.subindex == 2) {
+      f = encode_sdo_abort(2, 0x1A00, 2, sdo_abort::kCannotMap, true);
+    }
+    return true;
+  };
+  std::string error;
+  EXPECT_FALSE(r.start(MasterConfig{}, error));
+  EXPECT_TRUE(contains(error, "CANopen node 2 (wheel 1)")) << error;
+  EXPECT_TRUE(contains(error, "TPDO1 mapping entry 2")) << error;
+  EXPECT_TRUE(contains(error, "object 0x1A00:0x02")) << error;
+  EXPECT_TRUE(contains(error, "= 0x606C0020 (object 0x606C:0x00, 32 bits)")) << error;
+  EXPECT_TRUE(contains(error, "abort code 0x06040041")) << error;
+}
+
+TEST(MasterStartup, ADriveWhoseMappingReadsBackDifferentStopsStartUp) {
+  Rig r;
+  r.tamper = [](hal::CanFrame& f) {
+    SdoResponse s;
+    if (f.id == kCobSdoTx + 4 && decode_sdo_response(f, s) == DecodeError::ok &&
+        s.kind == SdoKind::upload && s.index == 0x1600 && s.subindex == 1) {
+      f = encode_sdo_upload_response(4, 0x1600, 1, 0x60400008, 4);
+    }
+    return true;
+  };
+  std::string error;
+  EXPECT_FALSE(r.start(MasterConfig{}, error));
+  EXPECT_TRUE(contains(error, "CANopen node 4 (wheel 3)")) << error;
+  EXPECT_TRUE(contains(error, "object 0x1600:0x01 (RPDO1 mapping entry 1)")) << error;
+  EXPECT_TRUE(contains(error,
+                       "wrote 0x60400010 (object 0x6040:0x00, 16 bits), read back 0x60400008 "
+                       "(object 0x6040:0x00, 8 bits)"))
+      << error;
+}
+
+TEST(MasterStartup, ACobIdReadBackDifferentStopsStartUp) {
+  Rig r;
+  r.tamper = [](hal::CanFrame& f) {
+    SdoResponse s;
+    if (f.id == kCobSdoTx + 1 && decode_sdo_response(f, s) == DecodeError::ok &&
+        s.kind == SdoKind::upload && s.index == 0x1801 && s.subindex == 1 &&
+        (s.value & kPdoCobInvalid) == 0) {
+      f = encode_sdo_upload_response(1, 0x1801, 1, 0x80000281, 4);  // stays not valid
+    }
+    return true;
+  };
+  std::string error;
+  EXPECT_FALSE(r.start(MasterConfig{}, error));
+  EXPECT_TRUE(contains(error, "CANopen node 1 (wheel 0)")) << error;
+  EXPECT_TRUE(contains(error, "object 0x1801:0x01 (TPDO2 COB-ID)")) << error;
+  EXPECT_TRUE(contains(error,
+                       "wrote 0x00000281 (valid, CAN-id 0x281), read back 0x80000281 "
+                       "(not valid)"))
+      << error;
 }
 
 }  // namespace

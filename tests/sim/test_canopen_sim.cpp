@@ -28,7 +28,9 @@ TEST(CanopenSim, StartConfiguresEveryDrive) {
     EXPECT_EQ(w.drive(i).consumer_heartbeat(), 0x007F0032U);
     EXPECT_EQ(w.drive(i).state(), DriveState::switch_on_disabled);
   }
-  EXPECT_LT(w.clock.now_ns(), 200 * kMs);  // start-up takes tens of ms, not seconds
+  // Start-up takes a few hundred ms, not seconds: ~50 SDO transfers per drive (PDO mapping
+  // included), each at least one 1 ms poll of the SDO client here.
+  EXPECT_LT(w.clock.now_ns(), 600 * kMs);
 }
 
 TEST(CanopenSim, DrivesEnableAndFollowCommandedVelocities) {
