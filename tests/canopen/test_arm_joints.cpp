@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "fake_bus.hpp"
+#include "emulator_rig.hpp"
 #include "hal/canopen/canopen_arm_joints.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "ring_bus.hpp"
@@ -24,6 +24,7 @@ namespace {
 
 using testing::ManualClock;
 using testing::RingBus;
+using testing::same_pdo;
 constexpr std::int64_t kMs = 1'000'000;
 constexpr int kJ = hal::kJointsPerArm;
 
@@ -111,15 +112,6 @@ hal::JointCommand impedance(double q_set, double k, double d) {
   c.stiffness_nm_per_rad.fill(k);
   c.damping_nms_per_rad.fill(d);
   return c;
-}
-
-bool same_pdo(const PdoConfig& a, const PdoConfig& b) {
-  if (a.cob_id != b.cob_id || a.transmission_type != b.transmission_type || a.count != b.count)
-    return false;
-  for (int k = 0; k < a.count; ++k)
-    if (!(a.entries[static_cast<std::size_t>(k)] == b.entries[static_cast<std::size_t>(k)]))
-      return false;
-  return true;
 }
 
 double rad_per_increment(const JointDriveUnits& u) {

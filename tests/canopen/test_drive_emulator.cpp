@@ -3,8 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "fake_bus.hpp"
-#include "hal/canopen/drive_emulator.hpp"
+#include "emulator_rig.hpp"
 
 namespace tandem::canopen {
 namespace {
@@ -16,29 +15,13 @@ std::vector<std::uint8_t> bytes(const hal::CanFrame& f) {
   return {f.data, f.data + f.len};
 }
 
-struct Rig {
-  FakeBus bus;
-  DriveParams params;
-  DriveEmulator drive;
-  std::int64_t now = 0;
-  explicit Rig(const DriveParams& p = {}) : params(p), drive(1, bus, p) {
-    drive.advance_to(0);
-    drive.advance_to(p.boot_delay_ns);
-    now = p.boot_delay_ns;
-  }
-  void feed(const hal::CanFrame& f) { drive.on_frame(f, now); }
+struct Rig : testing::EmulatorRig {
+  explicit Rig(const DriveParams& p = {}) : EmulatorRig(p) {}
   void run_to(std::int64_t t) {
     for (; now < t;) {
       now = now + kMs < t ? now + kMs : t;
       drive.advance_to(now);
     }
-  }
-  hal::CanFrame sdo(const hal::CanFrame& req) {
-    bus.take();
-    feed(req);
-    const auto out = bus.take();
-    EXPECT_EQ(out.size(), 1U);
-    return out.empty() ? hal::CanFrame{} : out.back();
   }
   // One cycle as the master does it: RPDO, SYNC; returns the frames the drive sent.
   std::vector<hal::CanFrame> cycle(std::uint16_t cw, std::int32_t target) {
@@ -58,17 +41,6 @@ struct Rig {
     cycle(cw::kSwitchOn, 0);
     cycle(cw::kEnableOperation, 0);
     ASSERT_EQ(drive.state(), DriveState::operation_enabled);
-  }
-  // SDO download; the abort code, 0 when acknowledged.
-  std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
-                      std::uint8_t size) {
-    const hal::CanFrame a = sdo(encode_sdo_download_request(1, index, sub, value, size));
-    return a.data[0] == 0x60 ? 0U : get_u32(&a.data[4]);
-  }
-  std::uint32_t read(std::uint16_t index, std::uint8_t sub) {
-    const hal::CanFrame a = sdo(encode_sdo_upload_request(1, index, sub));
-    EXPECT_NE(a.data[0], 0x80) << "upload aborted";
-    return get_u32(&a.data[4]);
   }
   // Operational, 0x1016:01 = master 0x7F / 50 ms, then the given reaction objects (nullptr: the
   // drive's own default), enabled and running at 3 rad/s while the master's heartbeat comes

@@ -5,40 +5,15 @@
 #include <cmath>
 #include <numbers>
 
-#include "fake_bus.hpp"
-#include "hal/canopen/drive_emulator.hpp"
+#include "emulator_rig.hpp"
 
 namespace tandem::canopen {
 namespace {
 
-using testing::FakeBus;
 constexpr std::int64_t kMs = 1'000'000;
 
-struct Rig {
-  FakeBus bus;
-  DriveEmulator drive;
-  std::int64_t now = 0;
-  explicit Rig(const DriveParams& p) : drive(1, bus, p) {
-    drive.advance_to(0);
-    drive.advance_to(p.boot_delay_ns);
-    now = p.boot_delay_ns;
-  }
-  void feed(const hal::CanFrame& f) { drive.on_frame(f, now); }
-  std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
-                      std::uint8_t size) {
-    bus.take();
-    feed(encode_sdo_download_request(1, index, sub, value, size));
-    const auto out = bus.take();
-    return out.size() == 1 && out[0].data[0] == 0x60 ? 0U : get_u32(&out.back().data[4]);
-  }
-  std::uint32_t read(std::uint16_t index) {
-    bus.take();
-    feed(encode_sdo_upload_request(1, index, 0));
-    const auto out = bus.take();
-    EXPECT_EQ(out.size(), 1U);
-    EXPECT_NE(out.back().data[0], 0x80) << std::hex << index;
-    return get_u32(&out.back().data[4]);
-  }
+struct Rig : testing::EmulatorRig {
+  explicit Rig(const DriveParams& p) : EmulatorRig(p) {}
   // RPDO1 of the default joint mapping: controlword + target torque; then SYNC and 5 ms.
   std::vector<hal::CanFrame> cycle(std::uint16_t cw, std::int16_t torque) {
     bus.take();

@@ -5,43 +5,15 @@
 
 #include <vector>
 
-#include "fake_bus.hpp"
-#include "hal/canopen/drive_emulator.hpp"
+#include "emulator_rig.hpp"
 
 namespace tandem::canopen {
 namespace {
 
-using testing::FakeBus;
 constexpr std::int64_t kMs = 1'000'000;
 
-struct Rig {
-  FakeBus bus;
-  DriveEmulator drive;
-  std::int64_t now = 0;
-  explicit Rig(const DriveParams& p = {}) : drive(1, bus, p) {
-    drive.advance_to(0);
-    drive.advance_to(p.boot_delay_ns);
-    now = p.boot_delay_ns;
-    bus.take();
-  }
-  void feed(const hal::CanFrame& f) { drive.on_frame(f, now); }
-  hal::CanFrame sdo(const hal::CanFrame& req) {
-    bus.take();
-    feed(req);
-    const auto out = bus.take();
-    EXPECT_EQ(out.size(), 1U);
-    return out.empty() ? hal::CanFrame{} : out.back();
-  }
-  std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
-                      std::uint8_t size) {
-    const hal::CanFrame a = sdo(encode_sdo_download_request(1, index, sub, value, size));
-    return a.data[0] == 0x60 ? 0U : get_u32(&a.data[4]);
-  }
-  std::uint32_t read(std::uint16_t index, std::uint8_t sub) {
-    const hal::CanFrame a = sdo(encode_sdo_upload_request(1, index, sub));
-    EXPECT_NE(a.data[0], 0x80) << "upload aborted " << std::hex << index << ":" << int{sub};
-    return get_u32(&a.data[4]);
-  }
+struct Rig : testing::EmulatorRig {
+  explicit Rig(const DriveParams& p = {}) : EmulatorRig(p) { bus.take(); }
   // CiA 301's procedure; the first abort code, 0 when every step was acknowledged.
   std::uint32_t remap(std::uint16_t comm, std::uint32_t cob, std::uint8_t type,
                       const std::vector<std::uint32_t>& entries) {

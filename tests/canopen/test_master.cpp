@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "fake_bus.hpp"
+#include "emulator_rig.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/canopen/master.hpp"
 
@@ -19,6 +19,7 @@ namespace {
 
 using testing::FakeBus;
 using testing::ManualClock;
+using testing::same_pdo;
 
 struct Rig {
   FakeBus master_bus;  // the master's side: its sends land in drive_bus.inbox
@@ -200,15 +201,6 @@ TEST(MasterStartup, AConsumerTimeBelowTwoHeartbeatPeriodsIsRefusedBeforeTheBus) 
   EXPECT_TRUE(contains(error, "drive_consumer_timeout_ms = 39")) << error;
   EXPECT_TRUE(contains(error, "at least 2 x master_heartbeat_ms = 40")) << error;
   EXPECT_TRUE(r.master_bus.sent.empty());
-}
-
-bool same_pdo(const PdoConfig& a, const PdoConfig& b) {
-  if (a.cob_id != b.cob_id || a.transmission_type != b.transmission_type || a.count != b.count)
-    return false;
-  for (int k = 0; k < a.count; ++k)
-    if (!(a.entries[static_cast<std::size_t>(k)] == b.entries[static_cast<std::size_t>(k)]))
-      return false;
-  return true;
 }
 
 // Drives with common factory defaults (RPDO1 controlword only, TPDO1 statusword only, TPDO2
