@@ -14,6 +14,8 @@ const char* to_string(SdoError e) {
       return "SDO request could not be sent";
     case SdoError::bad_response:
       return "unexpected SDO response";
+    case SdoError::wrong_size:
+      return "SDO upload of another size than the object's type";
   }
   return "unknown";
 }
@@ -32,7 +34,7 @@ SdoResult SdoClient::upload(std::uint8_t node, std::uint16_t index, std::uint8_t
       transfer(encode_sdo_upload_request(node, index, sub), SdoKind::upload, node, index, sub, r);
   if (!res.ok()) return res;
   if (expected_size != 0 && r.size != 0 && r.size != expected_size) {
-    res.error = SdoError::bad_response;
+    res.error = SdoError::wrong_size;
     return res;
   }
   value_out = r.value;
@@ -78,8 +80,10 @@ SdoResult SdoClient::attempt_transfer(const hal::CanFrame& request, SdoKind expe
         return res;
       }
       if (r.kind != expect) {
-        res.error = SdoError::bad_response;
-        return res;
+        // The same object answered the other way round: the late acknowledgement of an earlier
+        // transfer of it (a retried download's second ack arrives during its read-back upload).
+        ++stale_responses_;
+        continue;
       }
       response = r;
       return res;

@@ -23,7 +23,8 @@ enum class SdoError : std::uint8_t {
   timeout,       // no response within the timeout
   aborted,       // the server answered with an abort (abort_code)
   send_failed,   // the bus refused the request
-  bad_response,  // download answered by an upload (or vice versa), or an unexpected size
+  bad_response,  // an answer the protocol does not allow here
+  wrong_size,    // the server's upload indicated another size than the object's type
 };
 const char* to_string(SdoError e);
 
@@ -52,7 +53,7 @@ class SdoClient {
   SdoResult download(std::uint8_t node, std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                      std::uint8_t size);
   // size_out: the size the server indicated (0 if it did not). When expected_size is non-zero
-  // and the server indicated a different size, the result is bad_response.
+  // and the server indicated a different size, the result is wrong_size.
   SdoResult upload(std::uint8_t node, std::uint16_t index, std::uint8_t sub,
                    std::uint32_t& value_out, std::uint8_t expected_size = 0);
 

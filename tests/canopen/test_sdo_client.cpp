@@ -113,7 +113,7 @@ TEST(SdoClient, RetriesAfterATimeout) {
 TEST(SdoClient, UnexpectedSizeAndRefusedSend) {
   Rig r;
   std::uint32_t v = 0;
-  EXPECT_EQ(r.client.upload(5, 0x6041, 0, v, 4).error, SdoError::bad_response);  // u16 object
+  EXPECT_EQ(r.client.upload(5, 0x6041, 0, v, 4).error, SdoError::wrong_size);  // u16 object
   r.client_bus.refuse = true;
   EXPECT_EQ(r.client.upload(5, 0x6041, 0, v).error, SdoError::send_failed);
 }
@@ -125,6 +125,17 @@ TEST(SdoClient, LateAnswerForAnotherObjectIsSkipped) {
   std::uint32_t v = 0;
   ASSERT_TRUE(r.client.upload(5, 0x1000, 0, v, 4).ok());
   EXPECT_EQ(v, kDeviceTypeVelocityDrive);
+  EXPECT_EQ(r.client.stale_responses(), 1U);
+}
+
+TEST(SdoClient, LateAcknowledgementOfTheSameObjectIsSkipped) {
+  Rig r;
+  // A retried download of 0x6007 was acknowledged twice; the second ack arrives while the
+  // read-back upload of the same object waits for its answer.
+  r.client_bus.inbox.push_back(encode_sdo_download_response(5, 0x6007, 0));
+  std::uint32_t v = 0;
+  ASSERT_TRUE(r.client.upload(5, 0x6007, 0, v, 2).ok());
+  EXPECT_EQ(v, 1U);  // the profile's default: fault signal
   EXPECT_EQ(r.client.stale_responses(), 1U);
 }
 
