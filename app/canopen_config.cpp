@@ -12,6 +12,7 @@ canopen::MasterConfig master_config(const Config& c) {
   m.drive_consumer_timeout_ms = static_cast<std::uint16_t>(c.can.heartbeat_consumer_ms);
   m.abort_connection = c.can.master_loss_reaction.abort_connection;
   m.comm_error = c.can.master_loss_reaction.comm_error;
+  m.sdo_timeout_ns = static_cast<std::int64_t>(c.can.sdo_timeout_ms) * 1'000'000;
   // The master's own clamp is the monitor's (one limit): a command inside the filter is never
   // refused as invalid, which the monitor would rightly call a fault.
   m.max_velocity_radps = c.safety.max_wheel_speed_radps;

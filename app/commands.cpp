@@ -5,6 +5,7 @@
 #include <ostream>
 #include <thread>
 
+#include "app/arm_config.hpp"
 #include "app/canopen_config.hpp"
 #include "app/config.hpp"
 #include "app/realtime.hpp"
@@ -119,6 +120,18 @@ int check_config_command(const std::string& path, std::ostream& out, std::ostrea
                 load.frames_per_s, load.share * 100, c.can.bitrate_kbps,
                 canopen::kMaxBusLoadShare * 100);
   out << line;
+  for (const ArmBus& b : arm_buses(c)) {
+    std::snprintf(line, sizeof line,
+                  "bus %s: %d joint drives (%s, %s), %.0f frames/s, %.1f %% of %d kbit/s worst "
+                  "case (limit %.0f %%)\n",
+                  b.interface.c_str(), b.drives,
+                  b.arm[0] && b.arm[1] ? "both arms" : (b.arm[0] ? "left arm" : "right arm"),
+                  c.arms.mode == canopen::JointMode::torque ? "cyclic synchronous torque"
+                                                            : "cyclic synchronous position",
+                  b.load.frames_per_s, b.load.share * 100, c.arms.bitrate_kbps,
+                  canopen::kMaxBusLoadShare * 100);
+    out << line;
+  }
   return 0;
 }
 

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "app/arm_config.hpp"
 #include "app/backend_registry.hpp"
 #include "app/canopen_config.hpp"
 #include "app/config_reader.hpp"
@@ -108,6 +109,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.int_list("node_ids", c.can.node_ids, 4, 1, 127);
     r.integer("master_heartbeat_ms", c.can.master_heartbeat_ms, 1, 10'000);
     r.integer("bitrate_kbps", c.can.bitrate_kbps, 10, 1000);
+    r.integer("sdo_timeout_ms", c.can.sdo_timeout_ms, 1, 10'000);
     {
       MapReader m = r.section("master_loss_reaction");
       MasterLossReaction& l = c.can.master_loss_reaction;
@@ -129,6 +131,26 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
                       "the drives' consumer time is derived: can.master_heartbeat_ms x "
                       "can.master_loss_reaction.missed_heartbeats = " +
                           std::to_string(consumer_ms) + " ms");
+    r.finish();
+  }
+  {
+    MapReader r = top.section("arms");
+    ArmsConfig& a = c.arms;
+    r.choice("source", a.source, {{"simulated", ArmsSource::simulated}, {"can", ArmsSource::can}});
+    r.choice("mode", a.mode,
+             {{"torque", canopen::JointMode::torque}, {"position", canopen::JointMode::position}});
+    r.integer("bitrate_kbps", a.bitrate_kbps, 10, 1000);
+    r.number("increments_per_rev", a.increments_per_rev, 1.0, 1e9);
+    r.number("gear_ratio", a.gear_ratio, 1e-3, 1e5);
+    r.integer("max_torque_per_mille", a.max_torque_per_mille, 1, 32767);
+    const char* sides[2] = {"left", "right"};
+    for (std::size_t i = 0; i < 2; ++i) {
+      MapReader b = r.section(sides[i]);
+      b.string("interface", a.bus[i].interface);
+      b.int_list("node_ids", a.bus[i].node_ids, 7, 1, 127);
+      b.joint_array("polarity", a.bus[i].polarity, -1.0, 1.0);
+      b.finish();
+    }
     r.finish();
   }
   {
@@ -361,6 +383,7 @@ void validate_cross_fields(const Config& c, std::vector<std::string>& errors) {
     errors.push_back(f + ": 'operator.disarm_at_s': expected 0 (never) or later than arm_at_s (" +
                      std::to_string(c.operator_input.arm_at_s) + ")");
   }
+  validate_arms(c, errors);
   // The binary's backend judges what only it knows (a simulated task's name); a backend this
   // binary does not contain is refused here, before anything starts.
   if (const BackendEntry* b = find_backend(c.backend)) {

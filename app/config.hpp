@@ -10,6 +10,7 @@
 #include "estimator/guarded_predictor.hpp"
 #include "hal/canopen/cia301.hpp"
 #include "hal/canopen/cia402.hpp"
+#include "hal/canopen/joint_drive.hpp"
 
 namespace tandem::app {
 
@@ -101,6 +102,35 @@ struct CanConfig {
   // The bit rate the interface runs at (set with `ip link ... bitrate`, not by the firmware;
   // one of CiA 301's rates): what the bus load check (check-config, start-up) divides by.
   int bitrate_kbps = 1000;
+  // How long the master waits for each SDO answer at start-up (then retries twice): a drive on
+  // a slow stack (an interpreted one under emulation) may need more than the default.
+  int sdo_timeout_ms = 50;
+};
+
+// The arms' joints on the socketcan backend. simulated: simulated arms inside the firmware
+// process, holding the grasp pose (bench tests of the wheel bus; the sim backend always
+// simulates them). can: every joint a CiA 402 drive (hal/canopen/canopen_arm_joints.hpp), in
+// cyclic synchronous torque (the impedance law and gravity compensation computed here) or
+// position (the drive's own gains), one bus per arm; both arms may share one interface if its
+// load allows (check-config computes every bus's load and refuses one above 70 %).
+enum class ArmsSource : std::uint8_t { simulated, can };
+struct ArmBusConfig {
+  std::string interface;
+  std::vector<int> node_ids;                              // s0 s1 e0 e1 w0 w1 w2
+  std::array<double, 7> polarity{{1, 1, 1, 1, 1, 1, 1}};  // per joint +1 or -1 (a drive counting
+                                                          // against the URDF's axis)
+};
+struct ArmsConfig {
+  ArmsSource source = ArmsSource::simulated;
+  canopen::JointMode mode = canopen::JointMode::torque;
+  int bitrate_kbps = 1000;  // of the arm buses (as can.bitrate_kbps for the wheel bus)
+  // Every joint's encoder (0x608F) and gear (0x6091); the rated torque comes from 0x6076.
+  double increments_per_rev = 4096.0;
+  double gear_ratio = 100.0;
+  int max_torque_per_mille = 1000;  // 0x6072, written and read back
+  std::array<ArmBusConfig, 2> bus{
+      ArmBusConfig{"can1", {11, 12, 13, 14, 15, 16, 17}, {{1, 1, 1, 1, 1, 1, 1}}},
+      ArmBusConfig{"can2", {21, 22, 23, 24, 25, 26, 27}, {{1, 1, 1, 1, 1, 1, 1}}}};
 };
 
 // socketcan backend only: a scripted external push on both simulated grippers, standing in for
@@ -150,6 +180,7 @@ struct Config {
   TelemetryConfig telemetry;
   SimConfig sim;
   CanConfig can;
+  ArmsConfig arms;
   ModelConfig model;
   HilPushConfig hil_push;
   OperatorConfig operator_input;

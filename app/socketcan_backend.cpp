@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "app/backend_registry.hpp"
+#include "app/can_arms.hpp"
 #include "app/can_estop.hpp"
 #include "app/canopen_config.hpp"
 #include "app/posix_clock.hpp"
@@ -31,6 +32,19 @@ canopen::MasterConfig socketcan_master_config(const Config& c) {
   return m;
 }
 
+// The watchdog's stop with the arms on CAN: the wheels' quick stop and NMT stop, then NMT stop
+// on every arm bus (the joints' configured loss reaction stops them; SocketCAN send() is
+// thread-safe).
+class RobotEmergencyStop final : public EmergencyStop {
+ public:
+  RobotEmergencyStop(EmergencyStop& wheels, const CanArms& arms) : wheels_(wheels), arms_(arms) {}
+  int engage() override { return wheels_.engage() + arms_.send_nmt_stop_all(); }
+
+ private:
+  EmergencyStop& wheels_;
+  const CanArms& arms_;
+};
+
 class SocketCanBackend final : public RobotBackend {
  public:
   SocketCanBackend(const Config& c, std::unique_ptr<socketcan::SocketCanBus> bus)
@@ -44,23 +58,43 @@ class SocketCanBackend final : public RobotBackend {
         master_(*bus_, clock_, socketcan_master_config(c)),
         estop_(*bus_, master_.config()) {}
 
+  // arms.source: can: the joints' buses, on this backend's clock; false with `error` when one
+  // cannot be opened.
+  bool attach_arms(const Config& c, std::string& error) {
+    can_arms_ = CanArms::open(c, clock_, error);
+    if (!can_arms_) return false;
+    base_ = std::make_unique<RequestToArms>(master_, *can_arms_);
+    robot_estop_ = std::make_unique<RobotEmergencyStop>(estop_, *can_arms_);
+    return true;
+  }
+
   const char* name() const override { return "socketcan"; }
   hal::Clock& loop_clock() override { return clock_; }
-  hal::ArmJoints& arms() override { return arms_; }
-  hal::WheelBase& base() override { return master_; }
+  hal::ArmJoints& arms() override {
+    return can_arms_ ? static_cast<hal::ArmJoints&>(*can_arms_) : arms_;
+  }
+  hal::WheelBase& base() override { return base_ ? static_cast<hal::WheelBase&>(*base_) : master_; }
   bool lockstep() const override { return false; }
   bool start(std::string& error) override {
     if (!master_.start(error)) return false;
+    if (can_arms_ && !can_arms_->start(error)) return false;
     last_arm_ns_ = clock_.now_ns();
     start_ns_ = last_arm_ns_;
     return true;
   }
-  EmergencyStop& emergency_stop() override { return estop_; }
+  EmergencyStop& emergency_stop() override {
+    return robot_estop_ ? static_cast<EmergencyStop&>(*robot_estop_) : estop_;
+  }
   canopen::CanopenWheelBase* wheel_bus_master() override { return &master_; }
 
   void before_tick() override {
-    // Arms: physics up to now. Nothing holds the other end; the only external torque is the
-    // scripted push (hil_push), if configured.
+    bus_->poll_link();
+    if (can_arms_) {
+      can_arms_->poll_links();
+      return;
+    }
+    // Simulated arms: physics up to now. Nothing holds the other end; the only external torque is
+    // the scripted push (hil_push), if configured.
     const std::int64_t now = clock_.now_ns();
     std::array<model::JointVector, hal::kArms> tau_ext{model::JointVector::Zero(),
                                                        model::JointVector::Zero()};
@@ -78,18 +112,21 @@ class SocketCanBackend final : public RobotBackend {
       arms_.step(static_cast<double>(substep_ns_) * 1e-9, tau_ext);
       last_arm_ns_ += substep_ns_;
     }
-    // Link state each tick (one ioctl); state changes land in the bus's event ring and are
-    // printed after the loop (no I/O on the loop thread).
-    bus_->poll_link();
   }
 
   void shutdown() override {
     const hal::WheelCommand off;  // zero velocities, disable
+    const hal::JointCommand limp;  // zero stiffness and damping: no torque beyond gravity's
+    if (can_arms_) can_arms_->set_request(hal::DriveRequest::disable);
     for (int i = 0; i < 4; ++i) {
+      if (can_arms_) {
+        for (int a = 0; a < hal::kArms; ++a) can_arms_->write(a, limp);
+      }
       master_.write(off);
       clock_.sleep_until_ns(clock_.now_ns() + master_.config().sync_period_ns);
     }
     master_.send_nmt_stop_all();
+    if (can_arms_) can_arms_->send_nmt_stop_all();
     socketcan::BusEvent e;
     char classes[96];
     while (bus_->next_event(e)) {
@@ -111,6 +148,17 @@ class SocketCanBackend final : public RobotBackend {
                  bc.tx_dropped, bc.tx_queue_full, bc.rx_dropped, bc.error_frames,
                  bus_->events_lost(), mc.rx_budget_hits, bc.error_budget_hits,
                  static_cast<double>(catch_up_skipped_ns_) * 1e-6);
+    for (int i = 0; can_arms_ && i < can_arms_->bus_count(); ++i) {
+      const socketcan::SocketCanBus& b = can_arms_->bus(i);
+      const hal::BusCounters ac = b.counters();
+      const canopen::MasterCounters& am = can_arms_->joints().master(i).counters();
+      std::fprintf(
+          stderr,
+          "socketcan %s: arm bus syncs=%" PRIu64 " tx_failed=%" PRIu64 " tx=%" PRIu64 " rx=%" PRIu64
+          " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 " torque_saturations=%" PRIu64 "\n",
+          b.interface().c_str(), am.syncs, am.tx_failed, ac.tx_frames, ac.rx_frames, ac.rx_dropped,
+          ac.error_frames, can_arms_->joints().counters().torque_saturations);
+    }
   }
 
  private:
@@ -149,6 +197,11 @@ class SocketCanBackend final : public RobotBackend {
   sim::SimArms arms_;
   canopen::CanopenWheelBase master_;
   CanEmergencyStop estop_;  // SocketCAN send() is thread-safe: the watchdog sends at once
+  // arms.source: can: the joints on their buses, the wheels passing the drive request on to
+  // them, and the stop that reaches both (null with simulated arms).
+  std::unique_ptr<CanArms> can_arms_;
+  std::unique_ptr<RequestToArms> base_;
+  std::unique_ptr<RobotEmergencyStop> robot_estop_;
 };
 
 }  // namespace
@@ -174,7 +227,9 @@ std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realt
     error = c.source + ": 'can.interface': " + error;
     return nullptr;
   }
-  return std::make_unique<SocketCanBackend>(c, std::move(bus));
+  auto backend = std::make_unique<SocketCanBackend>(c, std::move(bus));
+  if (c.arms.source == ArmsSource::can && !backend->attach_arms(c, error)) return nullptr;
+  return backend;
 }
 
 void register_socketcan_backend() {

@@ -1,11 +1,14 @@
 #pragma once
 // The `socketcan` backend: the four wheel drives on a real CAN interface (CanopenWheelBase over
-// socketcan::SocketCanBus), arms simulated (sim::SimArms holding the nominal grasp pose, with no
-// table or human attached; optionally pushed by the scripted force of the config's hil_push
-// block, so that follow mode commands wheel motion), wall clock. For bench tests against drives or
-// tandem-drive-sim on vcan; `config/vcan.yaml` (backend: socketcan, chosen by make_backend()). The
-// master judges the drives' heartbeats with can.heartbeat_consumer_ms (the in-memory default, 35
-// ms, is the simulator's) and, on both backends, their TPDO1 age with safety.max_tpdo_age_ms.
+// socketcan::SocketCanBus), wall clock, and the arms as arms.source says:
+// - can: every joint a CiA 402 drive on the arm buses (app/can_arms.hpp: CanopenArmJoints with
+//   gravity compensation from the robot model, enabled with the wheels) - the robot;
+// - simulated: sim::SimArms inside the firmware holding the nominal grasp pose, nothing attached,
+//   optionally pushed by the scripted force of the config's hil_push block so that follow mode
+//   commands wheel motion - bench tests of the wheel bus against drives or tandem-drive-sim.
+// `config/robot.yaml` (arms on CAN) and `config/vcan.yaml` (simulated arms). The master judges
+// the drives' heartbeats with can.heartbeat_consumer_ms (the in-memory default, 35 ms, is the
+// simulator's) and, on both backends, their TPDO1 age with safety.max_tpdo_age_ms.
 #include <memory>
 #include <string>
 

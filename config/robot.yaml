@@ -23,6 +23,7 @@ can:
   node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right
   master_heartbeat_ms: 10      # the controller's heartbeat period (sent from the loop)
   bitrate_kbps: 1000           # the rate `ip link` set (vcan has none): check-config's bus load
+  sdo_timeout_ms: 50           # per SDO answer at start-up (two retries after a timeout)
   master_loss_reaction:        # what each drive does when that heartbeat stops: written to every
                                # drive at start-up and read back (a drive that differs stops it)
     missed_heartbeats: 10      # consumer time 0x1016:01 = 10 x 10 ms = 100 ms, also the
@@ -32,6 +33,27 @@ can:
                                # drive's fault reaction and latches: nothing moves before a reset
     comm_error: no_change      # 0x1029:01: no_change | pre_operational | stopped; no_change keeps
                                # the TPDOs going, so a controller that comes back sees the fault
+
+
+# The arms: every joint a CiA 402 drive, one bus per arm (7 joints at 200 Hz fill about half of
+# a 1 Mbit/s bus: both on one is refused by the 70 % check). Same heartbeats and loss reaction as
+# the wheels (can.master_loss_reaction). `tandem check-config` prints every bus's load.
+arms:
+  source: can                # can | simulated (bench only: simulated arms inside the firmware)
+  mode: torque               # torque: CST (mode 10), impedance + gravity compensation computed
+                             # here; position: CSP (mode 8), the drive's own position gains
+  bitrate_kbps: 1000
+  increments_per_rev: 4096   # 0x608F of every joint (encoder increments per motor turn)
+  gear_ratio: 100            # 0x6091 (motor turns per joint turn)
+  max_torque_per_mille: 1000 # 0x6072 (per mille of the rated torque 0x6076, read at start-up)
+  left:
+    interface: can1
+    node_ids: [11, 12, 13, 14, 15, 16, 17]   # s0 s1 e0 e1 w0 w1 w2
+    polarity: [1, 1, 1, 1, 1, 1, 1]          # -1: the drive counts against the URDF's axis
+  right:
+    interface: can2
+    node_ids: [21, 22, 23, 24, 25, 26, 27]
+    polarity: [1, 1, 1, 1, 1, 1, 1]
 
 loop:
   period_us: 5000            # 200 Hz; the estimator's window assumes exactly this

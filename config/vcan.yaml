@@ -24,6 +24,7 @@ can:
   node_ids: [1, 2, 3, 4]       # front-left, front-right, rear-left, rear-right
   master_heartbeat_ms: 10      # the controller's heartbeat period (sent from the loop)
   bitrate_kbps: 1000           # the rate `ip link` set (vcan has none): check-config's bus load
+  sdo_timeout_ms: 50           # per SDO answer at start-up (two retries after a timeout)
   master_loss_reaction:        # what each drive does when that heartbeat stops: written to every
                                # drive at start-up and read back (a drive that differs stops it)
     missed_heartbeats: 10      # consumer time 0x1016:01 = 10 x 10 ms = 100 ms, also the
@@ -33,6 +34,12 @@ can:
                                # drive's fault reaction and latches: nothing moves before a reset
     comm_error: no_change      # 0x1029:01: no_change | pre_operational | stopped; no_change keeps
                                # the TPDOs going, so a controller that comes back sees the fault
+
+
+# The arms stay simulated inside the firmware on this bench config (see the header);
+# config/robot.yaml puts them on CAN (arms.source: can, arms.left/right: interface, node_ids).
+arms:
+  source: simulated
 
 loop:
   period_us: 5000            # 200 Hz; the estimator's window assumes exactly this

@@ -44,7 +44,10 @@ case $case_name in
     expect_rc "$(run check-config config/sim.yaml)" 0; expect_out "config/sim.yaml: ok"
     expect_out "bus (simulated): 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)"
     expect_rc "$(run check-config config/robot.yaml)" 0
-    expect_out "bus can0: 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)" ;;
+    expect_out "bus can0: 4 wheel drives, 3100 frames/s, 30.3 % of 1000 kbit/s worst case (limit 70 %)"
+    # The robot's arms are on CAN: one bus per arm, each with its own load.
+    expect_out "bus can1: 7 joint drives (left arm, cyclic synchronous torque), 5200 frames/s, 51.8 % of 1000 kbit/s worst case (limit 70 %)"
+    expect_out "bus can2: 7 joint drives (right arm, cyclic synchronous torque), 5200 frames/s" ;;
   production)
     # The production firmware has the real backend only: a simulation config is refused at
     # load, naming the binary that has the simulation; the robot's config is fine.

@@ -14,7 +14,7 @@ list(APPEND _fuzz_lib_src ${_src}/estimator/model_file.cpp ${_src}/estimator/qua
 # The config loader validates the CANopen settings (bus load) with the master's own mapping.
 list(APPEND _fuzz_lib_src ${_src}/hal/canopen/cia301.cpp ${_src}/hal/canopen/cia402.cpp
      ${_src}/hal/canopen/bus_load.cpp ${_src}/hal/canopen/joint_drive.cpp
-     ${_src}/hal/socketcan/error_frame.cpp ${_src}/app/config.cpp ${_src}/app/backend_registry.cpp
+     ${_src}/hal/socketcan/error_frame.cpp ${_src}/app/config.cpp ${_src}/app/backend_registry.cpp ${_src}/app/arm_config.cpp
      ${_src}/app/config_reader.cpp ${_src}/app/canopen_config.cpp)
 add_library(tandem_fuzz_under_test STATIC ${_fuzz_lib_src})
 target_include_directories(tandem_fuzz_under_test PUBLIC ${_src})
