@@ -2,11 +2,23 @@
 // interface, one process for the listed nodes. Used by the hardware-in-loop harness on vcan and
 // for bench tests against the real controller.
 //
-//   tandem-drive-sim --can IFACE --nodes 1,2,3,4 [--duration S] [--step-ms 1] [--fault SPEC]...
+//   tandem-drive-sim [--can IFACE --nodes 1,2,3,4] [--joint-bus IFACE:ID,...]... [--push SPEC]
+//                    [--duration S] [--step-ms 1] [--fault SPEC]...
 //   --step-ms: how often the drives advance between frames (heartbeat timing resolution)
 //   SPEC: emcy:NODE:CODE@SECONDS   fault with that EMCY code (hex 0x2310 or decimal)
 //         kill:NODE@SECONDS        the node stops answering (no frames in or out)
 //         noheartbeat:NODE@SECONDS the node stops its heartbeat producer
+//         (a wheel or a joint node; with the same id on two interfaces, both)
+//   --joint-bus IFACE:ID,ID,...: arm joint drives (DriveKind::joint, CST / CSP) on IFACE, s0..w2
+//         in that order; 7 ids = one arm (the first --joint-bus is the left arm, a second the
+//         right), 14 ids = both arms on one interface (left's 7, then right's). Each arm is
+//         coupled to its physics by hal/sim/joint_plant.hpp: gravity (the firmware's gravity
+//         compensation is what holds it up) and the push below; it starts at
+//         sim::nominal_arm_configuration. One socket per interface, beside the wheels' (a joint
+//         id must not be a wheel or panel id on the same interface).
+//   --push FX,FY,FZ@START-STOP[:RAMP]: a force in N (URDF base frame, x forward) on each
+//         gripper from START to STOP seconds after `drive-sim ready`, ramped over RAMP s
+//         (default 0), as J^T F on the joints (the socketcan backend's hil_push for these arms).
 //   --panel ID --panel-file FILE: also the operator's panel (hal/canopen/input_node.hpp) as node
 //         ID; its input byte (e-stop released 0x01, enable 0x02, arm 0x04, reset 0x08, disarm
 //         0x10) is read from FILE (a number, e.g. 3) every 20 ms, so a script presses buttons
@@ -19,12 +31,17 @@
 // Output (stdout, one line each, for scripts): `drive-sim ready`, every drive state or NMT
 // change `drive t=S node=N nmt=... state=... velocity_radps=V`, every change of those three
 // objects `drive-config t=S node=N consumer=0x... abort_connection=... comm_error=...`, and at
-// exit one `drive-summary node=N ...` per node. Exits on SIGINT/SIGTERM or after --duration.
+// exit one `drive-summary node=N ...` per node. Joint nodes: `joint t=S node=N nmt=... state=...
+// position_rad=Q arm=left|right iface=IF emcy=0x...` on every state or NMT change (Q the URDF
+// angle), `drive-config` as above, and `drive-summary node=N kind=joint ...` at exit, then one
+// `drive-bus-summary iface=IF ...` per joint interface. Exits on SIGINT/SIGTERM or after
+// --duration.
 #include <poll.h>
 #include <signal.h>
 
 #include <cerrno>
 #include <cinttypes>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -37,6 +54,7 @@
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/canopen/input_node.hpp"
 #include "hal/canopen/rx_ids.hpp"
+#include "hal/sim/joint_plant.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
 
 namespace {
@@ -116,7 +134,89 @@ struct Args {
   std::vector<Fault> faults;
   int panel = 0;  // node id of the operator's panel; 0 = none
   std::string panel_file;
+  struct JointBus {
+    std::string iface;
+    std::vector<std::uint8_t> ids;
+  };
+  std::vector<JointBus> joint_buses;
+  sim::PushProfile push;
 };
+
+// "1,2,3" -> ids 1..127; false on anything else.
+bool parse_ids(const std::string& v, std::vector<std::uint8_t>& out) {
+  std::string cur;
+  for (std::size_t j = 0; j <= v.size(); ++j) {
+    if (j == v.size() || v[j] == ',') {
+      long n = 0;
+      if (!parse_int(cur, 1, 127, n)) return false;
+      out.push_back(static_cast<std::uint8_t>(n));
+      cur.clear();
+    } else {
+      cur += v[j];
+    }
+  }
+  return true;
+}
+
+bool parse_double(const std::string& s, double& out) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  out = std::strtod(s.c_str(), &end);
+  return *end == '\0' && std::isfinite(out);
+}
+
+bool parse_joint_bus(const std::string& v, Args::JointBus& b, std::string& error) {
+  const auto colon = v.find(':');
+  b.iface = v.substr(0, colon == std::string::npos ? 0 : colon);
+  if (colon == std::string::npos || b.iface.empty() || !parse_ids(v.substr(colon + 1), b.ids) ||
+      (b.ids.size() != 7 && b.ids.size() != 14)) {
+    error = "--joint-bus " + v +
+            ": expected IFACE:ID,ID,... with 7 node ids 1..127 (one arm) or 14 (both arms)";
+    return false;
+  }
+  return true;
+}
+
+// FX,FY,FZ@START-STOP[:RAMP]
+bool parse_push(const std::string& v, sim::PushProfile& p, std::string& error) {
+  error = "--push " + v + ": expected FX,FY,FZ@START-STOP[:RAMP] (N; s, 0 <= START < STOP)";
+  const auto at = v.find('@');
+  if (at == std::string::npos) return false;
+  const std::string f = v.substr(0, at), t = v.substr(at + 1);
+  const auto c1 = f.find(','), c2 = f.find(',', c1 == std::string::npos ? 0 : c1 + 1);
+  if (c1 == std::string::npos || c2 == std::string::npos ||
+      !parse_double(f.substr(0, c1), p.force_n[0]) ||
+      !parse_double(f.substr(c1 + 1, c2 - c1 - 1), p.force_n[1]) ||
+      !parse_double(f.substr(c2 + 1), p.force_n[2]))
+    return false;
+  const auto dash = t.find('-');
+  const auto colon = t.find(':');
+  if (dash == std::string::npos || !parse_double(t.substr(0, dash), p.start_s) ||
+      !parse_double(
+          t.substr(dash + 1, colon == std::string::npos ? std::string::npos : colon - dash - 1),
+          p.stop_s))
+    return false;
+  p.ramp_s = 0.0;
+  if (colon != std::string::npos && !parse_double(t.substr(colon + 1), p.ramp_s)) return false;
+  if (!p.enabled()) {
+    error = "--push " + v + ": expected a non-zero force";
+    return false;
+  }
+  if (const char* e = sim::validate(p)) {
+    error = "--push " + v + ": " + e;
+    return false;
+  }
+  return true;
+}
+
+// The drives' receive filter on one interface: their RPDO1 / SDO, NMT, SYNC and every node's
+// heartbeat (which one a drive consumes is its 0x1016:01, the master's to set).
+std::vector<std::uint32_t> drive_filter(const std::vector<std::uint8_t>& nodes) {
+  std::vector<std::uint32_t> ids = canopen::drive_rx_ids(nodes, 1);
+  for (std::uint32_t n = 2; n <= canopen::kMaxNodeId; ++n)
+    ids.push_back(canopen::kCobHeartbeat + n);
+  return ids;
+}
 
 // The panel's input byte from the file a script writes; the last value when it cannot be read.
 std::uint8_t read_panel(const std::string& path, std::uint8_t last) {
@@ -130,7 +230,8 @@ std::uint8_t read_panel(const std::string& path, std::uint8_t last) {
 
 int usage(const std::string& msg) {
   std::fprintf(stderr,
-               "tandem-drive-sim: %s\nusage: tandem-drive-sim --can IFACE --nodes 1,2,3,4 "
+               "tandem-drive-sim: %s\nusage: tandem-drive-sim [--can IFACE --nodes 1,2,3,4] "
+               "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--push FX,FY,FZ@START-STOP[:RAMP]] "
                "[--duration S] [--step-ms MS] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]... "
                "[--panel ID --panel-file FILE]\n",
                msg.c_str());
@@ -156,6 +257,126 @@ void print_config(double t_s, const canopen::DriveEmulator& d) {
       canopen::to_string(d.abort_connection()), canopen::to_string(d.comm_error_behaviour()));
 }
 
+// Reports a state / NMT change (true) and prints a change of the reaction objects.
+bool changed(double t_s, const canopen::DriveEmulator& d, Seen& s) {
+  if (s.consumer != d.consumer_heartbeat() || s.abort_connection != d.abort_connection() ||
+      s.comm_error != d.comm_error_behaviour()) {
+    s.consumer = d.consumer_heartbeat();
+    s.abort_connection = d.abort_connection();
+    s.comm_error = d.comm_error_behaviour();
+    print_config(t_s, d);
+    std::fflush(stdout);
+  }
+  if (!s.first && s.nmt == d.nmt_state() && s.state == d.state()) return false;
+  s.first = false;
+  s.nmt = d.nmt_state();
+  s.state = d.state();
+  return true;
+}
+
+void inject(const Fault& f, canopen::DriveEmulator& d, double t_s) {
+  if (f.kind == FaultKind::emcy) d.inject_fault(f.code);
+  if (f.kind == FaultKind::kill) d.kill();
+  if (f.kind == FaultKind::no_heartbeat) d.set_heartbeat_enabled(false);
+  std::printf("drive-fault t=%.3f node=%d\n", t_s, f.node);
+}
+
+// The joint buses as JointDriveSim will take them (one or two arms, distinct ids per interface),
+// and no joint id that is a wheel or panel id on the same interface (both would answer its SDO
+// and PDO ids): before any socket is opened.
+bool check_joint_ids(const Args& a, std::string& error) {
+  std::vector<sim::JointBusSpec> specs;
+  for (const Args::JointBus& b : a.joint_buses) specs.push_back({nullptr, b.iface, b.ids});
+  sim::JointDriveSimConfig c = sim::default_joint_drive_sim_config();
+  c.push = a.push;
+  if (!specs.empty() && !sim::JointDriveSim::validate(specs, c, error)) return false;
+  for (const Args::JointBus& b : a.joint_buses) {
+    if (b.iface != a.iface) continue;
+    for (std::uint8_t id : b.ids) {
+      bool clash = id == a.panel;
+      for (std::uint8_t n : a.nodes) clash = clash || n == id;
+      if (clash) {
+        error = "--joint-bus " + b.iface + ": node id " + std::to_string(id) +
+                " is also a --nodes/--panel id on --can " + a.iface + "; expected distinct ids";
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// One socket per joint interface (two --joint-bus on one interface share it), then the joint
+// drives and their plants on them (hal/sim/joint_plant.hpp), starting at the nominal pose.
+std::unique_ptr<sim::JointDriveSim> open_joints(
+    const Args& a, std::vector<std::unique_ptr<socketcan::SocketCanBus>>& buses,
+    std::string& error) {
+  std::vector<std::string> names;
+  std::vector<std::vector<std::uint8_t>> ids;
+  for (const Args::JointBus& b : a.joint_buses) {
+    std::size_t k = 0;
+    while (k < names.size() && names[k] != b.iface) ++k;
+    if (k == names.size()) {
+      names.push_back(b.iface);
+      ids.emplace_back();
+    }
+    ids[k].insert(ids[k].end(), b.ids.begin(), b.ids.end());
+  }
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    socketcan::SocketCanOptions o;
+    o.interface = names[k];
+    o.rx_ids = drive_filter(ids[k]);
+    auto bus = socketcan::SocketCanBus::open(o, error);
+    if (!bus) return nullptr;
+    buses.push_back(std::move(bus));
+  }
+  std::vector<sim::JointBusSpec> specs;
+  for (const Args::JointBus& b : a.joint_buses) {
+    std::size_t k = 0;
+    while (names[k] != b.iface) ++k;
+    specs.push_back({buses[k].get(), b.iface, b.ids});
+  }
+  sim::JointDriveSimConfig c = sim::default_joint_drive_sim_config();
+  c.push = a.push;
+  return sim::JointDriveSim::create(specs, c, error);
+}
+
+template <typename Rel>
+void print_bus_events(socketcan::SocketCanBus& bus, const Rel& rel) {
+  bus.poll_link();
+  socketcan::BusEvent e;
+  while (bus.next_event(e)) {
+    std::printf("drive-bus t=%.3f event=%s from=%s to=%s iface=%s\n", rel(e.time_ns),
+                socketcan::to_string(e.kind), hal::to_string(e.from), hal::to_string(e.to),
+                bus.interface().c_str());
+  }
+}
+
+void print_joint_summaries(const sim::JointDriveSim& joints,
+                           const std::vector<std::unique_ptr<socketcan::SocketCanBus>>& buses) {
+  for (int k = 0; k < joints.drive_count(); ++k) {
+    const canopen::DriveEmulator& d = joints.drive(k);
+    const auto& c = d.counters();
+    std::printf(
+        "drive-summary node=%u kind=joint arm=%s iface=%s nmt=%s state=%s position_rad=%.4f "
+        "torque_per_mille=%d emcy=0x%04X syncs=%" PRIu64 " rpdos=%" PRIu64 " sdo=%" PRIu64
+        " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64 " malformed=%" PRIu64
+        " consumer=0x%08X abort_connection=%d comm_error=%u\n",
+        d.node_id(), joints.arm_of(k) == 0 ? "left" : "right", joints.bus_name(k).c_str(),
+        canopen::to_string(d.nmt_state()), canopen::to_string(d.state()), joints.position_rad(k),
+        static_cast<int>(d.torque_actual_per_mille()), d.last_emcy_code(), c.syncs, c.rpdos,
+        c.sdo_requests, c.heartbeat_timeouts, c.send_failures, c.malformed,
+        static_cast<unsigned>(d.consumer_heartbeat()), static_cast<int>(d.abort_connection()),
+        static_cast<unsigned>(d.comm_error_behaviour()));
+  }
+  for (const auto& b : buses) {
+    const hal::BusCounters bc = b->counters();
+    std::printf("drive-bus-summary iface=%s tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
+                " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 "\n",
+                b->interface().c_str(), bc.tx_frames, bc.rx_frames, bc.tx_dropped, bc.rx_dropped,
+                bc.error_frames);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,17 +388,15 @@ int main(int argc, char** argv) {
     if (k == "--can") {
       a.iface = v;
     } else if (k == "--nodes") {
-      std::string cur;
-      for (std::size_t j = 0; j <= v.size(); ++j) {
-        if (j == v.size() || v[j] == ',') {
-          long n = 0;
-          if (!parse_int(cur, 1, 127, n)) return usage("--nodes " + v + ": expected ids 1..127");
-          a.nodes.push_back(static_cast<std::uint8_t>(n));
-          cur.clear();
-        } else {
-          cur += v[j];
-        }
-      }
+      if (!parse_ids(v, a.nodes)) return usage("--nodes " + v + ": expected ids 1..127");
+    } else if (k == "--joint-bus") {
+      Args::JointBus b;
+      std::string error;
+      if (!parse_joint_bus(v, b, error)) return usage(error);
+      a.joint_buses.push_back(b);
+    } else if (k == "--push") {
+      std::string error;
+      if (!parse_push(v, a.push, error)) return usage(error);
     } else if (k == "--duration") {
       char* end = nullptr;
       a.duration_s = std::strtod(v.c_str(), &end);
@@ -201,32 +420,47 @@ int main(int argc, char** argv) {
       return usage("unknown option " + k);
     }
   }
-  if (a.iface.empty() || (a.nodes.empty() && a.panel == 0)) {
-    return usage("--can and --nodes (or --panel) are required");
-  }
+  if (a.push.enabled() && a.joint_buses.empty()) return usage("--push needs --joint-bus");
+  const bool wheels = !a.nodes.empty() || a.panel != 0;
+  if (wheels && a.iface.empty()) return usage("--nodes and --panel need --can IFACE");
+  if (!a.iface.empty() && !wheels) return usage("--can IFACE needs --nodes or --panel");
+  if (!wheels && a.joint_buses.empty())
+    return usage("--can with --nodes (or --panel), or --joint-bus, is required");
   if ((a.panel != 0) != !a.panel_file.empty()) return usage("--panel and --panel-file go together");
-
-  socketcan::SocketCanOptions o;
-  o.interface = a.iface;
-  // Every node's heartbeat (0x701 here, 0x702.. below): which one a drive consumes is its
-  // 0x1016:01, the master's to set, not a node id assumed here.
-  o.rx_ids = canopen::drive_rx_ids(a.nodes, 1);
-  for (std::uint32_t n = 2; n <= canopen::kMaxNodeId; ++n) {
-    o.rx_ids.push_back(canopen::kCobHeartbeat + n);
-  }
   std::string error;
-  auto bus = socketcan::SocketCanBus::open(o, error);
-  if (!bus) {
-    std::fprintf(stderr, "tandem-drive-sim: %s\n", error.c_str());
-    return 1;
+  if (!check_joint_ids(a, error)) return usage(error);
+
+  std::unique_ptr<socketcan::SocketCanBus> bus;
+  if (wheels) {
+    socketcan::SocketCanOptions o;
+    o.interface = a.iface;
+    o.rx_ids = drive_filter(a.nodes);
+    bus = socketcan::SocketCanBus::open(o, error);
+    if (!bus) {
+      std::fprintf(stderr, "tandem-drive-sim: %s\n", error.c_str());
+      return 1;
+    }
+  }
+  std::vector<std::unique_ptr<socketcan::SocketCanBus>> joint_bus;
+  std::unique_ptr<sim::JointDriveSim> joints;
+  if (!a.joint_buses.empty()) {
+    joints = open_joints(a, joint_bus, error);
+    if (!joints) {
+      std::fprintf(stderr, "tandem-drive-sim: %s\n", error.c_str());
+      return 1;
+    }
   }
   std::vector<std::unique_ptr<canopen::DriveEmulator>> drives;
   for (std::uint8_t n : a.nodes) drives.push_back(std::make_unique<canopen::DriveEmulator>(n, *bus));
   std::vector<Seen> seen(drives.size());
+  std::vector<Seen> joint_seen(joints ? static_cast<std::size_t>(joints->drive_count()) : 0);
   std::unique_ptr<canopen::InputNodeEmulator> panel;
   if (a.panel != 0)
     panel = std::make_unique<canopen::InputNodeEmulator>(static_cast<std::uint8_t>(a.panel), *bus);
   std::int64_t next_panel_read = 0;
+  std::vector<pollfd> fds;
+  if (bus) fds.push_back({bus->fd(), POLLIN, 0});
+  for (const auto& jb : joint_bus) fds.push_back({jb->fd(), POLLIN, 0});
 
   struct sigaction sa{};
   sa.sa_handler = on_signal;
@@ -237,28 +471,28 @@ int main(int argc, char** argv) {
   const std::int64_t t0 = clock.now_ns();
   const std::int64_t step_ns = a.step_ns;
   std::int64_t last_ns = t0;
-  std::printf("drive-sim ready iface=%s nodes=%zu\n", a.iface.c_str(), drives.size());
+  std::printf("drive-sim ready iface=%s nodes=%zu joints=%d\n", a.iface.c_str(), drives.size(),
+              joints ? joints->drive_count() : 0);
   std::fflush(stdout);
   auto rel = [&](std::int64_t t) { return static_cast<double>(t - t0) * 1e-9; };
   auto report = [&](std::int64_t now) {
     for (std::size_t i = 0; i < drives.size(); ++i) {
       const auto& d = *drives[i];
-      Seen& s = seen[i];
-      if (s.consumer != d.consumer_heartbeat() || s.abort_connection != d.abort_connection() ||
-          s.comm_error != d.comm_error_behaviour()) {
-        s.consumer = d.consumer_heartbeat();
-        s.abort_connection = d.abort_connection();
-        s.comm_error = d.comm_error_behaviour();
-        print_config(rel(now), d);
-        std::fflush(stdout);
-      }
-      if (!s.first && s.nmt == d.nmt_state() && s.state == d.state()) continue;
-      s.first = false;
-      s.nmt = d.nmt_state();
-      s.state = d.state();
+      if (!changed(rel(now), d, seen[i])) continue;
       std::printf("drive t=%.3f node=%u nmt=%s state=%s velocity_radps=%.3f emcy=0x%04X\n",
                   rel(now), d.node_id(), canopen::to_string(d.nmt_state()),
                   canopen::to_string(d.state()), d.actual_velocity_radps(), d.last_emcy_code());
+      std::fflush(stdout);
+    }
+    for (std::size_t i = 0; i < joint_seen.size(); ++i) {
+      const int k = static_cast<int>(i);
+      const auto& d = joints->drive(k);
+      if (!changed(rel(now), d, joint_seen[i])) continue;
+      std::printf(
+          "joint t=%.3f node=%u nmt=%s state=%s position_rad=%.4f arm=%s iface=%s emcy=0x%04X\n",
+          rel(now), d.node_id(), canopen::to_string(d.nmt_state()), canopen::to_string(d.state()),
+          joints->position_rad(k), joints->arm_of(k) == 0 ? "left" : "right",
+          joints->bus_name(k).c_str(), d.last_emcy_code());
       std::fflush(stdout);
     }
   };
@@ -270,18 +504,17 @@ int main(int argc, char** argv) {
       if (f.done || rel(now) < f.at_s) continue;
       f.done = true;
       for (auto& d : drives) {
-        if (d->node_id() != f.node) continue;
-        if (f.kind == FaultKind::emcy) d->inject_fault(f.code);
-        if (f.kind == FaultKind::kill) d->kill();
-        if (f.kind == FaultKind::no_heartbeat) d->set_heartbeat_enabled(false);
-        std::printf("drive-fault t=%.3f node=%d\n", rel(now), f.node);
+        if (d->node_id() == f.node) inject(f, *d, rel(now));
+      }
+      for (int k = 0; joints && k < joints->drive_count(); ++k) {
+        if (joints->drive(k).node_id() == f.node) inject(f, joints->drive(k), rel(now));
       }
     }
-    pollfd p{bus->fd(), POLLIN, 0};
     const std::int64_t wait_ns = last_ns + step_ns - now;
-    ::poll(&p, 1, wait_ns > 0 ? static_cast<int>((wait_ns + 999'999) / 1'000'000) : 0);
+    ::poll(fds.data(), fds.size(),
+           wait_ns > 0 ? static_cast<int>((wait_ns + 999'999) / 1'000'000) : 0);
     hal::CanFrame f;
-    while (bus->receive(f)) {
+    while (bus && bus->receive(f)) {
       const std::int64_t t = f.stamp_ns > last_ns ? f.stamp_ns : last_ns;
       for (auto& d : drives) {
         d->advance_to(t - t0);
@@ -290,9 +523,17 @@ int main(int argc, char** argv) {
       if (panel) panel->on_frame(f, t - t0);
       last_ns = t;
     }
+    for (auto& jb : joint_bus) {
+      while (jb->receive(f)) {
+        const std::int64_t t = f.stamp_ns > last_ns ? f.stamp_ns : last_ns;
+        joints->on_frame(*jb, f, t - t0);  // the plants step up to t first
+        last_ns = t;
+      }
+    }
     const std::int64_t t = clock.now_ns();
     if (t > last_ns) last_ns = t;
     for (auto& d : drives) d->advance_to(last_ns - t0);
+    if (joints) joints->advance_to(last_ns - t0);
     if (panel) {
       if (last_ns >= next_panel_read) {
         next_panel_read = last_ns + 20'000'000;
@@ -306,29 +547,28 @@ int main(int argc, char** argv) {
       }
       panel->advance_to(last_ns - t0);
     }
-    bus->poll_link();
-    socketcan::BusEvent e;
-    while (bus->next_event(e)) {
-      std::printf("drive-bus t=%.3f event=%s from=%s to=%s\n", rel(e.time_ns),
-                  socketcan::to_string(e.kind), hal::to_string(e.from), hal::to_string(e.to));
-    }
+    if (bus) print_bus_events(*bus, rel);
+    for (auto& jb : joint_bus) print_bus_events(*jb, rel);
     report(last_ns);
   }
-  const hal::BusCounters bc = bus->counters();
-  for (const auto& d : drives) {
-    const auto& c = d->counters();
-    std::printf(
-        "drive-summary node=%u nmt=%s state=%s velocity_radps=%.4f emcy=0x%04X syncs=%" PRIu64
-        " rpdos=%" PRIu64 " sdo=%" PRIu64 " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64
-        " malformed=%" PRIu64 " consumer=0x%08X abort_connection=%d comm_error=%u\n",
-        d->node_id(), canopen::to_string(d->nmt_state()), canopen::to_string(d->state()),
-        d->actual_velocity_radps(), d->last_emcy_code(), c.syncs, c.rpdos, c.sdo_requests,
-        c.heartbeat_timeouts, c.send_failures, c.malformed,
-        static_cast<unsigned>(d->consumer_heartbeat()), static_cast<int>(d->abort_connection()),
-        static_cast<unsigned>(d->comm_error_behaviour()));
+  if (bus) {
+    for (const auto& d : drives) {
+      const auto& c = d->counters();
+      std::printf(
+          "drive-summary node=%u nmt=%s state=%s velocity_radps=%.4f emcy=0x%04X syncs=%" PRIu64
+          " rpdos=%" PRIu64 " sdo=%" PRIu64 " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64
+          " malformed=%" PRIu64 " consumer=0x%08X abort_connection=%d comm_error=%u\n",
+          d->node_id(), canopen::to_string(d->nmt_state()), canopen::to_string(d->state()),
+          d->actual_velocity_radps(), d->last_emcy_code(), c.syncs, c.rpdos, c.sdo_requests,
+          c.heartbeat_timeouts, c.send_failures, c.malformed,
+          static_cast<unsigned>(d->consumer_heartbeat()), static_cast<int>(d->abort_connection()),
+          static_cast<unsigned>(d->comm_error_behaviour()));
+    }
+    const hal::BusCounters bc = bus->counters();
+    std::printf("drive-bus-summary tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
+                " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 "\n",
+                bc.tx_frames, bc.rx_frames, bc.tx_dropped, bc.rx_dropped, bc.error_frames);
   }
-  std::printf("drive-bus-summary tx=%" PRIu64 " rx=%" PRIu64 " tx_dropped=%" PRIu64
-              " rx_dropped=%" PRIu64 " error_frames=%" PRIu64 "\n",
-              bc.tx_frames, bc.rx_frames, bc.tx_dropped, bc.rx_dropped, bc.error_frames);
+  if (joints) print_joint_summaries(*joints, joint_bus);
   return 0;
 }

@@ -35,7 +35,8 @@
 //   switch on disabled / fault when stopped.
 // - Velocity loop: first-order lag towards the target (time constant) with an acceleration
 //   limit; position integrates velocity. Outside operation enabled the target is zero.
-//   (Joint personality: see drive_emulator_joint.cpp.)
+//   (Joint personality: see drive_emulator_joint.cpp; there an external torque set by a plant,
+//   e.g. the arm's gravity from hal/sim/joint_plant.hpp, acts on the joint in CST.)
 // - Heartbeat producer (0x1017) and consumer (0x1016:01 = node << 16 | time ms): monitoring
 //   starts with the first heartbeat from that node. A late heartbeat sends EMCY 0x8130 and
 //   reacts as the master configured it, with the profiles' defaults until then:
@@ -122,6 +123,18 @@ class DriveEmulator {
   void set_heartbeat_enabled(bool on) { heartbeat_enabled_ = on; }
   // XOR applied to the statusword as sent (TPDO and SDO), to emulate a corrupted statusword.
   void set_statusword_corruption(std::uint16_t xor_mask) { sw_xor_ = xor_mask; }
+
+  // --- joint plant coupling (DriveKind::joint; hal/sim/joint_plant.hpp) -----------------
+  // External torque at the joint, N m on the drive's own axis (gravity, a push), held until set
+  // again; see drive_emulator_joint.cpp for where it acts (CST enabled only).
+  void set_joint_external_torque_nm(double tau_nm) { external_torque_nm_ = tau_nm; }
+  double joint_external_torque_nm() const { return external_torque_nm_; }
+  // Puts the joint at q_rad (drive's own axis, rad at the joint), at rest: the pose an arm starts
+  // in. Any time, before or after boot-up; resets keep the position (an absolute encoder).
+  void set_joint_position_rad(double q_rad) {
+    position_rad_ = q_rad;
+    velocity_radps_ = 0.0;
+  }
 
   // --- observation -----------------------------------------------------------------------
   std::uint8_t node_id() const { return node_; }
@@ -252,6 +265,7 @@ class DriveEmulator {
   double velocity_radps_ = 0.0;
   double position_rad_ = 0.0;
   double target_radps_ = 0.0;
+  double external_torque_nm_ = 0.0;  // joint: what the plant applies (drive axis)
 
   DriveEmulatorCounters counters_;
 };

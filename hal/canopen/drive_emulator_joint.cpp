@@ -5,13 +5,18 @@
 // 0x607A target position (i32, increments, rw, RPDO), 0x6072 max torque (u16, per mille, rw,
 // 1..32767), 0x6076 motor rated torque (u32, mNm, ro), 0x6077 torque actual (i16, per mille,
 // ro, TPDO); 0x6064 / 0x606C in increments / increments per s; 0x60FF does not exist.
-// Model: one rigid joint of inertia J with viscous friction b, no gravity.
+// Model: one rigid joint of inertia J with viscous friction b, plus an external torque tau_ext
+// (set_joint_external_torque_nm: 0 unless a plant sets it; hal/sim/joint_plant.hpp puts the
+// arm's gravity and a push there, so the emulator itself knows no gravity).
 //   CST, enabled: motor torque = 0x6071 clamped to +-0x6072, times rated torque and gear at the
-//     joint; J qdd = tau - b qd. 0x6077 reports the applied torque.
-//   CSP, enabled: q follows 0x607A with a first-order lag (time constant); 0x6077 reports the
-//     torque that motion takes (J qdd + b qd), clamped to +-0x6072.
+//     joint; J qdd = tau + tau_ext - b qd. 0x6077 reports the motor torque (without tau_ext).
+//   CSP, enabled: q follows 0x607A with a first-order lag (time constant), whatever tau_ext is
+//     (a stiff position loop); 0x6077 reports the torque that motion takes against tau_ext
+//     (J qdd + b qd - tau_ext), clamped to +-0x6072.
 //   Quick stop / fault reaction: decelerates at quick_stop_decel_radps2 as the wheels do.
-//   Otherwise (not enabled, killed): unpowered, the joint coasts on its friction.
+//   Otherwise (not enabled, killed): unpowered, the joint coasts on its friction. tau_ext does
+//     not act outside CST enabled: a joint that is not driven is taken as held by its holding
+//     brake, so an arm does not fall while its drives boot (and a CSP joint holds anyway).
 #include <cmath>
 
 #include "hal/canopen/drive_emulator.hpp"
@@ -127,7 +132,7 @@ void DriveEmulator::integrate_joint(double dt_s) {
       const auto pm = static_cast<std::int16_t>(
           target_torque_ > limit ? limit : (target_torque_ < -limit ? -limit : target_torque_));
       tau_nm = torque_nm(u, pm);
-      velocity_radps_ = v0 + (tau_nm - b * v0) / j * h;
+      velocity_radps_ = v0 + (tau_nm + external_torque_nm_ - b * v0) / j * h;
       position_rad_ += velocity_radps_ * h;
     } else if (enabled && csp) {
       const double q_target = position_rad(u, target_position_);
@@ -135,7 +140,7 @@ void DriveEmulator::integrate_joint(double dt_s) {
                                        std::exp(-h / params_.joint_position_time_constant_s);
       velocity_radps_ = (q1 - position_rad_) / h;
       position_rad_ = q1;
-      tau_nm = j * (velocity_radps_ - v0) / h + b * velocity_radps_;
+      tau_nm = j * (velocity_radps_ - v0) / h + b * velocity_radps_ - external_torque_nm_;
     } else if (ramping) {
       velocity_radps_ = v0 + clamp_abs(-v0, params_.quick_stop_decel_radps2 * h);
       position_rad_ += 0.5 * (v0 + velocity_radps_) * h;

@@ -1,0 +1,323 @@
+// The joint plant (hal/sim/joint_plant.hpp) under the firmware's joint master: CanopenArmJoints
+// in torque mode over allocation-free in-memory buses, the joints emulated DriveEmulators wired by
+// JointDriveSim (what tandem-drive-sim runs), gravity and a push from the plant. Gravity
+// compensation holds the arm, no compensation lets it sag, a push moves the gripper along the
+// push, the plant does not allocate; and the wiring refuses bad bus specs by name.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "canopen/fake_bus.hpp"
+#include "canopen/ring_bus.hpp"
+#include "hal/canopen/canopen_arm_joints.hpp"
+#include "hal/sim/joint_plant.hpp"
+#include "hal/sim/sim_world.hpp"
+#include "model/baxter_dynamics.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace tandem::sim {
+namespace {
+
+using canopen::testing::ManualClock;
+using canopen::testing::RingBus;
+constexpr std::int64_t kMs = 1'000'000;
+constexpr int kJ = hal::kJointsPerArm;
+
+// Both arms on two buses (left: nodes 11..17, right: 21..27, the firmware's defaults), or both
+// on one bus with 14 ids.
+struct Rig {
+  struct Bus {
+    RingBus master_side, to_drives, drive_side, from_drives;
+    Bus() {
+      master_side.peer = &to_drives;
+      drive_side.peer = &from_drives;
+    }
+  };
+  std::unique_ptr<Bus> bus[2];
+  bool shared;
+  ManualClock clock;
+  canopen::ArmJointsConfig config;
+  std::unique_ptr<JointDriveSim> sim;
+  std::unique_ptr<canopen::CanopenArmJoints> arms;
+  bool compensate = true;  // the firmware's g: model gravity at the measured q, every tick
+  std::array<hal::JointCommand, 2> cmd{};
+  std::array<hal::JointState, 2> st{};
+
+  explicit Rig(bool shared_bus, const JointDriveSimConfig& c = default_joint_drive_sim_config(),
+               canopen::JointMode mode = canopen::JointMode::torque)
+      : shared(shared_bus) {
+    config.mode = mode;
+    bus[0] = std::make_unique<Bus>();
+    bus[1] = std::make_unique<Bus>();
+    std::vector<JointBusSpec> specs;
+    auto ids = [&](int a) {
+      std::vector<std::uint8_t> v;
+      for (std::uint8_t n : config.node_ids[static_cast<std::size_t>(a)]) v.push_back(n);
+      return v;
+    };
+    if (shared) {
+      std::vector<std::uint8_t> both = ids(0);
+      for (std::uint8_t n : ids(1)) both.push_back(n);
+      specs.push_back({&bus[0]->drive_side, "mem0", both});
+    } else {
+      specs.push_back({&bus[0]->drive_side, "mem0", ids(0)});
+      specs.push_back({&bus[1]->drive_side, "mem1", ids(1)});
+    }
+    std::string error;
+    sim = JointDriveSim::create(specs, c, error);
+    EXPECT_TRUE(sim) << error;
+    clock.on_sleep = [this](std::int64_t now) { pump(now); };
+    pump(0);
+    arms = std::make_unique<canopen::CanopenArmJoints>(
+        bus[0]->master_side, shared ? nullptr : &bus[1]->master_side, clock, config);
+    // Moderate impedance (the wrists' lighter links get a lighter spring).
+    set_gains(30.0, 3.0, 10.0, 0.5, c);
+  }
+  // K, D of s0..e1 and of w0..w2; set-point = the start pose.
+  void set_gains(double k_arm, double d_arm, double k_wrist, double d_wrist,
+                 const JointDriveSimConfig& c) {
+    for (int a = 0; a < hal::kArms; ++a) {
+      hal::JointCommand& k = cmd[static_cast<std::size_t>(a)];
+      const model::JointVector q0 = c.initial_q[static_cast<std::size_t>(a)];
+      for (int j = 0; j < kJ; ++j) {
+        const auto jj = static_cast<std::size_t>(j);
+        k.position_rad[jj] = q0(j);
+        k.stiffness_nm_per_rad[jj] = j < 4 ? k_arm : k_wrist;
+        k.damping_nms_per_rad[jj] = j < 4 ? d_arm : d_wrist;
+      }
+    }
+  }
+  void pump(std::int64_t now) {
+    for (auto& b : bus) {
+      hal::CanFrame f;
+      while (b->to_drives.receive(f)) sim->on_frame(b->drive_side, f, now);
+    }
+    sim->advance_to(now);
+    for (auto& b : bus) {
+      hal::CanFrame f;
+      while (b->from_drives.receive(f)) b->master_side.push(f);
+    }
+  }
+  bool start() {
+    std::string error;
+    const bool ok = arms->start(error);
+    EXPECT_TRUE(ok) << error;
+    arms->set_request(hal::DriveRequest::enable);
+    return ok;
+  }
+  // One 5 ms tick as the loop does it: read, the firmware's gravity from the reading, write.
+  void tick() {
+    for (int a = 0; a < hal::kArms; ++a) {
+      const auto aa = static_cast<std::size_t>(a);
+      arms->read(a, st[aa]);
+      hal::JointArray g{};
+      if (compensate) {
+        const model::JointVector gv = model::gravity_torque_nm(
+            static_cast<model::Arm>(a), model::to_joint_vector(st[aa].position_rad));
+        for (int j = 0; j < kJ; ++j) g[static_cast<std::size_t>(j)] = gv(j);
+      }
+      arms->set_gravity_nm(a, g);
+    }
+    for (int a = 0; a < hal::kArms; ++a) arms->write(a, cmd[static_cast<std::size_t>(a)]);
+    clock.sleep_until_ns(clock.now + 5 * kMs);
+  }
+  void run_s(double s) {
+    const int n = static_cast<int>(std::lround(s / 0.005));
+    for (int i = 0; i < n; ++i) tick();
+  }
+  // Until the simulation's own time (the push's time base: from the drives' power-on).
+  void run_until_s(double t_s) {
+    while (static_cast<double>(clock.now) * 1e-9 < t_s) tick();
+  }
+  // Largest |q - q0| of joint j over both arms (URDF, the plant's reading).
+  double deviation(int j) const {
+    double worst = 0.0;
+    for (int a = 0; a < hal::kArms; ++a) {
+      const model::JointVector q0 = nominal_arm_configuration(static_cast<model::Arm>(a));
+      worst = std::max(worst, std::fabs(sim->plant(a).position_rad()(j) - q0(j)));
+    }
+    return worst;
+  }
+};
+
+TEST(JointPlant, GravityCompensationHoldsTheArmAndItsAbsenceLetsItSag) {
+  Rig held(false);
+  ASSERT_TRUE(held.start());
+  held.run_s(2.0);
+  Rig sagging(false);
+  sagging.compensate = false;
+  ASSERT_TRUE(sagging.start());
+  sagging.run_s(2.0);
+  for (int a = 0; a < hal::kArms; ++a) {
+    for (int j = 0; j < kJ; ++j) {
+      ASSERT_EQ(held.arms->joint_status(a, j).state, hal::DriveState::operation_enabled);
+      ASSERT_EQ(sagging.arms->joint_status(a, j).state, hal::DriveState::operation_enabled);
+    }
+  }
+  // The plant really pulls: the held arm's drives make the gravity torque (0x6077 ~ g).
+  const model::JointVector g0 =
+      model::gravity_torque_nm(model::Arm::left, nominal_arm_configuration(model::Arm::left));
+  EXPECT_NEAR(held.st[0].effort_nm[1], g0(1), 0.05 * std::fabs(g0(1)) + 0.2);
+  EXPECT_GT(std::fabs(g0(1)), 5.0);  // s1 carries a load worth measuring
+  double held_worst = 0.0;
+  for (int j = 0; j < kJ; ++j) held_worst = std::max(held_worst, held.deviation(j));
+  std::printf("held: worst |q - q0| = %.5f rad; sag s1 %.4f rad, e1 %.4f rad (held %.5f, %.5f)\n",
+              held_worst, sagging.deviation(1), sagging.deviation(3), held.deviation(1),
+              held.deviation(3));
+  EXPECT_LT(held_worst, 0.01);
+  // Without g, s1 and e1 settle where the spring carries the load (about g / K): by far more.
+  for (int j : {1, 3}) {
+    EXPECT_GT(sagging.deviation(j), held.deviation(j) + 0.05) << "joint " << j;
+    EXPECT_GT(sagging.deviation(j), 10.0 * held.deviation(j)) << "joint " << j;
+  }
+  // And down: the gripper of the sagging arm is lower than the held one.
+  EXPECT_LT(sagging.sim->plant(0).gripper_position_m().z(),
+            held.sim->plant(0).gripper_position_m().z() - 0.02);
+}
+
+TEST(JointPlant, APushAlongXMovesTheGripperAlongX) {
+  JointDriveSimConfig c = default_joint_drive_sim_config();
+  c.push.force_n = {20.0, 0.0, 0.0};
+  c.push.start_s = 2.0;
+  c.push.stop_s = 5.0;
+  c.push.ramp_s = 0.2;
+  Rig r(true, c);  // both arms on one bus (14 ids)
+  // Stiffer than above so that 20 N moves the gripper a few centimetres (where the linear
+  // prediction below holds), not tens.
+  constexpr double kArm = 150.0, kWrist = 30.0;
+  r.set_gains(kArm, 15.0, kWrist, 1.5, c);
+  ASSERT_TRUE(r.start());
+  ASSERT_LT(static_cast<double>(r.clock.now) * 1e-9, 1.9);  // enabled before the push
+  r.run_until_s(1.95);
+  std::array<Eigen::Vector3d, 2> before{r.sim->plant(0).gripper_position_m(),
+                                        r.sim->plant(1).gripper_position_m()};
+  EXPECT_EQ(r.sim->plant(0).push_force_n().norm(), 0.0);
+  r.run_until_s(4.5);  // pushed at full force for 2.3 s, settled
+  for (int a = 0; a < hal::kArms; ++a) {
+    const JointPlant& p = r.sim->plant(a);
+    EXPECT_NEAR(p.push_force_n().x(), 20.0, 1e-9);
+    const Eigen::Vector3d d = p.gripper_position_m() - before[static_cast<std::size_t>(a)];
+    // Predicted by the joint springs: dx = J K^-1 J^T F (positive definite, so along +x).
+    model::ArmPose pose;
+    model::Jacobian6x7 jac;
+    model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), p.position_rad(),
+                                     model::kGripperOffsetShortM, pose, jac);
+    model::JointVector k_inv;
+    for (int j = 0; j < kJ; ++j) k_inv(j) = 1.0 / (j < 4 ? kArm : kWrist);
+    const Eigen::Vector3d want = jac.topRows<3>() * k_inv.asDiagonal() *
+                                 jac.topRows<3>().transpose() * Eigen::Vector3d(20.0, 0.0, 0.0);
+    std::printf(
+        "arm %d: push moved the gripper (%.4f %.4f %.4f) m, springs predict (%.4f %.4f %.4f)\n", a,
+        d.x(), d.y(), d.z(), want.x(), want.y(), want.z());
+    EXPECT_GT(d.x(), 0.01) << "arm " << a;
+    EXPECT_NEAR(d.x(), want.x(), 0.25 * want.x()) << "arm " << a;
+  }
+  r.run_until_s(6.5);  // released at 5 s: back where it was
+  for (int a = 0; a < hal::kArms; ++a) {
+    const Eigen::Vector3d d =
+        r.sim->plant(a).gripper_position_m() - before[static_cast<std::size_t>(a)];
+    EXPECT_LT(d.norm(), 0.005) << "arm " << a;
+  }
+}
+
+TEST(JointPlant, StepsDoNotAllocate) {
+  JointDriveSimConfig c = default_joint_drive_sim_config();
+  c.push.force_n = {0.0, 10.0, 5.0};
+  c.push.start_s = 0.0;
+  c.push.stop_s = 100.0;
+  c.push.ramp_s = 1.0;
+  Rig r(false, c);
+  ASSERT_TRUE(r.start());
+  r.run_s(0.2);
+  long allocations = -1;
+  {
+    testing::CountAllocations counter;
+    for (int i = 0; i < 1000; ++i) {
+      r.sim->plant(0).step(1.0 + 1e-3 * i);  // the plant alone
+      r.sim->plant(1).step(1.0 + 1e-3 * i);
+    }
+    for (int i = 0; i < 200; ++i) r.tick();  // and 1000 more plant steps inside the loop
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(r.sim->plant(1).push_force_n().norm(), 0.0);  // the push term was exercised
+}
+
+TEST(JointPlant, InPositionModeTheDrivesHoldThePoseAndReportTheGravityTorque) {
+  Rig r(false, default_joint_drive_sim_config(), canopen::JointMode::position);
+  r.compensate = false;  // CSP: the drive's position loop holds; g is not sent
+  ASSERT_TRUE(r.start());
+  r.run_s(1.0);
+  for (int a = 0; a < hal::kArms; ++a) {
+    const model::JointVector g =
+        model::gravity_torque_nm(static_cast<model::Arm>(a), r.sim->plant(a).position_rad());
+    for (int j = 0; j < kJ; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      ASSERT_EQ(r.arms->joint_status(a, j).state, hal::DriveState::operation_enabled);
+      EXPECT_LT(r.deviation(j), 1e-3) << "joint " << j;
+      // 0x6077: the torque the position loop makes against gravity, to a per mille step.
+      const double step_nm = 1e-3 * r.arms->units(a, j).rated_torque_nm * 100.0;
+      EXPECT_NEAR(r.st[static_cast<std::size_t>(a)].effort_nm[jj], g(j), step_nm + 1e-3)
+          << a << " " << j;
+    }
+  }
+}
+
+TEST(JointDriveSim, RefusesBusSpecsThatAreNotOneOrTwoArms) {
+  RingBus a, b;
+  const JointDriveSimConfig c = default_joint_drive_sim_config();
+  std::string error;
+  auto make = [&](const std::vector<JointBusSpec>& specs) {
+    error.clear();
+    return JointDriveSim::create(specs, c, error);
+  };
+  const std::vector<std::uint8_t> seven{1, 2, 3, 4, 5, 6, 7};
+  EXPECT_FALSE(make({{&a, "vcan0", {1, 2, 3}}}));
+  EXPECT_NE(error.find("--joint-bus vcan0: expected 7 node ids"), std::string::npos) << error;
+  EXPECT_FALSE(make({{&a, "vcan0", seven}, {&a, "vcan0", seven}}));
+  EXPECT_NE(error.find("node id 1 twice"), std::string::npos) << error;
+  EXPECT_FALSE(
+      make({{&a, "vcan0", {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14}}, {&b, "vcan1", seven}}));
+  EXPECT_NE(error.find("two arms of 7 joints at most"), std::string::npos) << error;
+  EXPECT_FALSE(make({{&a, "vcan0", {1, 2, 3, 4, 5, 6, 0}}}));
+  EXPECT_NE(error.find("1..127"), std::string::npos) << error;
+  JointDriveSimConfig bad = c;
+  bad.push.force_n = {1.0, 0.0, 0.0};
+  bad.push.start_s = 2.0;
+  bad.push.stop_s = 1.0;
+  error.clear();
+  EXPECT_FALSE(JointDriveSim::create({{&a, "vcan0", seven}}, bad, error));
+  EXPECT_NE(error.find("--push: push.stop_s"), std::string::npos) << error;
+  // Same ids on two buses are two arms; the left arm starts at its nominal pose.
+  auto sim = make({{&a, "vcan0", seven}, {&b, "vcan1", seven}});
+  ASSERT_TRUE(sim) << error;
+  EXPECT_EQ(sim->arm_count(), 2);
+  EXPECT_EQ(sim->arm_of(7), 1);
+  EXPECT_DOUBLE_EQ(sim->position_rad(1), nominal_arm_configuration(model::Arm::left)(1));
+  EXPECT_DOUBLE_EQ(sim->position_rad(7), nominal_arm_configuration(model::Arm::right)(0));
+}
+
+TEST(JointPlant, PolarityMapsTheUrdfAngleAndTorqueOntoTheDrivesAxis) {
+  JointDriveSimConfig c = default_joint_drive_sim_config();
+  c.polarity[0][1] = -1;
+  RingBus a;
+  std::string error;
+  auto sim = JointDriveSim::create({{&a, "vcan0", {1, 2, 3, 4, 5, 6, 7}}}, c, error);
+  ASSERT_TRUE(sim) << error;
+  const double q1 = nominal_arm_configuration(model::Arm::left)(1);
+  EXPECT_DOUBLE_EQ(sim->drive(1).actual_position_rad(), -q1);
+  EXPECT_DOUBLE_EQ(sim->position_rad(1), q1);
+  sim->advance_to(0);  // one plant step
+  const double g1 =
+      model::gravity_torque_nm(model::Arm::left, nominal_arm_configuration(model::Arm::left))(1);
+  EXPECT_NEAR(sim->plant(0).external_torque_nm()(1), -g1, 1e-9);
+  EXPECT_NEAR(sim->drive(1).joint_external_torque_nm(), g1, 1e-9);  // flipped onto the drive
+  EXPECT_NEAR(sim->drive(3).joint_external_torque_nm(), sim->plant(0).external_torque_nm()(3),
+              1e-12);
+}
+
+}  // namespace
+}  // namespace tandem::sim
