@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what tandem needs from Debian 12 packages, only what is missing.
-# Usage: tools/deps.sh [base] [torch] [cross] [hil] [timing] [fuzz] [plot]
+# Usage: tools/deps.sh [base] [torch] [cross] [hil] [timing] [fuzz] [plot] [npm]
 set -euo pipefail
 declare -A groups=(
   [base]="build-essential cmake libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libyaml-cpp-dev systemd"
@@ -10,10 +10,16 @@ declare -A groups=(
   [timing]="rt-tests stress-ng"
   [fuzz]="clang libclang-rt-14-dev"
   [plot]="gnuplot-nox"
+  # tests/hil/npm_peer: node, npm, and node's headers (the socketcan addon is built against them)
+  [npm]="nodejs npm libnode-dev"
 )
 want=()
 for g in "${@:-base}"; do
   [[ -n "${groups[$g]+x}" ]] || { echo "deps.sh: unknown group '$g' (known: ${!groups[*]})" >&2; exit 2; }
+  # A node of another origin (e.g. nodesource's nodejs, which has npm and the headers but
+  # conflicts with Debian's npm package) is as good: only a missing one is installed.
+  if [[ $g == npm ]] && command -v node >/dev/null && command -v npm >/dev/null &&
+     [[ -f /usr/include/node/node.h ]]; then continue; fi
   for p in ${groups[$g]}; do want+=("$p"); done
 done
 cross_arm64=0

@@ -10,7 +10,7 @@ presets=("$@")
 fuzz_targets=(canopen config model_file)
 for p in "${presets[@]}"; do
   case $p in
-    release) tools/deps.sh base torch hil timing plot ;;
+    release) tools/deps.sh base torch hil timing plot npm ;;
     asan|debug) tools/deps.sh base ;;
     aarch64) tools/deps.sh base cross ;;
     fuzz) tools/deps.sh base fuzz ;;

@@ -34,3 +34,38 @@ add_test(NAME hil_vcan
                  --config ${PROJECT_SOURCE_DIR}/config/vcan.yaml --work ${CMAKE_BINARY_DIR}/hil/work
                  ${_hil_native})
 set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+# An independent CANopen peer (issue 12 item 4, tests/hil/npm_peer/run_npm_peer.sh): the
+# firmware's master against drives made of the `canopen` npm package (npm_peer_fw_master), and
+# tandem-drive-sim against a master made of it (npm_peer_js_master), in the QEMU guest. The
+# packages (versions pinned by tests/hil/npm_peer/package-lock.json) are installed by the fixture
+# npm_peer_install into ${CMAKE_BINARY_DIR}/npm_peer; if that fails the tests that need it are
+# not run and ctest counts them as failed. npm_peer_check needs only node (labelled hil too, so
+# that runs without the HIL dependencies, ctest -LE hil, do not need node).
+set(_npm_peer ${CMAKE_CURRENT_SOURCE_DIR}/npm_peer)
+set(_npm_dir ${CMAKE_BINARY_DIR}/npm_peer)
+add_test(NAME npm_peer_check COMMAND ${_npm_peer}/run_npm_peer.sh check)
+set_tests_properties(npm_peer_check PROPERTIES LABELS "hil;npm_peer" TIMEOUT 60)
+add_test(NAME npm_peer_install COMMAND ${_npm_peer}/run_npm_peer.sh install --npm-dir ${_npm_dir})
+set_tests_properties(npm_peer_install PROPERTIES LABELS "hil;npm_peer" TIMEOUT 300
+                     FIXTURES_SETUP npm_peer)
+add_test(NAME npm_peer_host COMMAND node --test ${_npm_peer}/test_js_peer.js)
+set_tests_properties(npm_peer_host PROPERTIES LABELS "hil;npm_peer" TIMEOUT 60
+                     FIXTURES_REQUIRED npm_peer ENVIRONMENT "NODE_PATH=${_npm_dir}/node_modules")
+add_test(NAME npm_peer_fw_master
+         COMMAND ${_npm_peer}/run_npm_peer.sh fw_master --bin ${CMAKE_BINARY_DIR}/bin
+                 --npm-dir ${_npm_dir} --work ${CMAKE_BINARY_DIR}/hil/npm_peer_fw)
+add_test(NAME npm_peer_js_master
+         COMMAND ${_npm_peer}/run_npm_peer.sh js_master --bin ${CMAKE_BINARY_DIR}/bin
+                 --npm-dir ${_npm_dir} --work ${CMAKE_BINARY_DIR}/hil/npm_peer_js
+                 --js-args --require-mapping)
+# One QEMU guest at a time: two TCG guests on the 2-core hosts slow each other past the
+# timing tolerances (the JavaScript peer is slow enough already).
+set_tests_properties(npm_peer_fw_master npm_peer_js_master PROPERTIES LABELS "hil;npm_peer"
+                     TIMEOUT 400 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED npm_peer
+                     RESOURCE_LOCK qemu_guest)
+# The JavaScript peer under TCG keeps up with the 200 Hz SYNC only partly; a test running on the
+# other core at the same time starved it into stale TPDOs (seen once, host load 4): the two
+# guest tests with it run alone.
+set_tests_properties(npm_peer_fw_master npm_peer_js_master PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(hil_vcan PROPERTIES RESOURCE_LOCK qemu_guest)
