@@ -4,6 +4,8 @@
 // - gravity compensation: each read() computes the arm's holding torques at the joint angles
 //   just read (model/baxter_dynamics.hpp, the URDF's link inertials) and hands them to the CST
 //   law for this tick's write() (torque mode; position-mode drives hold with their own gains);
+// - the effort the HAL reports is the drives' torque minus that gravity: the torque beyond
+//   holding the arm up, as the simulated arms report it (the monitor's interaction proxy);
 // - the enable decision: the joints follow the wheels' drive request (one safety decision for
 //   the whole robot). The tick writes the arms before the base, so the joints see a new request
 //   one tick (5 ms) after the wheels.

@@ -15,7 +15,7 @@ struct JointState {
   std::int64_t stamp_ns = 0;  // when the backend sampled the joints (HAL clock)
   JointArray position_rad{};
   JointArray velocity_radps{};
-  JointArray effort_nm{};
+  JointArray effort_nm{};  // beyond holding the arm against gravity (impedance + interaction)
 };
 
 // Low-impedance joint position set-point: tau = K (q_set - q) - D qdot (+ backend gravity comp).

@@ -110,7 +110,12 @@ hal::Status CanopenArmJoints::write(int arm, const hal::JointCommand& cmd) {
     const bool enabled = m.enabled(d, request_);
     std::int32_t target = 0;
     if (config_.mode == JointMode::torque) {
-      if (enabled) {
+      // The torque is sent from the moment enable is requested, not only once the drive reports
+      // operation enabled: a drive applies its latched target on the cycle it enables (and
+      // releases its brake), so a zero there lets the arm fall for as long as the statusword
+      // takes to come back (seen in the HIL under TCG: 0.1 s of free fall, 7 rad/s).
+      const bool loading = request_ == hal::DriveRequest::enable && r.tpdo1_seen;
+      if (loading) {
         const double q = position_rad(u, r.position);
         const double qd = velocity_radps(u, r.velocity);
         const double tau = cmd.stiffness_nm_per_rad[k] * (cmd.position_rad[k] - q) -

@@ -15,6 +15,8 @@
 //          set_gravity_nm), sent as 0x6071 per mille saturated at 0x6072 (counted);
 //     CSP: 0x607A = q_set;
 //   otherwise 0 torque (CST) or the joint's own position (CSP: no jump when it gets enabled).
+//   CST sends the law's torque from the first tick enable is requested (the drive applies its
+//   latched target on the cycle it enables), so the arm is held from its first enabled cycle.
 //   Then SYNC and the master heartbeat on that bus; with a shared bus they go out with arm 1's
 //   write, so the loop writes arm 0 then arm 1 each tick. Non-finite inputs: that joint gets 0
 //   torque / holds its position, and write() returns invalid_arg.

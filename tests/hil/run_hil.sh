@@ -86,6 +86,7 @@ widen max_joint_age_ms 20 1000
 widen max_base_age_ms 20 1000
 widen max_tpdo_age_ms 20 1000
 widen max_consecutive_overruns 3 400
+widen sdo_timeout_ms 50 500   # 18 drives served by one TCG process: an SDO answer may take longer
 widen predictor float constant_velocity
 # The nominal scenario's stand-in for the human on the table: nothing else moves the socketcan
 # backend's simulated arms, so without it follow mode commands zero wheel speed and the
@@ -110,6 +111,11 @@ hil_push:                    # added by tests/hil/run_hil.sh for the nominal sce
   stop_s: 9.0
   ramp_s: 0.5
 PUSH
+# The arms_can scenario's config: the robot's layout, every joint a CiA 402 drive on its arm's
+# bus (vcan1 left, vcan2 right: config/robot.yaml's node ids), served by tandem-drive-sim.
+grep -q '^  source: simulated$' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no arms.source: simulated line to put the arms on CAN" >&2; exit 2; }
+sed -e 's/^  source: simulated$/  source: can\n  left:\n    interface: vcan1\n  right:\n    interface: vcan2/' \
+  "$root/config/vcan-tcg.yaml" > "$root/config/vcan-tcg-arms.yaml"
 # The sigstop scenario's config: the nominal push plus the Linux watchdog device (softdog in the
 # guest, loaded with soft_noboot=1 so it logs instead of rebooting the guest), 3 s: after the
 # drives' heartbeat consumer (2 s here), so the capture shows both layers in order.
@@ -130,8 +136,10 @@ cat > "$root/init" <<INIT
 mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
 for m in can-dev can can-raw vcan watchdog; do insmod /lib/can/\$m.ko || echo "HIL-ERROR insmod \$m"; done
 insmod /lib/can/softdog.ko soft_noboot=1 || echo "HIL-ERROR insmod softdog"
-ip link add dev vcan0 type vcan && ip link set up vcan0 || echo "HIL-ERROR vcan0"
-ifconfig vcan0 txqueuelen 1000
+for i in vcan0 vcan1 vcan2; do  # the wheel bus and one bus per arm
+  ip link add dev \$i type vcan && ip link set up \$i || echo "HIL-ERROR \$i"
+  ifconfig \$i txqueuelen 1000
+done
 echo; echo "HIL-BOOTED \$(uname -r)"
 cd / && sh /bin/scenarios.sh "$only"
 poweroff -f

@@ -8,7 +8,7 @@
 # matter, a candump capture decoded independently (tandem-candump-check).
 # One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
 # Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
-# controller_killed, error_frames, error_storm, link_down, operator, sigstop, panel.
+# controller_killed, error_frames, error_storm, link_down, operator, sigstop, panel, arms_can.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -40,8 +40,14 @@ now_ms() { awk '{ printf "%d", $1 * 1000 }' /proc/uptime; }
 # Each scenario runs under a timer (SCENARIO_S): when it fires it reports the scenario as failed
 # with every log the scenario wrote, then ends the scenario's processes so the script goes on.
 SCENARIO_S=150
+# Scenarios that run only when named (--only NAME): arms_can does not pass yet (see its header).
+EXPLICIT_ONLY="arms_can"
 want() {
-  if [ -z "$ONLY" ]; then :; else [ "$ONLY" = "$1" ] || return 1; fi
+  if [ -z "$ONLY" ]; then
+    case " $EXPLICIT_ONLY " in *" $1 "*) return 1 ;; esac
+  else
+    [ "$ONLY" = "$1" ] || return 1
+  fi
   touch $L/.scenario_start
   ( sleep $SCENARIO_S
     echo "HIL-RESULT $1 FAIL timeout after ${SCENARIO_S} s; its logs:"
@@ -474,5 +480,43 @@ if want panel; then
   grep -q '"arms": 3, "disarms": 0, "resets": 1' $L/pan.json || no operator_counts
   [ "$(enables)" -ge 12 ] || no "enables=$(enables)"
   result panel $ok "$(summary pan) enables=$(enables) failed=[$why]" $L/pan.err $L/pan.json $L/pan.p.log $L/pan.status
+fi
+# ---------------------------------------------------- arms_can (12 s, arms on CAN, pushed 3-9 s)
+# The robot's layout: wheels on vcan0, each arm's 7 joints CiA 402 drives on vcan1 / vcan2 in
+# cyclic synchronous torque, gravity compensation computed by the firmware, the joints' plant
+# (gravity and a 5 N forward push on each gripper, tandem-drive-sim --push) on the drives' side.
+# Every joint and wheel must be enabled, the push must turn the wheels (follow mode), and the
+# run must end in a safe stop without a fault.
+# Not passing yet, so not in the default run (tests/hil/run_hil.sh --only arms_can): all 18
+# drives start, get configured (PDO mapping by SDO) and enabled over the three buses, but the
+# monitor's joint effort check (the interaction proxy, max_effort_nm) trips on s1 within the
+# first ticks after the joints enable: the HAL's effort is the drives' torque actual minus the
+# model's gravity, and in the enabling transition the torque actual (TPDO2) lags the statusword
+# (TPDO1). Under TCG the one drive-sim process serving 18 nodes also falls up to 1 s behind.
+if want arms_can; then
+  ok=1; why=""
+  candump -L vcan0 > $L/arms.can 2>&1 &
+  DUMP=$!
+  # 18 nodes in one process on the guest's one vCPU: stepped every 5 ms (the SYNC period), not 2.
+  tandem-drive-sim --step-ms 5 --can vcan0 --nodes 1,2,3,4 --joint-bus vcan1:11,12,13,14,15,16,17 \
+    --joint-bus vcan2:21,22,23,24,25,26,27 --push 5,0,0@3-9:0.5 > $L/arms.d.log 2>&1 &
+  DRIVES=$!
+  tandem_bg arms 12 config/vcan-tcg-arms.yaml
+  tandem_wait arms
+  sleep 0.2
+  kill $DUMP; wait $DUMP 2>/dev/null
+  stop_drives
+  syncs=$(counters arms syncs)
+  tandem-candump-check $L/arms.can --expect-syncs "${syncs:-0}" --sync-tolerance $SYNC_TOL \
+    --expect-count-tolerance 0.02 --min-target-mradps 100 > $L/arms.check 2>&1 || no wheels_did_not_follow
+  joints=$(grep '^joint ' $L/arms.d.log | grep 'state=operation enabled' | sed 's/.* node=\([0-9]*\).*/\1/' | sort -u | wc -l)
+  [ "$joints" = 14 ] || no "joints_enabled=$joints"
+  [ "$(jget $L/arms.json safety_state)" = safe_stop ] || no state
+  [ -z "$(faults $L/arms.json)" ] || no faults
+  [ "$(jget $L/arms.json watchdog_trips)" = 0 ] || no watchdog
+  grep -q 'tandem rc=0' $L/arms.err || no rc
+  grep -q 'socketcan vcan1: arm bus syncs=' $L/arms.err || no arm_bus_summary
+  result arms_can $ok "$(summary arms) joints_enabled=$joints $(grep -h 'arm bus' $L/arms.err | sed 's/.*\(vcan[12]\): arm bus syncs=\([0-9]*\).*torque_saturations=\([0-9]*\).*/\1:syncs=\2,sat=\3/' | tr '\n' ' ')failed=[$why]" \
+    $L/arms.err $L/arms.json $L/arms.check $L/arms.ctl $L/arms.d.log
 fi
 echo "HIL-DONE"
