@@ -522,12 +522,16 @@ int main(int argc, char** argv) {
       }
       if (panel) panel->on_frame(f, t - t0);
       last_ns = t;
+      // After every frame: a slow host (TCG) drains bursts of frames in one pass, and a state
+      // held for less than the burst would otherwise never be printed.
+      report(last_ns);
     }
     for (auto& jb : joint_bus) {
       while (jb->receive(f)) {
         const std::int64_t t = f.stamp_ns > last_ns ? f.stamp_ns : last_ns;
         joints->on_frame(*jb, f, t - t0);  // the plants step up to t first
         last_ns = t;
+        report(last_ns);
       }
     }
     const std::int64_t t = clock.now_ns();
