@@ -97,7 +97,7 @@ model:
     margin: 0.03             # fall back to constant velocity once the blend's squared error exceeds
     alarm_budget_s: 0.2      # (1 + margin) x constant velocity's by this many seconds of its error
     min_gain: 0.05           # blend only while its recent record (each moment alike) beats constant velocity by 5 %
-    min_evidence_s: 1.0      # constant velocity until this much has been scored since a reset
+    min_evidence_s: 1.0      # constant velocity in a speed regime until this much of it has been scored
 
 robot:
   wheel_radius_m: 0.0762

@@ -40,7 +40,9 @@ GuardedPredictor::GuardedPredictor(std::unique_ptr<Predictor> inner, const Guard
       config_(config),
       decay_(std::exp(-kSamplePeriodS / config.time_constant_s)),
       budget_pushes_(config.alarm_budget_s / kSamplePeriodS),
-      min_evidence_pushes_(static_cast<std::uint64_t>(std::llround(config.min_evidence_s / kSamplePeriodS))),
+      min_evidence_items_(
+          static_cast<std::uint64_t>(std::llround(config.min_evidence_s / kSamplePeriodS)) *
+          kSteps),
       pending_(std::make_unique<std::array<Pending, kHorizon>>()) {}
 
 void GuardedPredictor::reset() {
@@ -50,16 +52,24 @@ void GuardedPredictor::reset() {
   last_ = Sample{};
   pushes_ = 0;
   fallback_ = false;
-  gate_ = false;
   state_.mean_weight = 0;
   state_.fallback = false;
   state_.recent_net_mse = state_.recent_const_vel_mse = state_.recent_guarded_mse = 0;
 }
 
+int GuardedPredictor::speed_bin(const Sample& x) {
+  double v2 = 0;
+  for (std::size_t c = 0; c < 3; ++c) v2 += static_cast<double>(x[c]) * static_cast<double>(x[c]);
+  if (!(v2 >= 1e-4)) return 0;  // below 1 cm/s, or not finite
+  if (v2 < 1e-2) return 1;
+  return v2 < 1.0 ? 2 : 3;
+}
+
 float GuardedPredictor::weight(int h) const {
   const auto i = static_cast<std::size_t>(std::clamp(h, 0, kHorizon - 1));
-  if (stats_.scored_pushes < min_evidence_pushes_ || !(stats_.net_sq[i] > 0.0)) return 0.0f;
-  return static_cast<float>(std::clamp(stats_.cross[i] / stats_.net_sq[i], 0.0, 1.0));
+  const Regime& r = stats_.regime[static_cast<std::size_t>(speed_bin(last_))];
+  if (r.scored_items < min_evidence_items_ || !(r.net_sq[i] > 0.0)) return 0.0f;
+  return static_cast<float>(std::clamp(r.cross[i] / r.net_sq[i], 0.0, 1.0));
 }
 
 void GuardedPredictor::push(const Sample& x) {
@@ -67,15 +77,23 @@ void GuardedPredictor::push(const Sample& x) {
   last_ = x;
   ++pushes_;
   const double d = decay_;
-  for (std::size_t i = 0; i < kSteps; ++i) {
-    stats_.cross[i] *= d;
-    stats_.net_sq[i] *= d;
+  for (Regime& r : stats_.regime) {
+    for (std::size_t i = 0; i < kSteps; ++i) {
+      r.cross[i] *= d;
+      r.net_sq[i] *= d;
+    }
+    r.blend_level *= d;
+    r.held_level *= d;
   }
   if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) return;
 
   double s_net = 0, s_held = 0, s_blend = 0, s_out = 0;
   std::uint64_t items = 0;
-  std::array<double, kHorizon> cross_now{}, net_sq_now{};
+  // This push's terms per regime: the step of each scored prediction is unique (k = h + 1), so
+  // one row per step holds them, tagged with the regime the prediction was made in.
+  std::array<double, kHorizon> cross_now{}, net_sq_now{}, blend_now{}, held_now{};
+  std::array<int, kHorizon> bin_now{};
+  bin_now.fill(-1);  // -1: step not scored by this push
   for (std::uint64_t k = 1; k <= kSteps && k < pushes_; ++k) {
     const Pending& e = (*pending_)[(pushes_ - k) % kSteps];
     if (e.made_at != pushes_ - k || static_cast<std::uint64_t>(e.rows) < k) continue;
@@ -95,6 +113,9 @@ void GuardedPredictor::push(const Sample& x) {
     }
     cross_now[h] = cross;
     net_sq_now[h] = net_sq;
+    blend_now[h] = blend_se;
+    held_now[h] = held_se;
+    bin_now[h] = e.bin;
     s_net += net_se;
     s_held += held_se;
     s_blend += blend_se;
@@ -122,13 +143,15 @@ void GuardedPredictor::push(const Sample& x) {
   double inv_level = level > 0.0 ? 1.0 / level : 0.0;
   if (here > 0.0 && (level <= 0.0 || here * inv_level > kMaxPushWeight)) inv_level = kMaxPushWeight / here;
   for (std::size_t i = 0; i < kSteps; ++i) {
-    s.cross[i] += cross_now[i] * inv_level;
-    s.net_sq[i] += net_sq_now[i] * inv_level;
+    if (bin_now[i] < 0) continue;
+    Regime& r = s.regime[static_cast<std::size_t>(bin_now[i])];
+    r.cross[i] += cross_now[i] * inv_level;
+    r.net_sq[i] += net_sq_now[i] * inv_level;
+    r.blend_level += blend_now[i] * inv_level;
+    r.held_level += held_now[i] * inv_level;
+    ++r.scored_items;
   }
-  s.blend_level = d * s.blend_level + s_blend * inv_level;
-  s.held_level = d * s.held_level + s_held * inv_level;
-  gate_ = s.blend_level < (1.0 - config_.min_gain) * s.held_level;
-  ++s.scored_pushes;
+  for (Regime& r : s.regime) r.gate = r.blend_level < (1.0 - config_.min_gain) * r.held_level;
   // The CUSUM follows the blend, not the output, so it keeps measuring during a fallback and
   // the fallback ends only once the blend has paid back its whole excess.
   const double budget = budget_pushes_ * s.held / s.pushes;
@@ -154,7 +177,8 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
   Pending& e = (*pending_)[pushes_ % kSteps];
   e.made_at = pushes_;
   e.rows = rows;
-  const bool off = fallback_ || !gate_;
+  e.bin = speed_bin(last_);
+  const bool off = fallback_ || !stats_.regime[static_cast<std::size_t>(e.bin)].gate;
   e.fallback = off;
   for (std::size_t c = 0; c < 3; ++c) e.held[c] = last_[c];
   double weight_sum = 0;

@@ -23,7 +23,8 @@ struct GuardConfig {
   // The blend is used only while its recent record, each moment counted alike (squared errors
   // divided by their recent level), beats constant velocity's by this fraction.
   double min_gain = 0.05;
-  // Pure constant velocity until this much of the stream has been scored since reset().
+  // Pure constant velocity in a speed regime (see kSpeedBins) until this much of the predictions
+  // made in it have been scored since reset().
   double min_evidence_s = 1.0;
 };
 // "" when usable, else "<field>: expected ..., got ...".
@@ -49,12 +50,13 @@ struct GuardState {
 // prediction made k pushes ago (k = 1..kHorizon), so nothing is scored that the robot would not
 // know by then. Per step h the blend is c + w_h (n_h - c), w_h in [0, 1] the least-squares
 // optimum E[(y-c)(n-c)] / E[(n-c)^2] of the recent past, each push weighted by 1 / the recent
-// error level so that a burst of fast motion does not rewrite w from its first instants. Two
+// error level so that a burst of fast motion does not rewrite w from its first instants, and
+// kept per speed regime (kSpeedBins below: a walk's record says nothing about standing). Two
 // switches put out pure constant velocity instead (the blend keeps being scored in the shadow):
-// - the gate: the blend's recent record, also level-weighted, must beat constant velocity's by
-//   min_gain (on the real recordings, where the network is 1.6-4x worse than constant velocity,
-//   a blend that was right in the past still lost in the next burst; the gate keeps w = 0 unless
-//   the network has been useful for a while);
+// - the gate: the blend's recent record in the regime, also level-weighted, must beat constant
+//   velocity's by min_gain (on the real recordings, where the network is 1.6-4x worse than constant
+//   velocity, a blend that was right in the past still lost in the next burst; the gate keeps w = 0
+//   unless the network has been useful for a while);
 // - the hard fallback: a CUSUM of the blend's excess over (1 + margin) times constant velocity's
 //   squared error (raw, the evaluation's metric) fires once the excess passes alarm_budget_s
 //   seconds of constant velocity's mean error: the answer to a network that turns bad suddenly,
@@ -81,38 +83,50 @@ class GuardedPredictor final : public Predictor {
 
   const GuardState& state() const { return state_; }
   const Predictor& inner() const { return *inner_; }
-  // The blend weight step h+1 would get now (before any fallback), for tests.
+  // The blend weight step h+1 would get now, in the regime of the newest sample (before any
+  // fallback or closed gate), for tests.
   float weight(int h) const;
 
  private:
+  // The network's skill depends on the motion regime (on the real recordings: good while a walk
+  // goes on, bad when it starts or stops, bad at rest where constant velocity is exact), so the
+  // weights and the gate keep their evidence per speed decade of the newest sample at the time
+  // of prediction: below 1 cm/s, 1-10 cm/s, 0.1-1 m/s, above 1 m/s. A regime with no evidence
+  // yet is pure constant velocity, as the whole stream is at start-up.
+  static constexpr int kSpeedBins = 4;
+  static int speed_bin(const Sample& x);
   struct Pending {
     std::uint64_t made_at = 0;  // push count when predicted; 0 = empty slot
     int rows = 0;
+    int bin = 0;  // speed_bin() of the newest sample when predicted
     bool fallback = false;
     std::array<float, 3> held{};                 // constant velocity's prediction
     std::array<std::array<float, 3>, kHorizon> net{};
     std::array<float, kHorizon> w{};             // the blend's weight (before fallback)
   };
-  struct Stats {
+  struct Regime {
     std::array<double, kHorizon> cross{}, net_sq{};  // per step, decayed
+    double blend_level = 0, held_level = 0;  // blend's and held's, divided by the recent level
+    std::uint64_t scored_items = 0;          // (prediction, step) pairs scored, not decayed
+    bool gate = false;  // the blend's level-weighted record beats constant velocity by min_gain
+  };
+  struct Stats {
+    std::array<Regime, kSpeedBins> regime{};
     // Per push sums of squared error (network, held, blend, output), pushes and items, decayed.
     double net = 0, held = 0, blend = 0, out = 0, pushes = 0, items = 0;
-    double blend_level = 0, held_level = 0;  // blend's and held's, divided by the recent level
     double cusum = 0;
-    std::uint64_t scored_pushes = 0;
   };
 
   std::unique_ptr<Predictor> inner_;
   GuardConfig config_;
   double decay_;                 // per push
   double budget_pushes_;
-  std::uint64_t min_evidence_pushes_;
+  std::uint64_t min_evidence_items_;  // min_evidence_s of predictions, each scored kHorizon times
   std::unique_ptr<std::array<Pending, kHorizon>> pending_;
   Stats stats_;
   Sample last_{};
   std::uint64_t pushes_ = 0;
   bool fallback_ = false;
-  bool gate_ = false;  // the blend's level-weighted record beats constant velocity by min_gain
   GuardState state_;
 };
 

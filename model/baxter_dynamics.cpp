@@ -25,30 +25,41 @@ const std::array<LinkInertial, kArmJoints + 1>& baxter_link_inertials() {
   return links;
 }
 
+namespace {
+
+// The bodies gravity acts on, in chain order: the 7 links, the hand, the payload at the grip.
+constexpr std::size_t kBodies = kArmJoints + 2;
+struct Bodies {
+  ChainFrames frames;
+  std::array<Eigen::Vector3d, kBodies> com_m;
+  std::array<double, kBodies> weight_n{};
+};
+
+void bodies(Arm arm, const JointVector& q, double payload_kg, double gripper_offset_m, Bodies& b) {
+  chain_frames(arm, q, b.frames);
+  const auto& links = baxter_link_inertials();
+  for (std::size_t i = 0; i <= kArmJoints; ++i) {
+    b.com_m[i] = world_com(i < kArmJoints ? b.frames.link[i] : b.frames.hand, links[i]);
+    b.weight_n[i] = links[i].mass_kg * kGravityMps2;
+  }
+  b.com_m[kArmJoints + 1] =
+      b.frames.hand.position_m + b.frames.hand.rotation.col(2) * gripper_offset_m;
+  b.weight_n[kArmJoints + 1] = payload_kg * kGravityMps2;
+}
+
+}  // namespace
+
 JointVector gravity_torque_nm(Arm arm, const JointVector& q, double payload_kg,
                               double gripper_offset_m) {
-  ChainFrames f;
-  chain_frames(arm, q, f);
-  const auto& links = baxter_link_inertials();
-  // Weight (N) and where it acts, per body: the 7 links, the hand, the payload.
-  std::array<Eigen::Vector3d, kArmJoints + 2> at;
-  std::array<double, kArmJoints + 2> weight_n{};
-  for (int k = 0; k < kArmJoints; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    at[i] = world_com(f.link[i], links[i]);
-    weight_n[i] = links[i].mass_kg * kGravityMps2;
-  }
-  at[kArmJoints] = world_com(f.hand, links[kArmJoints]);
-  weight_n[kArmJoints] = links[kArmJoints].mass_kg * kGravityMps2;
-  at[kArmJoints + 1] = f.hand.position_m + f.hand.rotation.col(2) * gripper_offset_m;
-  weight_n[kArmJoints + 1] = payload_kg * kGravityMps2;
+  Bodies b;
+  bodies(arm, q, payload_kg, gripper_offset_m, b);
   // dV/dq_i = sum over the bodies joint i moves (link i onwards) of weight * dz/dq_i, with
   // dc/dq_i = axis_i x (c - origin_i).
   JointVector tau = JointVector::Zero();
   for (int i = 0; i < kArmJoints; ++i) {
     const auto ji = static_cast<std::size_t>(i);
-    for (std::size_t k = ji; k < at.size(); ++k) {
-      tau(i) += weight_n[k] * f.axis[ji].cross(at[k] - f.origin[ji]).z();
+    for (std::size_t k = ji; k < kBodies; ++k) {
+      tau(i) += b.weight_n[k] * b.frames.axis[ji].cross(b.com_m[k] - b.frames.origin[ji]).z();
     }
   }
   return tau;
@@ -56,17 +67,10 @@ JointVector gravity_torque_nm(Arm arm, const JointVector& q, double payload_kg,
 
 double potential_energy_j(Arm arm, const JointVector& q, double payload_kg,
                           double gripper_offset_m) {
-  ChainFrames f;
-  chain_frames(arm, q, f);
-  const auto& links = baxter_link_inertials();
+  Bodies b;
+  bodies(arm, q, payload_kg, gripper_offset_m, b);
   double v = 0.0;
-  for (int k = 0; k < kArmJoints; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    v += links[i].mass_kg * kGravityMps2 * world_com(f.link[i], links[i]).z();
-  }
-  v += links[kArmJoints].mass_kg * kGravityMps2 * world_com(f.hand, links[kArmJoints]).z();
-  v += payload_kg * kGravityMps2 *
-       (f.hand.position_m + f.hand.rotation.col(2) * gripper_offset_m).z();
+  for (std::size_t k = 0; k < kBodies; ++k) v += b.weight_n[k] * b.com_m[k].z();
   return v;
 }
 

@@ -206,6 +206,68 @@ TEST(GuardedPredictor, NetworkThatTurnsBadIsCaughtQuickly) {
   EXPECT_LE(s.worst_window_ratio, 1.35);
 }
 
+// Stop and go: 6 s of the walking signal, then 3 s standing exactly still, repeated. The inner
+// predictor knows the future while the team moves and creeps at 5 cm/s while it stands, as the
+// network did on the hand-guided recordings (panda-comanip r3: 1.013x constant velocity when
+// one set of weights served both). The weights are kept per speed regime, so the record of the
+// walk never vouches for the creep: every prediction made standing is constant velocity, bit
+// for bit, and the walk keeps its gain.
+Sample stop_and_go(long t) {
+  return t % 1800 < 1200 ? signal(t) : Sample{};
+}
+class CreepsAtRest final : public Predictor {
+ public:
+  const char* name() const override { return "creeps_at_rest"; }
+  void reset() override { t_ = 0; }
+  void push(const Sample& x) override {
+    held_ = x;
+    ++t_;
+  }
+  bool ready() const override { return t_ >= kWindow; }
+  void predict(int horizon, Prediction& out) override {
+    const bool still = held_[0] == 0.0f && held_[1] == 0.0f && held_[2] == 0.0f;
+    for (int h = 1; h <= horizon; ++h) {
+      Sample o = still ? held_ : stop_and_go(t_ + h - 1);
+      if (still) o[0] += 0.05f;
+      out[static_cast<std::size_t>(h - 1)] = o;
+    }
+  }
+
+ private:
+  Sample held_{};
+  long t_ = 0;
+};
+
+TEST(GuardedPredictor, WeightsLearntWhileMovingAreNotUsedStandingStill) {
+  GuardedPredictor g(std::make_unique<CreepsAtRest>(), GuardConfig{});
+  Prediction out{};
+  double moving_se = 0, moving_cv_se = 0;
+  long still_predictions = 0;
+  for (long t = 0; t < 5 * 1800; ++t) {
+    const Sample x = stop_and_go(t);
+    g.push(x);
+    if (!g.ready()) continue;
+    g.predict(kHorizon, out);
+    if (x[0] == 0.0f && x[1] == 0.0f && x[2] == 0.0f) {
+      ++still_predictions;
+      for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h)
+        for (std::size_t c = 0; c < 6; ++c)
+          ASSERT_EQ(out[h][c], 0.0f) << "t " << t << " step " << h + 1;
+      continue;
+    }
+    if (t % 1800 >= 1200 - kHorizon) continue;  // the stop itself is scored by neither regime alone
+    for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h) {
+      const Sample y = stop_and_go(t + 1 + static_cast<long>(h));
+      for (std::size_t c = 0; c < 3; ++c) {
+        moving_se += std::pow(static_cast<double>(out[h][c] - y[c]), 2);
+        moving_cv_se += std::pow(static_cast<double>(x[c] - y[c]), 2);
+      }
+    }
+  }
+  EXPECT_GT(still_predictions, 2500);
+  EXPECT_LT(moving_se, 0.2 * moving_cv_se);
+}
+
 TEST(GuardedPredictor, FallbackFlagAndStateAreReported) {
   GuardedPredictor g(std::make_unique<Scripted>(wrong_sign), GuardConfig{});
   Prediction out{};
