@@ -115,10 +115,6 @@ tandem_link(tandem_ctl_socket tandem_hal Threads::Threads)
 tandem_module(tandem_app app)
 tandem_link(tandem_app tandem_hal tandem_canopen tandem_socketcan tandem_ctl_socket tandem_control
             tandem_estimator yaml-cpp Threads::Threads)
-# Until the arm joints are on CAN (issue 12 item 1) the socketcan backend holds simulated arms
-# (sim::SimArms) in the firmware process: the one link from the production firmware to the
-# simulation left (tests/layering lists it).
-tandem_link(tandem_app tandem_sim)
 # The firmware with the simulated robot (tandem-sim) and the simulated drives' process
 # (tandem-drive-sim): app/sim. tools/data's trial reader is for `--leader-trial`.
 tandem_module(tandem_app_sim app/sim)

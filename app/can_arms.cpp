@@ -85,20 +85,27 @@ hal::Status CanArms::read(int arm, hal::JointState& out) {
       const model::JointVector g = model::gravity_torque_nm(
           static_cast<model::Arm>(arm), model::to_joint_vector(out.position_rad));
       hal::JointArray tau{};
-      for (int j = 0; j < hal::kJointsPerArm; ++j) {
-        const auto k = static_cast<std::size_t>(j);
-        tau[k] = g(j);
-        // The HAL's effort is the torque beyond holding the arm up (what the monitor bounds as
-        // the interaction-force proxy, as the simulated arms report it): an enabled drive's
-        // 0x6077 includes the gravity its motor carries; a disabled one's brake carries it.
-        if (joints_.joint_status(arm, j).state == hal::DriveState::operation_enabled) {
-          out.effort_nm[k] -= g(j);
-        }
-      }
+      for (int j = 0; j < hal::kJointsPerArm; ++j) tau[static_cast<std::size_t>(j)] = g(j);
+      subtract_gravity(joints_, arm, tau, out);
       joints_.set_gravity_nm(arm, tau);
     }
   }
   return s;
+}
+
+void CanArms::subtract_gravity(const canopen::CanopenArmJoints& joints, int arm,
+                               const hal::JointArray& g_nm, hal::JointState& out) {
+  for (int j = 0; j < hal::kJointsPerArm; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    // The HAL's effort is the torque beyond holding the arm up (what the monitor bounds as the
+    // interaction-force proxy, as the simulated arms report it): an enabled drive's 0x6077
+    // includes the gravity its motor carries; a disabled one's brake carries it. A torque
+    // actual from before the enable (or none yet) carries no gravity: nothing to take off.
+    if (joints.joint_status(arm, j).state == hal::DriveState::operation_enabled &&
+        joints.torque_measured(arm, j)) {
+      out.effort_nm[k] -= g_nm[k];
+    }
+  }
 }
 
 int CanArms::send_nmt_stop_all() const {

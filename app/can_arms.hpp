@@ -6,6 +6,8 @@
 //   law for this tick's write() (torque mode; position-mode drives hold with their own gains);
 // - the effort the HAL reports is the drives' torque minus that gravity: the torque beyond
 //   holding the arm up, as the simulated arms report it (the monitor's interaction proxy);
+//   only from a torque actual sampled since the joint's last enable / disable (see
+//   subtract_gravity), never the braked 0 of the enabling cycle minus the whole gravity;
 // - the enable decision: the joints follow the wheels' drive request (one safety decision for
 //   the whole robot). The tick writes the arms before the base, so the joints see a new request
 //   one tick (5 ms) after the wheels.
@@ -25,6 +27,13 @@ class CanArms final : public hal::ArmJoints {
  public:
   // nullptr with `error` ("<file>: 'arms.<side>.interface': ...") when a bus cannot be opened.
   static std::unique_ptr<CanArms> open(const Config& c, hal::Clock& clock, std::string& error);
+  // The effort of `out` (as joints.read(arm, out) filled it) made the torque beyond gravity
+  // g_nm: an enabled joint's torque actual minus g, only when that torque was sampled since the
+  // drive entered operation enabled (joints.torque_measured; else read() left 0: nothing
+  // measured yet, the drive's TPDO2 lags its statusword by a cycle); a joint that is not
+  // enabled keeps its own torque (its brake carries the load). No allocation.
+  static void subtract_gravity(const canopen::CanopenArmJoints& joints, int arm,
+                               const hal::JointArray& g_nm, hal::JointState& out);
 
   bool start(std::string& error) { return joints_.start(error); }
   hal::Status read(int arm, hal::JointState& out) override;

@@ -11,11 +11,8 @@
 #include "app/posix_clock.hpp"
 #include "hal/canopen/master.hpp"
 #include "hal/canopen/rx_ids.hpp"
-#include "hal/sim/sim_arms.hpp"
-#include "hal/sim/sim_world.hpp"
 #include "hal/socketcan/error_frame.hpp"
 #include "hal/socketcan/socketcan_bus.hpp"
-#include "model/baxter_kinematics.hpp"
 
 namespace tandem::app {
 namespace {
@@ -49,14 +46,13 @@ class SocketCanBackend final : public RobotBackend {
  public:
   SocketCanBackend(const Config& c, std::unique_ptr<socketcan::SocketCanBus> bus)
       : bus_(std::move(bus)),
-        substep_ns_(c.sim.substep_ns),
-        push_(c.hil_push),
-        gripper_offset_m_(c.estimator.gripper_offset_m),
-        arms_(clock_, sim::SimArmsConfig{},
-              {sim::nominal_arm_configuration(model::Arm::left),
-               sim::nominal_arm_configuration(model::Arm::right)}),
         master_(*bus_, clock_, socketcan_master_config(c)),
         estop_(*bus_, master_.config()) {}
+
+  // arms.source: simulated (tandem-sim): the arms in this process.
+  void attach_simulated_arms(const Config& c, SimulatedArmsFactory make) {
+    sim_arms_ = make(c, clock_);
+  }
 
   // arms.source: can: the joints' buses, on this backend's clock; false with `error` when one
   // cannot be opened.
@@ -71,15 +67,14 @@ class SocketCanBackend final : public RobotBackend {
   const char* name() const override { return "socketcan"; }
   hal::Clock& loop_clock() override { return clock_; }
   hal::ArmJoints& arms() override {
-    return can_arms_ ? static_cast<hal::ArmJoints&>(*can_arms_) : arms_;
+    return can_arms_ ? static_cast<hal::ArmJoints&>(*can_arms_) : sim_arms_->arms();
   }
   hal::WheelBase& base() override { return base_ ? static_cast<hal::WheelBase&>(*base_) : master_; }
   bool lockstep() const override { return false; }
   bool start(std::string& error) override {
     if (!master_.start(error)) return false;
     if (can_arms_ && !can_arms_->start(error)) return false;
-    last_arm_ns_ = clock_.now_ns();
-    start_ns_ = last_arm_ns_;
+    if (sim_arms_) sim_arms_->start(clock_.now_ns());
     return true;
   }
   EmergencyStop& emergency_stop() override {
@@ -93,25 +88,7 @@ class SocketCanBackend final : public RobotBackend {
       can_arms_->poll_links();
       return;
     }
-    // Simulated arms: physics up to now. Nothing holds the other end; the only external torque is
-    // the scripted push (hil_push), if configured.
-    const std::int64_t now = clock_.now_ns();
-    std::array<model::JointVector, hal::kArms> tau_ext{model::JointVector::Zero(),
-                                                       model::JointVector::Zero()};
-    // Catch-up is bounded: after a stall the simulated arms jump over what is beyond
-    // kMaxCatchUpSteps substeps (counted) instead of one tick integrating seconds of physics.
-    if ((now - last_arm_ns_) / substep_ns_ > kMaxCatchUpSteps) {
-      const std::int64_t keep = kMaxCatchUpSteps * substep_ns_;
-      catch_up_skipped_ns_ += now - last_arm_ns_ - keep;
-      last_arm_ns_ = now - keep;
-    }
-    while (now - last_arm_ns_ >= substep_ns_) {
-      if (push_.enabled()) {
-        push_torques(static_cast<double>(last_arm_ns_ - start_ns_) * 1e-9, tau_ext);
-      }
-      arms_.step(static_cast<double>(substep_ns_) * 1e-9, tau_ext);
-      last_arm_ns_ += substep_ns_;
-    }
+    sim_arms_->advance_to(clock_.now_ns());
   }
 
   void shutdown() override {
@@ -147,7 +124,7 @@ class SocketCanBackend final : public RobotBackend {
                  bus_->interface().c_str(), mc.syncs, mc.tx_failed, bc.tx_frames, bc.rx_frames,
                  bc.tx_dropped, bc.tx_queue_full, bc.rx_dropped, bc.error_frames,
                  bus_->events_lost(), mc.rx_budget_hits, bc.error_budget_hits,
-                 static_cast<double>(catch_up_skipped_ns_) * 1e-6);
+                 sim_arms_ ? sim_arms_->catch_up_skipped_ms() : 0.0);
     for (int i = 0; can_arms_ && i < can_arms_->bus_count(); ++i) {
       const socketcan::SocketCanBus& b = can_arms_->bus(i);
       const hal::BusCounters ac = b.counters();
@@ -162,39 +139,8 @@ class SocketCanBackend final : public RobotBackend {
   }
 
  private:
-  // Share of hil_push.force_n at t_s after start(): linear ramps up from start_s, down to stop_s.
-  double push_share(double t_s) const {
-    if (t_s <= push_.start_s || t_s >= push_.stop_s) return 0.0;
-    if (push_.ramp_s <= 0.0) return 1.0;
-    const double up = (t_s - push_.start_s) / push_.ramp_s;
-    const double down = (push_.stop_s - t_s) / push_.ramp_s;
-    return std::min(1.0, std::min(up, down));
-  }
-  // The push enters each arm as tau = J^T F (J: gripper Jacobian at the current joint angles,
-  // linear rows, URDF base frame), as the world's grasp force does in the sim backend.
-  void push_torques(double t_s, std::array<model::JointVector, hal::kArms>& tau) const {
-    const double share = push_share(t_s);
-    const Eigen::Vector3d f(share * push_.force_n[0], share * push_.force_n[1],
-                            share * push_.force_n[2]);
-    for (int a = 0; a < hal::kArms; ++a) {
-      model::ArmPose pose;
-      model::Jacobian6x7 jac;
-      model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), arms_.position_rad(a),
-                                       gripper_offset_m_, pose, jac);
-      tau[static_cast<std::size_t>(a)] = jac.topRows<3>().transpose() * f;
-    }
-  }
-
   PosixClock clock_;
   std::unique_ptr<socketcan::SocketCanBus> bus_;
-  std::int64_t substep_ns_;
-  HilPushConfig push_;
-  double gripper_offset_m_;
-  std::int64_t last_arm_ns_ = 0;
-  static constexpr std::int64_t kMaxCatchUpSteps = 20;  // 20 ms of arm physics per tick at most
-  std::int64_t catch_up_skipped_ns_ = 0;
-  std::int64_t start_ns_ = 0;
-  sim::SimArms arms_;
   canopen::CanopenWheelBase master_;
   CanEmergencyStop estop_;  // SocketCAN send() is thread-safe: the watchdog sends at once
   // arms.source: can: the joints on their buses, the wheels passing the drive request on to
@@ -202,13 +148,30 @@ class SocketCanBackend final : public RobotBackend {
   std::unique_ptr<CanArms> can_arms_;
   std::unique_ptr<RequestToArms> base_;
   std::unique_ptr<RobotEmergencyStop> robot_estop_;
+  std::unique_ptr<SimulatedArms> sim_arms_;  // arms.source: simulated (tandem-sim only)
 };
+
+std::string simulated_arms_refused(const Config& c) {
+  return c.source +
+         ": 'arms.source': simulated arms are not in this binary (the production firmware "
+         "links no simulation code); expected 'can' (every joint a CiA 402 drive, as in "
+         "config/robot.yaml), or run the same config with tandem-sim, which has them";
+}
 
 }  // namespace
 
+void check_socketcan_config(const Config& c, std::vector<std::string>& errors) {
+  if (c.arms.source == ArmsSource::simulated) errors.push_back(simulated_arms_refused(c));
+}
+
 std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realtime,
-                                                     std::string& error) {
+                                                     std::string& error,
+                                                     SimulatedArmsFactory sim_arms) {
   (void)realtime;  // always wall-clock paced
+  if (c.arms.source == ArmsSource::simulated && sim_arms == nullptr) {
+    error = simulated_arms_refused(c);
+    return nullptr;
+  }
   if (c.can.node_ids.size() != hal::kWheels) {
     error = c.source + ": 'can.node_ids': expected 4 node ids";
     return nullptr;
@@ -229,11 +192,16 @@ std::unique_ptr<RobotBackend> make_socketcan_backend(const Config& c, bool realt
   }
   auto backend = std::make_unique<SocketCanBackend>(c, std::move(bus));
   if (c.arms.source == ArmsSource::can && !backend->attach_arms(c, error)) return nullptr;
+  if (c.arms.source == ArmsSource::simulated) backend->attach_simulated_arms(c, sim_arms);
   return backend;
 }
 
 void register_socketcan_backend() {
-  register_backend({Backend::socketcan, make_socketcan_backend, nullptr});
+  register_backend({Backend::socketcan,
+                    [](const Config& c, bool realtime, std::string& error) {
+                      return make_socketcan_backend(c, realtime, error);
+                    },
+                    check_socketcan_config});
 }
 
 }  // namespace tandem::app

@@ -16,6 +16,12 @@
 //         compensation is what holds it up) and the push below; it starts at
 //         sim::nominal_arm_configuration. One socket per interface, beside the wheels' (a joint
 //         id must not be a wheel or panel id on the same interface).
+//   --joint-arm left|right: the arm of the first --joint-bus (default left); right takes one
+//         --joint-bus of 7 ids: one process per arm bus (the HIL's arms_can), each arm with its
+//         own gravity, Jacobian and start pose.
+//   --plant-step-ms N: how often the arms' gravity and push are recomputed (a zero-order hold,
+//         default 1 ms; the HIL under TCG uses the SYNC period, 5 ms: the model is most of a
+//         joint process's own CPU time there).
 //   --push FX,FY,FZ@START-STOP[:RAMP]: a force in N (URDF base frame, x forward) on each
 //         gripper from START to STOP seconds after `drive-sim ready`, ramped over RAMP s
 //         (default 0), as J^T F on the joints (the socketcan backend's hil_push for these arms).
@@ -38,7 +44,10 @@
 // --duration.
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 
+#include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
@@ -51,6 +60,8 @@
 #include <vector>
 
 #include "app/posix_clock.hpp"
+#include "app/sim/drive_sim_args.hpp"
+#include "app/sim/drive_sim_lag.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/canopen/input_node.hpp"
 #include "hal/canopen/rx_ids.hpp"
@@ -60,154 +71,10 @@
 namespace {
 
 using namespace tandem;
+using namespace tandem::drive_sim;
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
-
-enum class FaultKind { emcy, kill, no_heartbeat };
-struct Fault {
-  FaultKind kind = FaultKind::emcy;
-  int node = 0;
-  std::uint16_t code = 0;
-  double at_s = 0.0;
-  bool done = false;
-};
-
-bool parse_int(const std::string& s, long lo, long hi, long& out) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(s.c_str(), &end, 0);
-  if (errno != 0 || *end != '\0' || v < lo || v > hi) return false;
-  out = v;
-  return true;
-}
-
-bool parse_fault(const std::string& spec, Fault& f, std::string& error) {
-  const auto at = spec.rfind('@');
-  if (at == std::string::npos) {
-    error = "--fault " + spec + ": expected KIND:NODE[:CODE]@SECONDS";
-    return false;
-  }
-  char* end = nullptr;
-  f.at_s = std::strtod(spec.c_str() + at + 1, &end);
-  if (*end != '\0' || !(f.at_s >= 0.0)) {
-    error = "--fault " + spec + ": expected a time in seconds >= 0 after '@'";
-    return false;
-  }
-  std::vector<std::string> parts;
-  std::string body = spec.substr(0, at), cur;
-  for (char ch : body) {
-    if (ch == ':') {
-      parts.push_back(cur);
-      cur.clear();
-    } else {
-      cur += ch;
-    }
-  }
-  parts.push_back(cur);
-  long v = 0;
-  if (parts.size() < 2 || !parse_int(parts[1], 1, 127, v)) {
-    error = "--fault " + spec + ": expected a node id 1..127 after the kind";
-    return false;
-  }
-  f.node = static_cast<int>(v);
-  if (parts[0] == "emcy" && parts.size() == 3 && parse_int(parts[2], 1, 0xFFFF, v)) {
-    f.kind = FaultKind::emcy;
-    f.code = static_cast<std::uint16_t>(v);
-  } else if (parts[0] == "kill" && parts.size() == 2) {
-    f.kind = FaultKind::kill;
-  } else if (parts[0] == "noheartbeat" && parts.size() == 2) {
-    f.kind = FaultKind::no_heartbeat;
-  } else {
-    error = "--fault " + spec + ": expected emcy:NODE:CODE, kill:NODE or noheartbeat:NODE";
-    return false;
-  }
-  return true;
-}
-
-struct Args {
-  std::string iface;
-  std::vector<std::uint8_t> nodes;
-  double duration_s = 0.0;  // 0 = until a signal
-  std::int64_t step_ns = 1'000'000;  // dynamics and timers between frames
-  std::vector<Fault> faults;
-  int panel = 0;  // node id of the operator's panel; 0 = none
-  std::string panel_file;
-  struct JointBus {
-    std::string iface;
-    std::vector<std::uint8_t> ids;
-  };
-  std::vector<JointBus> joint_buses;
-  sim::PushProfile push;
-};
-
-// "1,2,3" -> ids 1..127; false on anything else.
-bool parse_ids(const std::string& v, std::vector<std::uint8_t>& out) {
-  std::string cur;
-  for (std::size_t j = 0; j <= v.size(); ++j) {
-    if (j == v.size() || v[j] == ',') {
-      long n = 0;
-      if (!parse_int(cur, 1, 127, n)) return false;
-      out.push_back(static_cast<std::uint8_t>(n));
-      cur.clear();
-    } else {
-      cur += v[j];
-    }
-  }
-  return true;
-}
-
-bool parse_double(const std::string& s, double& out) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  return *end == '\0' && std::isfinite(out);
-}
-
-bool parse_joint_bus(const std::string& v, Args::JointBus& b, std::string& error) {
-  const auto colon = v.find(':');
-  b.iface = v.substr(0, colon == std::string::npos ? 0 : colon);
-  if (colon == std::string::npos || b.iface.empty() || !parse_ids(v.substr(colon + 1), b.ids) ||
-      (b.ids.size() != 7 && b.ids.size() != 14)) {
-    error = "--joint-bus " + v +
-            ": expected IFACE:ID,ID,... with 7 node ids 1..127 (one arm) or 14 (both arms)";
-    return false;
-  }
-  return true;
-}
-
-// FX,FY,FZ@START-STOP[:RAMP]
-bool parse_push(const std::string& v, sim::PushProfile& p, std::string& error) {
-  error = "--push " + v + ": expected FX,FY,FZ@START-STOP[:RAMP] (N; s, 0 <= START < STOP)";
-  const auto at = v.find('@');
-  if (at == std::string::npos) return false;
-  const std::string f = v.substr(0, at), t = v.substr(at + 1);
-  const auto c1 = f.find(','), c2 = f.find(',', c1 == std::string::npos ? 0 : c1 + 1);
-  if (c1 == std::string::npos || c2 == std::string::npos ||
-      !parse_double(f.substr(0, c1), p.force_n[0]) ||
-      !parse_double(f.substr(c1 + 1, c2 - c1 - 1), p.force_n[1]) ||
-      !parse_double(f.substr(c2 + 1), p.force_n[2]))
-    return false;
-  const auto dash = t.find('-');
-  const auto colon = t.find(':');
-  if (dash == std::string::npos || !parse_double(t.substr(0, dash), p.start_s) ||
-      !parse_double(
-          t.substr(dash + 1, colon == std::string::npos ? std::string::npos : colon - dash - 1),
-          p.stop_s))
-    return false;
-  p.ramp_s = 0.0;
-  if (colon != std::string::npos && !parse_double(t.substr(colon + 1), p.ramp_s)) return false;
-  if (!p.enabled()) {
-    error = "--push " + v + ": expected a non-zero force";
-    return false;
-  }
-  if (const char* e = sim::validate(p)) {
-    error = "--push " + v + ": " + e;
-    return false;
-  }
-  return true;
-}
 
 // The drives' receive filter on one interface: their RPDO1 / SDO, NMT, SYNC and every node's
 // heartbeat (which one a drive consumes is its 0x1016:01, the master's to set).
@@ -231,7 +98,8 @@ std::uint8_t read_panel(const std::string& path, std::uint8_t last) {
 int usage(const std::string& msg) {
   std::fprintf(stderr,
                "tandem-drive-sim: %s\nusage: tandem-drive-sim [--can IFACE --nodes 1,2,3,4] "
-               "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--push FX,FY,FZ@START-STOP[:RAMP]] "
+               "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--joint-arm left|right] "
+               "[--plant-step-ms MS] [--push FX,FY,FZ@START-STOP[:RAMP]] "
                "[--duration S] [--step-ms MS] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]... "
                "[--panel ID --panel-file FILE]\n",
                msg.c_str());
@@ -289,6 +157,8 @@ bool check_joint_ids(const Args& a, std::string& error) {
   for (const Args::JointBus& b : a.joint_buses) specs.push_back({nullptr, b.iface, b.ids});
   sim::JointDriveSimConfig c = sim::default_joint_drive_sim_config();
   c.push = a.push;
+  c.first_arm = a.first_arm;
+  c.plant_step_ns = a.plant_step_ns;
   if (!specs.empty() && !sim::JointDriveSim::validate(specs, c, error)) return false;
   for (const Args::JointBus& b : a.joint_buses) {
     if (b.iface != a.iface) continue;
@@ -337,6 +207,8 @@ std::unique_ptr<sim::JointDriveSim> open_joints(
   }
   sim::JointDriveSimConfig c = sim::default_joint_drive_sim_config();
   c.push = a.push;
+  c.first_arm = a.first_arm;
+  c.plant_step_ns = a.plant_step_ns;
   return sim::JointDriveSim::create(specs, c, error);
 }
 
@@ -394,6 +266,14 @@ int main(int argc, char** argv) {
       std::string error;
       if (!parse_joint_bus(v, b, error)) return usage(error);
       a.joint_buses.push_back(b);
+    } else if (k == "--joint-arm") {
+      if (v != "left" && v != "right")
+        return usage("--joint-arm " + v + ": expected left or right");
+      a.first_arm = v == "right" ? 1 : 0;
+    } else if (k == "--plant-step-ms") {
+      long ms = 0;
+      if (!parse_int(v, 1, 20, ms)) return usage("--plant-step-ms " + v + ": expected 1..20");
+      a.plant_step_ns = ms * 1'000'000;
     } else if (k == "--push") {
       std::string error;
       if (!parse_push(v, a.push, error)) return usage(error);
@@ -458,6 +338,7 @@ int main(int argc, char** argv) {
   if (a.panel != 0)
     panel = std::make_unique<canopen::InputNodeEmulator>(static_cast<std::uint8_t>(a.panel), *bus);
   std::int64_t next_panel_read = 0;
+  std::int64_t next_link_poll = 0;
   std::vector<pollfd> fds;
   if (bus) fds.push_back({bus->fd(), POLLIN, 0});
   for (const auto& jb : joint_bus) fds.push_back({jb->fd(), POLLIN, 0});
@@ -471,6 +352,15 @@ int main(int argc, char** argv) {
   const std::int64_t t0 = clock.now_ns();
   const std::int64_t step_ns = a.step_ns;
   std::int64_t last_ns = t0;
+  static LagStats lag;  // 16 KiB: not on the stack
+  // One pass's frames from every bus (reserved once; a longer backlog takes more passes).
+  struct Rx {
+    hal::CanFrame frame;
+    int bus = -1;  // -1: the wheel bus (--can), else joint_bus[bus]
+  };
+  constexpr std::size_t kRxBatch = 4096;
+  std::vector<Rx> rx;
+  rx.reserve(kRxBatch);
   std::printf("drive-sim ready iface=%s nodes=%zu joints=%d\n", a.iface.c_str(), drives.size(),
               joints ? joints->drive_count() : 0);
   std::fflush(stdout);
@@ -511,31 +401,47 @@ int main(int argc, char** argv) {
       }
     }
     const std::int64_t wait_ns = last_ns + step_ns - now;
-    ::poll(fds.data(), fds.size(),
-           wait_ns > 0 ? static_cast<int>((wait_ns + 999'999) / 1'000'000) : 0);
+    const int ready = ::poll(fds.data(), fds.size(),
+                             wait_ns > 0 ? static_cast<int>((wait_ns + 999'999) / 1'000'000) : 0);
+    // Every bus drained first, then the frames handled in the order of their kernel stamps:
+    // each frame at its own time, across buses. Handled bus by bus, a burst on the wheel bus
+    // (later stamps) pushed the time past the joint buses' frames, so a backlog of several
+    // SYNCs on a joint bus ran at one instant: their TPDOs reported no motion and no torque
+    // between them (a drive enabled in CST answered 0 N m with the arm's weight on it).
+    rx.clear();
     hal::CanFrame f;
-    while (bus && bus->receive(f)) {
-      const std::int64_t t = f.stamp_ns > last_ns ? f.stamp_ns : last_ns;
-      for (auto& d : drives) {
-        d->advance_to(t - t0);
-        d->on_frame(f, t - t0);
+    while (rx.size() < kRxBatch && bus && bus->receive(f)) rx.push_back({f, -1});
+    for (std::size_t k = 0; k < joint_bus.size(); ++k) {
+      while (rx.size() < kRxBatch && joint_bus[k]->receive(f)) {
+        rx.push_back({f, static_cast<int>(k)});
       }
-      if (panel) panel->on_frame(f, t - t0);
+    }
+    std::stable_sort(rx.begin(), rx.end(),
+                     [](const Rx& x, const Rx& y) { return x.frame.stamp_ns < y.frame.stamp_ns; });
+    for (const Rx& r : rx) {
+      lag.add(clock.now_ns() - r.frame.stamp_ns);
+      const std::int64_t t = r.frame.stamp_ns > last_ns ? r.frame.stamp_ns : last_ns;
+      if (r.bus < 0) {
+        for (auto& d : drives) {
+          d->advance_to(t - t0);
+          d->on_frame(r.frame, t - t0);
+        }
+        if (panel) panel->on_frame(r.frame, t - t0);
+      } else {
+        // the plants step up to t first
+        joints->on_frame(*joint_bus[static_cast<std::size_t>(r.bus)], r.frame, t - t0);
+      }
       last_ns = t;
       // After every frame: a slow host (TCG) drains bursts of frames in one pass, and a state
       // held for less than the burst would otherwise never be printed.
       report(last_ns);
     }
-    for (auto& jb : joint_bus) {
-      while (jb->receive(f)) {
-        const std::int64_t t = f.stamp_ns > last_ns ? f.stamp_ns : last_ns;
-        joints->on_frame(*jb, f, t - t0);  // the plants step up to t first
-        last_ns = t;
-        report(last_ns);
-      }
-    }
+    // The drives' time runs on the frames' stamps while frames wait: moved on to the wall clock
+    // here only when none did (poll timed out), for heartbeats and timers on a quiet bus. Moved
+    // on after every pass, a process running behind (TCG) handled its whole next backlog at
+    // that later instant: several SYNCs at one time, TPDOs with no motion or torque between.
     const std::int64_t t = clock.now_ns();
-    if (t > last_ns) last_ns = t;
+    if (ready == 0 && t > last_ns) last_ns = t;
     for (auto& d : drives) d->advance_to(last_ns - t0);
     if (joints) joints->advance_to(last_ns - t0);
     if (panel) {
@@ -551,8 +457,12 @@ int main(int argc, char** argv) {
       }
       panel->advance_to(last_ns - t0);
     }
-    if (bus) print_bus_events(*bus, rel);
-    for (auto& jb : joint_bus) print_bus_events(*jb, rel);
+    // The links (an ioctl each) ten times a second, not on every wake-up.
+    if (last_ns >= next_link_poll) {
+      next_link_poll = last_ns + 100'000'000;
+      if (bus) print_bus_events(*bus, rel);
+      for (auto& jb : joint_bus) print_bus_events(*jb, rel);
+    }
     report(last_ns);
   }
   if (bus) {
@@ -574,5 +484,6 @@ int main(int argc, char** argv) {
                 bc.tx_frames, bc.rx_frames, bc.tx_dropped, bc.rx_dropped, bc.error_frames);
   }
   if (joints) print_joint_summaries(*joints, joint_bus);
+  lag.print(rel(clock.now_ns()));
   return 0;
 }

@@ -6,6 +6,7 @@
 
 #include "app/backend_registry.hpp"
 #include "app/canopen_config.hpp"
+#include "app/sim/socketcan_sim_arms.hpp"
 #include "app/socketcan_backend.hpp"
 #include "hal/sim/scripted_operator.hpp"
 #include "tools/data/csv.hpp"
@@ -197,7 +198,7 @@ std::unique_ptr<RobotBackend> make_sim_backend(const Config& c, bool realtime, s
 }
 
 void register_sim_backends() {
-  register_socketcan_backend();
+  register_socketcan_sim_backend();  // with arms.source: simulated
   register_backend({Backend::sim, make_sim_backend, check_sim_config});
 }
 

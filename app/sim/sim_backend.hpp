@@ -74,7 +74,8 @@ sim::SimRobotConfig sim_robot_config(const Config& c);
 // The lockstep (or wall-paced) simulated robot in the firmware process; nullptr with `error`
 // naming the key when the config does not fit.
 std::unique_ptr<RobotBackend> make_sim_backend(const Config& c, bool realtime, std::string& error);
-// `tandem-sim` and the tests: the real backend (socketcan) and the simulated one (sim).
+// `tandem-sim` and the tests: the real backend (socketcan, with arms.source: simulated too:
+// app/sim/socketcan_sim_arms.hpp) and the simulated one (sim).
 void register_sim_backends();
 
 }  // namespace tandem::app

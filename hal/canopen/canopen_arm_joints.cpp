@@ -82,8 +82,15 @@ hal::Status CanopenArmJoints::read(int arm, hal::JointState& out) {
     out.stamp_ns = std::min(out.stamp_ns, r.tpdo1_seen ? r.last_tpdo1_ns : 0);
     out.position_rad[k] = position_rad(u, r.position);
     out.velocity_radps[k] = velocity_radps(u, r.velocity);
-    out.effort_nm[k] = torque_nm(u, r.torque);
-    const hal::Status s = m.status(d, now, status_[a][k]);
+    const bool measured = r.tpdo2_since_power_change();
+    torque_measured_[a][k] = measured;
+    out.effort_nm[k] = measured ? torque_nm(u, r.torque) : 0.0;
+    hal::Status s = m.status(d, now, status_[a][k]);
+    // No torque actual since the power change for longer than a TPDO1 may be missing: as stale
+    // as a missing TPDO1 (the monitor's effort check would otherwise look at 0 for good).
+    if (!measured && s == hal::Status::ok && now - r.power_change_ns > m.config().tpdo_stale_ns) {
+      s = hal::Status::stale;
+    }
     if (s == hal::Status::failed) {
       status = hal::Status::failed;
     } else if (s == hal::Status::stale && status == hal::Status::ok) {

@@ -9,6 +9,13 @@
 // read(arm): drains that arm's bus; 0x6064 / 0x606C / 0x6077 -> rad, rad/s, Nm at the joint
 //   (JointDriveUnits, polarity included); stamp = the oldest joint's newest TPDO1 (0 before
 //   every joint has sent one); ok / stale / failed as for the wheels (joint_status() per joint).
+//   The effort is the torque actual only once it was sampled after the drive's last entry into
+//   or exit from operation enabled (torque_measured(); DriveReading::tpdo2_since_power_change):
+//   in the cycle a drive enables, its TPDO2 still carries the torque from before (0, braked)
+//   while its TPDO1 already says enabled, and a caller taking the gravity off an enabled joint's
+//   torque would see the whole gravity load as an interaction. Until then effort_nm is 0 (no
+//   measurement, not a measured zero: torque_measured() tells them apart); a TPDO2 that never
+//   comes leaves the joint stale after the TPDO1 stale time since the change.
 // write(arm): per joint, the power state machine's controlword for request() and, while the
 //   drive is in operation enabled and enable is requested,
 //     CST: tau = K (q_set - q) - D qdot + g (q, qdot the joint's latest TPDOs, g from
@@ -74,6 +81,11 @@ class CanopenArmJoints final : public hal::ArmJoints {
   const hal::DriveStatus& joint_status(int arm, int joint) const {
     return status_[static_cast<std::size_t>(arm)][static_cast<std::size_t>(joint)];
   }
+  // As of the last read(arm): its effort_nm[joint] is a torque actual sampled in the drive's
+  // present power state (false: the effort is 0, nothing measured since the change yet).
+  bool torque_measured(int arm, int joint) const {
+    return torque_measured_[static_cast<std::size_t>(arm)][static_cast<std::size_t>(joint)];
+  }
   // Units in use (rated torque as read from 0x6076 after start()).
   const JointDriveUnits& units(int arm, int joint) const {
     return units_[static_cast<std::size_t>(arm)][static_cast<std::size_t>(joint)];
@@ -93,6 +105,7 @@ class CanopenArmJoints final : public hal::ArmJoints {
   std::array<Cia402Master, hal::kArms> masters_;
   std::array<std::array<JointDriveUnits, hal::kJointsPerArm>, hal::kArms> units_{};
   std::array<std::array<hal::DriveStatus, hal::kJointsPerArm>, hal::kArms> status_{};
+  std::array<std::array<bool, hal::kJointsPerArm>, hal::kArms> torque_measured_{};
   std::array<hal::JointArray, hal::kArms> gravity_nm_{};
   hal::DriveRequest request_ = hal::DriveRequest::disable;
   ArmJointsCounters counters_;

@@ -264,8 +264,19 @@ void Cia402Master::on_frame(const hal::CanFrame& f) {
         ++counters_.tpdo1;
         d.reading.tpdo1_seen = true;
         d.reading.last_tpdo1_ns = stamp;
+        ++d.reading.tpdo1_count;
+        const bool powered =
+            decode_statusword(d.reading.statusword) == hal::DriveState::operation_enabled;
+        // The first TPDO1 counts as a change: what the drive did before is not known.
+        if (powered != d.reading.powered || d.reading.tpdo1_count == 1) {
+          d.reading.power_change_tpdo1 = d.reading.tpdo1_count;
+          d.reading.power_change_ns = stamp;
+        }
+        d.reading.powered = powered;
       } else {
         ++counters_.tpdo2;
+        d.reading.tpdo2_seen = true;
+        d.reading.tpdo2_after = d.reading.tpdo1_count;
       }
       return;
     }

@@ -109,6 +109,20 @@ struct DriveReading {
   std::int16_t torque = 0;    // 0x6077 (joint profiles)
   bool tpdo1_seen = false;
   std::int64_t last_tpdo1_ns = 0;
+  // Which SYNC cycle the TPDO2 values (0x6077 torque actual) belong to, by arrival order: a
+  // drive answers each SYNC with TPDO1 then TPDO2. tpdo1_count counts TPDO1s; power_change_tpdo1
+  // is the count at the TPDO1 whose statusword entered or left operation enabled (or the first
+  // TPDO1); tpdo2_after is the count when the latest TPDO2 came. A TPDO2 after a later TPDO1
+  // than the change's was sampled after the drive's power stage changed: in the changing
+  // cycle's TPDO2 a drive still reports the torque from before (0 while braked, the held load
+  // when it drops out). A drive sending TPDO2 first only makes this one cycle more cautious.
+  std::uint64_t tpdo1_count = 0;
+  std::uint64_t power_change_tpdo1 = 0;
+  std::int64_t power_change_ns = 0;  // that TPDO1's stamp
+  std::uint64_t tpdo2_after = 0;
+  bool tpdo2_seen = false;
+  bool powered = false;  // statusword of the latest TPDO1 says operation enabled
+  bool tpdo2_since_power_change() const { return tpdo2_seen && tpdo2_after > power_change_tpdo1; }
 };
 
 class Cia402Master final : private FrameSink {

@@ -98,6 +98,11 @@ bool JointDriveSim::validate(const std::vector<JointBusSpec>& buses,
     }
     total += b.node_ids.size();
   }
+  if (config.first_arm != 0 && (config.first_arm != 1 || total != 7)) {
+    error = "--joint-arm right: expected one arm of 7 ids (the right arm alone), got " +
+            std::to_string(total) + " ids";
+    return false;
+  }
   if (total > 14) {
     error = "--joint-bus: expected two arms of 7 joints at most, got " + std::to_string(total) +
             " ids (14 ids on one interface already are both arms)";
@@ -162,7 +167,7 @@ std::unique_ptr<JointDriveSim> JointDriveSim::create(const std::vector<JointBusS
   std::unique_ptr<JointDriveSim> sim(new JointDriveSim());
   sim->plant_step_ns_ = config.plant_step_ns;
   sim->drives_.reserve(total);
-  int arm = 0;
+  int arm = config.first_arm;
   for (const JointBusSpec& b : buses) {
     for (std::size_t i = 0; i < b.node_ids.size(); ++i) {
       const int joint = static_cast<int>(i) % kJ;
@@ -182,8 +187,9 @@ std::unique_ptr<JointDriveSim> JointDriveSim::create(const std::vector<JointBusS
     }
     arm += static_cast<int>(b.node_ids.size()) / kJ;
   }
-  for (int a = 0; a < arm; ++a) {
+  for (int a = config.first_arm; a < arm; ++a) {
     const auto aa = static_cast<std::size_t>(a);
+    const auto slot0 = static_cast<std::size_t>(a - config.first_arm) * kJ;
     JointPlantConfig pc;
     pc.arm = static_cast<model::Arm>(a);
     pc.gripper_offset_m = config.gripper_offset_m;
@@ -193,7 +199,7 @@ std::unique_ptr<JointDriveSim> JointDriveSim::create(const std::vector<JointBusS
     JointPlant::Joints joints{};
     for (int j = 0; j < kJ; ++j)
       joints[static_cast<std::size_t>(j)] =
-          sim->drives_[aa * kJ + static_cast<std::size_t>(j)].drive.get();
+          sim->drives_[slot0 + static_cast<std::size_t>(j)].drive.get();
     sim->plants_.push_back(std::make_unique<JointPlant>(pc, joints));
     sim->plants_.back()->set_position_rad(config.initial_q[aa]);
   }

@@ -112,6 +112,10 @@ struct JointDriveSimConfig {
   double payload_kg = 0.0;
   PushProfile push;  // on every gripper
   std::int64_t plant_step_ns = 1'000'000;
+  // The arm of the first bus's first 7 ids: 0 left, 1 right (then the specs hold one arm
+  // only). One arm per process, e.g. one tandem-drive-sim per bus: the right arm's own gravity,
+  // Jacobian, start pose and polarity.
+  int first_arm = 0;
 };
 
 // The config with initial_q = sim::nominal_arm_configuration of each arm.
@@ -134,13 +138,14 @@ class JointDriveSim {
   void advance_to(std::int64_t now_ns);
 
   int arm_count() const { return static_cast<int>(plants_.size()); }
-  JointPlant& plant(int arm) { return *plants_[static_cast<std::size_t>(arm)]; }
+  // The i-th arm simulated (i = 0 is config.first_arm's; its config().arm says which).
+  JointPlant& plant(int i) { return *plants_[static_cast<std::size_t>(i)]; }
   int drive_count() const { return static_cast<int>(drives_.size()); }
   canopen::DriveEmulator& drive(int i) { return *drives_[static_cast<std::size_t>(i)].drive; }
   const canopen::DriveEmulator& drive(int i) const {
     return *drives_[static_cast<std::size_t>(i)].drive;
   }
-  int arm_of(int i) const { return drives_[static_cast<std::size_t>(i)].arm; }
+  int arm_of(int i) const { return drives_[static_cast<std::size_t>(i)].arm; }  // 0 left, 1 right
   const std::string& bus_name(int i) const { return drives_[static_cast<std::size_t>(i)].name; }
   // URDF angle of drive i (polarity applied).
   double position_rad(int i) const;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "arm_joints_rig.hpp"
 #include "emulator_rig.hpp"
 #include "hal/canopen/canopen_arm_joints.hpp"
 #include "hal/canopen/drive_emulator.hpp"
@@ -22,97 +23,8 @@
 namespace tandem::canopen {
 namespace {
 
-using testing::ManualClock;
-using testing::RingBus;
+using namespace arm_rig;
 using testing::same_pdo;
-constexpr std::int64_t kMs = 1'000'000;
-constexpr int kJ = hal::kJointsPerArm;
-
-struct BusRig {
-  RingBus master_side;  // the master's end: its sends go to to_drives, it reads its own ring
-  RingBus to_drives;
-  RingBus drive_side;  // the drives' end: their sends go to from_drives
-  RingBus from_drives;
-  std::vector<std::unique_ptr<DriveEmulator>> drives;
-  BusRig() {
-    master_side.peer = &to_drives;
-    drive_side.peer = &from_drives;
-  }
-};
-
-DriveParams joint_params() {
-  DriveParams p;
-  p.kind = DriveKind::joint;
-  p.joint_units.rated_torque_nm = 0.8;  // not the config's 0.5: start() must read 0x6076
-  return p;
-}
-
-struct Rig {
-  std::unique_ptr<BusRig> bus[2];
-  bool shared;
-  ManualClock clock;
-  std::uint32_t drop_id = 0;  // frames from the drives with this id never reach the master
-  ArmJointsConfig config;
-  std::unique_ptr<CanopenArmJoints> arms;
-
-  explicit Rig(bool shared_bus, JointMode mode = JointMode::torque,
-               const DriveParams& p = joint_params())
-      : shared(shared_bus) {
-    bus[0] = std::make_unique<BusRig>();
-    bus[1] = std::make_unique<BusRig>();
-    config.mode = mode;
-    for (int a = 0; a < hal::kArms; ++a) {
-      BusRig& b = *bus[shared ? 0 : a];
-      for (int j = 0; j < kJ; ++j)
-        b.drives.push_back(std::make_unique<DriveEmulator>(node(a, j), b.drive_side, p));
-    }
-    clock.on_sleep = [this](std::int64_t now) { pump(now); };
-    pump(0);
-    arms = std::make_unique<CanopenArmJoints>(
-        bus[0]->master_side, shared ? nullptr : &bus[1]->master_side, clock, config);
-  }
-  std::uint8_t node(int arm, int joint) const {
-    return config.node_ids[static_cast<std::size_t>(arm)][static_cast<std::size_t>(joint)];
-  }
-  DriveEmulator& drive(int arm, int joint) {
-    return *bus[shared ? 0 : arm]
-                ->drives[static_cast<std::size_t>((shared ? arm * kJ : 0) + joint)];
-  }
-  void pump(std::int64_t now) {
-    for (auto& b : bus) {
-      hal::CanFrame f;
-      while (b->to_drives.receive(f)) {
-        for (auto& d : b->drives) d->on_frame(f, now);
-      }
-      for (auto& d : b->drives) d->advance_to(now);
-      while (b->from_drives.receive(f)) {
-        if (f.id != drop_id) b->master_side.push(f);
-      }
-    }
-  }
-  void rebuild() {
-    arms = std::make_unique<CanopenArmJoints>(
-        bus[0]->master_side, shared ? nullptr : &bus[1]->master_side, clock, config);
-  }
-  // One 5 ms tick as the loop does it: read both arms, write both arms, sleep.
-  std::array<hal::Status, 2> tick(const std::array<hal::JointCommand, 2>& cmd,
-                                  std::array<hal::JointState, 2>& state) {
-    std::array<hal::Status, 2> s{};
-    for (int a = 0; a < hal::kArms; ++a)
-      s[static_cast<std::size_t>(a)] = arms->read(a, state[static_cast<std::size_t>(a)]);
-    for (int a = 0; a < hal::kArms; ++a) arms->write(a, cmd[static_cast<std::size_t>(a)]);
-    clock.sleep_until_ns(clock.now + 5 * kMs);
-    return s;
-  }
-};
-
-hal::JointCommand impedance(double q_set, double k, double d) {
-  hal::JointCommand c;
-  c.position_rad.fill(q_set);
-  c.stiffness_nm_per_rad.fill(k);
-  c.damping_nms_per_rad.fill(d);
-  return c;
-}
 
 double rad_per_increment(const JointDriveUnits& u) {
   return 2.0 * std::numbers::pi / (u.increments_per_rev * u.gear_ratio);
@@ -281,6 +193,84 @@ TEST(ArmJoints, LostFaultedAndSilentJointDrivesAreReportedAsForTheWheels) {
   EXPECT_FALSE(r.arms->joint_status(1, 3).heartbeat_ok);
   EXPECT_TRUE(r.arms->joint_status(1, 2).heartbeat_ok);
   EXPECT_NE(s[0], hal::Status::failed);  // the other arm's bus does not care
+}
+
+// In the cycle a drive enables, its TPDO1 says operation enabled while its TPDO2 still carries
+// the torque actual from before (0: braked); the effort is taken only from a TPDO2 sampled since
+// the change, and the same when the drive drops out of operation enabled (its last TPDO2 still
+// holds the load it carried).
+TEST(ArmJoints, EffortIsOnlyATorqueActualSampledSinceTheLastEnableOrDisable) {
+  Rig r(false);
+  std::string error;
+  ASSERT_TRUE(r.arms->start(error)) << error;
+  hal::JointArray g{};
+  g[1] = 40.0;  // N m added to arm 0's s1 command: its drive carries that once enabled
+  r.arms->set_gravity_nm(0, g);
+  std::array<hal::JointCommand, 2> cmd{impedance(0.0, 0, 0), impedance(0.0, 0, 0)};
+  std::array<hal::JointState, 2> st{};
+  for (int i = 0; i < 8; ++i) r.tick(cmd, st);  // disabled: measured zeros
+  EXPECT_TRUE(r.arms->torque_measured(0, 1));
+  r.arms->set_request(hal::DriveRequest::enable);
+  int enabled_ticks = 0, unmeasured_enabled = 0, measured_enabled = 0;
+  for (int i = 0; i < 40; ++i) {
+    r.tick(cmd, st);
+    const bool on = r.arms->joint_status(0, 1).state == hal::DriveState::operation_enabled;
+    const bool measured = r.arms->torque_measured(0, 1);
+    if (!on) continue;
+    if (++enabled_ticks == 1) {
+      EXPECT_FALSE(measured) << "the enabling cycle's TPDO2 is old";
+    }
+    if (!measured) {
+      ++unmeasured_enabled;
+      EXPECT_EQ(st[0].effort_nm[1], 0.0);
+    } else {
+      ++measured_enabled;
+      EXPECT_NEAR(st[0].effort_nm[1], 40.0, 0.1) << "tick " << i;  // the drive's 0x6077
+    }
+  }
+  EXPECT_GT(enabled_ticks, 30);
+  EXPECT_EQ(unmeasured_enabled, 1);  // one cycle late, not more
+  EXPECT_GT(measured_enabled, 30);
+  // Dropping out (disable): the first TPDO2 after the change still says 40 N m.
+  r.arms->set_request(hal::DriveRequest::disable);
+  bool seen_off = false;
+  for (int i = 0; i < 10; ++i) {
+    r.tick(cmd, st);
+    const bool on = r.arms->joint_status(0, 1).state == hal::DriveState::operation_enabled;
+    if (on) continue;
+    if (!seen_off) {
+      EXPECT_FALSE(r.arms->torque_measured(0, 1));
+    }
+    seen_off = true;
+    EXPECT_LT(std::fabs(st[0].effort_nm[1]), 1.0) << "tick " << i;
+  }
+  EXPECT_TRUE(seen_off);
+  EXPECT_TRUE(r.arms->torque_measured(0, 1));
+}
+
+// A joint whose TPDO2 stops (its TPDO1 still comes) while it enables: no torque actual since the
+// enable, so its effort is no measurement; once that has lasted the TPDO1 stale time the arm is
+// stale, as for a missing TPDO1.
+TEST(ArmJoints, AJointWithoutATorqueActualSinceItsEnableGoesStale) {
+  Rig r(false);
+  std::string error;
+  ASSERT_TRUE(r.arms->start(error)) << error;
+  std::array<hal::JointCommand, 2> cmd{impedance(0.0, 10, 1), impedance(0.0, 10, 1)};
+  std::array<hal::JointState, 2> st{};
+  for (int i = 0; i < 4; ++i) r.tick(cmd, st);
+  r.drop_id = kCobTpdo2 + r.node(1, 6);
+  r.arms->set_request(hal::DriveRequest::enable);
+  std::array<hal::Status, 2> s{};
+  for (int i = 0; i < 20; ++i) s = r.tick(cmd, st);
+  EXPECT_EQ(r.arms->joint_status(1, 6).state, hal::DriveState::operation_enabled);
+  EXPECT_FALSE(r.arms->torque_measured(1, 6));
+  EXPECT_EQ(st[1].effort_nm[6], 0.0);
+  EXPECT_EQ(s[1], hal::Status::stale);
+  EXPECT_EQ(s[0], hal::Status::ok);
+  r.drop_id = 0;
+  for (int i = 0; i < 2; ++i) s = r.tick(cmd, st);
+  EXPECT_TRUE(r.arms->torque_measured(1, 6));
+  EXPECT_EQ(s[1], hal::Status::ok);
 }
 
 TEST(ArmJoints, CyclicReadWriteDoesNotAllocate) {

@@ -17,8 +17,9 @@ foreach(_t ${_sc_tests})
   endif()
 endforeach()
 
-# The guest runs the firmware's own binaries, tandem and tandem-drive-sim from ${CMAKE_BINARY_DIR}/bin
-# (tandem run --config config/vcan.yaml), next to an independent candump decoder. They must be
+# The guest runs the firmware's own binaries, tandem-sim (config/vcan.yaml: the socketcan backend
+# with simulated arms), tandem (production, arms on CAN: arms_can) and tandem-drive-sim from
+# ${CMAKE_BINARY_DIR}/bin, next to an independent candump decoder. They must be
 # built without TANDEM_NATIVE_ARCH (the release preset is portable): host-specific instructions
 # such as AVX-512 are not guaranteed to run under QEMU's TCG, and the test skips (77) if they are.
 add_executable(tandem-candump-check ${CMAKE_CURRENT_SOURCE_DIR}/candump_check.cpp)
@@ -33,7 +34,9 @@ add_test(NAME hil_vcan
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_hil.sh --bin ${CMAKE_BINARY_DIR}/bin
                  --config ${PROJECT_SOURCE_DIR}/config/vcan.yaml --work ${CMAKE_BINARY_DIR}/hil/work
                  ${_hil_native})
-set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 600 SKIP_RETURN_CODE 77)
+# Alone: under TCG the guest's one vCPU and the drive processes need the host's cores, and
+# arms_can fails at a host load of about 5 on 2 cores (drive lag, guest stalls).
+set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # An independent CANopen peer (issue 12 item 4, tests/hil/npm_peer/run_npm_peer.sh): the
 # firmware's master against drives made of the `canopen` npm package (npm_peer_fw_master), and

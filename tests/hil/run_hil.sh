@@ -2,13 +2,15 @@
 # Hardware-in-loop on vcan: builds an initramfs (static busybox, the CAN modules of the Debian
 # kernel, can-utils, the project's binaries and the libraries ldd lists), boots it with
 # qemu-system-x86_64 (TCG; -enable-kvm hangs on these machines) and runs tests/hil/scenarios.sh
-# inside. The controller is the firmware itself: BUILD/bin/tandem run --config config/vcan.yaml
-# (copied to /config/vcan.yaml in the guest, run from /). Prints one `HIL name PASS|FAIL detail`
+# inside. The controller is the firmware itself: BUILD/bin/tandem-sim run --config config/vcan.yaml
+# (copied to /config/vcan.yaml in the guest, run from /; its arms are the socketcan backend's
+# simulated ones, which the production `tandem` does not have), and BUILD/bin/tandem (production)
+# with the arms on CAN in the arms_can scenario. Prints one `HIL name PASS|FAIL detail`
 # line per scenario and exits 0 when all pass, 1 when any fails, 77 (ctest skip) only when QEMU
 # or a bootable kernel is missing, or when the binaries were built for the host CPU.
 #
-#   tests/hil/run_hil.sh --bin BUILD/bin   (targets tandem, tandem-drive-sim, tandem-candump-check,
-#                                           tandem-can-storm)
+#   tests/hil/run_hil.sh --bin BUILD/bin   (targets tandem, tandem-sim, tandem-drive-sim,
+#                                           tandem-candump-check, tandem-can-storm)
 #                        [--config config/vcan.yaml] [--work DIR] [--only SCENARIO]
 #                        [--scenarios FILE] [--native-arch] [--install-deps]
 set -u
@@ -50,7 +52,7 @@ for t in candump cansend cangen; do
   command -v $t >/dev/null || { echo "run_hil.sh: $t missing (apt-get install can-utils)" >&2; exit 1; }
 done
 [ -x /bin/busybox ] && file -L /bin/busybox | grep -q static || { echo "run_hil.sh: /bin/busybox is not static (apt-get install busybox-static)" >&2; exit 1; }
-for b in tandem tandem-drive-sim tandem-candump-check tandem-can-storm; do
+for b in tandem tandem-sim tandem-drive-sim tandem-candump-check tandem-can-storm; do
   [ -x "$bin/$b" ] || { echo "run_hil.sh: $bin/$b not built (cmake --build ... --target $b)" >&2; exit 1; }
 done
 
@@ -66,7 +68,7 @@ copy_with_libs() {  # FILE -> /usr/bin, and its libraries at their own paths
   done
 }
 for t in candump cansend cangen; do copy_with_libs "$(command -v $t)"; done
-for b in tandem tandem-drive-sim tandem-candump-check tandem-can-storm; do copy_with_libs "$bin/$b"; done
+for b in tandem tandem-sim tandem-drive-sim tandem-candump-check tandem-can-storm; do copy_with_libs "$bin/$b"; done
 cp "$config" "$root/config/vcan.yaml"
 # The guest runs config/vcan.yaml with its timing tolerances widened and the MLP swapped for the
 # constant-velocity predictor: TCG on a shared 2-core host delays the loop by up to ~150 ms (one
@@ -113,8 +115,13 @@ hil_push:                    # added by tests/hil/run_hil.sh for the nominal sce
 PUSH
 # The arms_can scenario's config: the robot's layout, every joint a CiA 402 drive on its arm's
 # bus (vcan1 left, vcan2 right: config/robot.yaml's node ids), served by tandem-drive-sim.
+# Its loop runs at SCHED_FIFO 80 as on the robot (config/robot.yaml): there the drives are
+# separate hardware; in the guest's one vCPU three drive processes and candump share the CPU
+# with it, and at equal priority they took its tick compute from ~1 ms to ~7 ms (median).
 grep -q '^  source: simulated$' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no arms.source: simulated line to put the arms on CAN" >&2; exit 2; }
+grep -qE '^  sched_fifo_priority: 0( |$)' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no loop.sched_fifo_priority: 0 line to raise for arms_can" >&2; exit 2; }
 sed -e 's/^  source: simulated$/  source: can\n  left:\n    interface: vcan1\n  right:\n    interface: vcan2/' \
+    -E -e 's/^(  sched_fifo_priority: )0( |$)/\180\2/' \
   "$root/config/vcan-tcg.yaml" > "$root/config/vcan-tcg-arms.yaml"
 # The sigstop scenario's config: the nominal push plus the Linux watchdog device (softdog in the
 # guest, loaded with soft_noboot=1 so it logs instead of rebooting the guest), 3 s: after the

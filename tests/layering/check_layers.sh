@@ -36,10 +36,10 @@ declare -A ALLOWED=(
   [app/sim]="app/sim app control model estimator hal hal/canopen hal/socketcan hal/ctl_socket hal/sim tools/data"
 )
 
-# The socketcan backend still holds simulated arms in the firmware process until the arm joints
-# are on CAN (issue 12 item 1); then the production binary links no simulation code at all.
-KNOWN="app/socketcan_backend.cpp -> hal/sim
-tandem links tandem_sim"
+# None left: the socketcan backend's simulated arms moved to tandem-sim (app/sim/socketcan_sim_arms.*,
+# issue 12), so the production binary links no simulation code at all. A new arrow goes here
+# only with the issue that removes it.
+KNOWN=""
 
 found=""
 for module in "${!ALLOWED[@]}"; do

@@ -300,6 +300,31 @@ TEST(JointDriveSim, RefusesBusSpecsThatAreNotOneOrTwoArms) {
   EXPECT_DOUBLE_EQ(sim->position_rad(7), nominal_arm_configuration(model::Arm::right)(0));
 }
 
+// One process per arm bus (tandem-drive-sim --joint-arm right): the right arm alone is the right
+// arm, with its own start pose and the right arm's gravity; only one arm of 7 ids may be so.
+TEST(JointDriveSim, TheRightArmAloneIsTheRightArm) {
+  RingBus a, b;
+  JointDriveSimConfig c = default_joint_drive_sim_config();
+  c.first_arm = 1;
+  std::string error;
+  const std::vector<std::uint8_t> seven{21, 22, 23, 24, 25, 26, 27};
+  EXPECT_FALSE(JointDriveSim::create({{&a, "vcan1", seven}, {&b, "vcan2", seven}}, c, error));
+  EXPECT_NE(error.find("--joint-arm right: expected one arm of 7 ids"), std::string::npos) << error;
+  auto sim = JointDriveSim::create({{&a, "vcan2", seven}}, c, error);
+  ASSERT_TRUE(sim) << error;
+  ASSERT_EQ(sim->arm_count(), 1);
+  EXPECT_EQ(sim->plant(0).config().arm, model::Arm::right);
+  for (int j = 0; j < kJ; ++j) {
+    EXPECT_EQ(sim->arm_of(j), 1);
+    EXPECT_DOUBLE_EQ(sim->position_rad(j), nominal_arm_configuration(model::Arm::right)(j));
+  }
+  sim->plant(0).step(0.0);
+  const model::JointVector g =
+      model::gravity_torque_nm(model::Arm::right, nominal_arm_configuration(model::Arm::right),
+                               c.payload_kg, c.gripper_offset_m);
+  for (int j = 0; j < kJ; ++j) EXPECT_NEAR(sim->plant(0).external_torque_nm()(j), -g(j), 1e-9);
+}
+
 TEST(JointPlant, PolarityMapsTheUrdfAngleAndTorqueOntoTheDrivesAxis) {
   JointDriveSimConfig c = default_joint_drive_sim_config();
   c.polarity[0][1] = -1;

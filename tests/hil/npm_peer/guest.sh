@@ -46,12 +46,12 @@ fw_master)
   # TCG is no reason to start again. The loop form keeps the attempts file the host reads.
   for attempt in 1; do
     echo $attempt > "$out/fw.attempts"
-    tandem run --config "$cfg" --duration 14 --quiet --summary-json "$out/fw.json" > "$out/fw.out" 2> "$out/fw.err" &
+    tandem-sim run --config "$cfg" --duration 14 --quiet --summary-json "$out/fw.json" > "$out/fw.out" 2> "$out/fw.err" &
     T=$!; echo $T >> $PIDS
     # The operator: arm once the firmware accepts it (it refuses until the drives are up).
     until_ms=$(( $(now_ms) + 90000 ))
     while [ "$(now_ms)" -lt $until_ms ]; do
-      tandem ctl --config "$cfg" arm >> "$out/fw.ctl" 2>&1 && { mark armed; renice -n 0 -p $JS > /dev/null; break; }
+      tandem-sim ctl --config "$cfg" arm >> "$out/fw.ctl" 2>&1 && { mark armed; renice -n 0 -p $JS > /dev/null; break; }
       kill -0 $T 2>/dev/null || break
       sleep 0.2
     done

@@ -10,7 +10,8 @@
 #       npm ci (the pinned packages, native addons built against /usr/include/node) into DIR.
 #   run_npm_peer.sh fw_master|js_master --bin BUILD/bin --npm-dir DIR --work DIR
 #                   [--js-args "ARGS"] [--node-flags "FLAGS"]
-#       fw_master: tandem run --config fw_master.yaml against four js_drives.js drives;
+#       fw_master: tandem-sim run --config fw_master.yaml (the wheel master with simulated arms:
+#                  the peer plays the four wheel drives) against four js_drives.js drives;
 #       js_master: js_master.js against tandem-drive-sim (nodes 1 and 2).
 #       --js-args: extra arguments for js_drives.js / js_master.js (e.g. --require-mapping);
 #       --node-flags: for node itself (e.g. --jitless, measured slower here).
@@ -83,7 +84,7 @@ done
 [ -n "$kver" ] || skip "no /boot/vmlinuz-* with CAN modules under /lib/modules (apt-get install linux-image-amd64)"
 [ -r /boot/vmlinuz-$kver ] || skip "/boot/vmlinuz-$kver not readable"
 [ -x /bin/busybox ] && file -L /bin/busybox | grep -q static || fail "/bin/busybox is not static (apt-get install busybox-static)"
-for b in tandem tandem-drive-sim; do
+for b in tandem-sim tandem-drive-sim; do
   [ -x "$bin/$b" ] || fail "$bin/$b not built (cmake --build ... --target $b)"
 done
 [ -f "$npm_dir/node_modules/canopen/package.json" ] && [ -f "$npm_dir/node_modules/socketcan/package.json" ] ||
