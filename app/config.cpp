@@ -238,6 +238,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.number("joint_position_margin_rad", s.joint_position_margin_rad, 0.0, 0.5);
     r.joint_array("max_effort_nm", s.max_effort_nm, 0.0, 500.0);
     r.number("max_gripper_displacement_m", s.max_gripper_displacement_m, 0.0, 1.0);
+    r.number("max_grip_span_change_m", s.max_grip_span_change_m, 0.0, 1.0);
     r.number("max_base_speed_mps", s.max_base_speed_mps, 0.0, 5.0);
     r.number("max_base_yaw_rate_radps", s.max_base_yaw_rate_radps, 0.0, 10.0);
     r.number("max_base_accel_mps2", s.max_base_accel_mps2, 0.0, 50.0);

@@ -96,6 +96,7 @@ std::string to_json(const RunSummary& s) {
     << "  \"tick_compute_us\": " << timing(s.tick_compute_us) << ",\n"
     << "  \"wakeup_latency_us\": " << timing(s.wakeup_latency_us) << ",\n"
     << "  \"safety_state\": " << quoted(s.safety_state) << ",\n"
+    << "  \"max_grip_span_change_m\": " << num(s.max_grip_span_change_m) << ",\n"
     << "  \"faults\": " << list(s.faults) << ",\n"
     << "  \"faults_cleared\": " << list(s.faults_cleared) << ",\n"
     << "  \"operator\": {\"input\": " << quoted(s.operator_input.input)

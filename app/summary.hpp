@@ -33,6 +33,7 @@ struct RunSummary {
   TimingSummary tick_compute_us;
   TimingSummary wakeup_latency_us;
   std::string safety_state;
+  double max_grip_span_change_m = 0;  // the safety monitor's rigid-table check, largest seen
   std::vector<std::string> faults;  // "name" or "name[index]=value @tick"
   std::vector<std::string> faults_cleared;  // latched earlier, cleared by an operator reset
   struct Operator {

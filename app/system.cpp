@@ -218,6 +218,7 @@ RunSummary System::summary() const {
   s.tick_compute_us = summarize(rs.compute);
   s.wakeup_latency_us = summarize(rs.wakeup_latency);
   s.safety_state = ctrl::to_string(safety_->state());
+  s.max_grip_span_change_m = safety_->max_grip_span_change_seen_m();
   for (int i = 0; i < safety_->fault_count(); ++i)
     s.faults.push_back(format_fault(safety_->fault_at(i)));
   for (int i = 0; i < tick_->cleared_fault_count(); ++i) {

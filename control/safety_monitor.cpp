@@ -68,6 +68,8 @@ const char* validate(const SafetyConfig& c) {
   }
   if (!finite_pos(c.max_gripper_displacement_m))
     return "max_gripper_displacement_m: expected a finite number > 0";
+  if (!finite_pos(c.max_grip_span_change_m))
+    return "max_grip_span_change_m: expected a finite number > 0";
   if (!finite_pos(c.max_stiffness_nm_per_rad))
     return "max_stiffness_nm_per_rad: expected a finite number > 0";
   if (!finite_pos(c.max_damping_nms_per_rad))
@@ -186,6 +188,21 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
         latch(fault::kGripperDisplacement, tick.tick, a, n);
       }
     }
+  }
+  if (estimate.reference_set && estimate.arms_valid) {
+    // Start positions are current - displacement, so the span at the start needs no state here.
+    const auto& p = estimate.gripper_position_m;
+    const auto& d = estimate.gripper_displacement_m;
+    double now2 = 0, start2 = 0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double r = p[0][k] - p[1][k];
+      const double r0 = r - (d[0][k] - d[1][k]);
+      now2 += r * r;
+      start2 += r0 * r0;
+    }
+    const double change = std::fabs(std::sqrt(now2) - std::sqrt(start2));
+    if (change > max_grip_span_change_seen_m_) max_grip_span_change_seen_m_ = change;
+    if (!(change <= c.max_grip_span_change_m)) latch(fault::kGripSpan, tick.tick, -1, change);
   }
 }
 

@@ -40,6 +40,7 @@ inline constexpr const char* kJointPosition = "joint_position_limit";
 inline constexpr const char* kJointVelocity = "joint_velocity_limit";
 inline constexpr const char* kArmEffort = "arm_effort_limit";
 inline constexpr const char* kGripperDisplacement = "gripper_displacement_limit";
+inline constexpr const char* kGripSpan = "grip_span_inconsistent";
 inline constexpr const char* kBaseSpeed = "base_speed_limit";
 inline constexpr const char* kBaseAccel = "base_accel_limit";
 inline constexpr const char* kJointStale = "joint_data_stale";
@@ -74,6 +75,13 @@ struct SafetyConfig {
   hal::JointArray max_effort_nm{25.0, 25.0, 25.0, 25.0, 8.0, 8.0, 8.0};
   // |per-arm displacement from the start pose|; follow mode stands at v / gain_xy_per_s.
   double max_gripper_displacement_m = 0.25;
+  // Both grippers hold one rigid table, so the distance between them (each arm's FK from its own
+  // joint readings) may change only by the grasps' give. A frozen or slipped joint encoder on
+  // either arm breaks that as soon as the table moves, though every reading stays fresh and
+  // inside its limits: the one check that sees a stale position behind a live drive. The
+  // simulation's grasp springs give at most 0.4 mm over every task; a real grasp's give has to
+  // be measured on the robot and the limit set above it.
+  double max_grip_span_change_m = 0.01;
   double max_stiffness_nm_per_rad = 500.0;  // command clamp
   double max_damping_nms_per_rad = 50.0;    // command clamp
 
@@ -167,6 +175,8 @@ class SafetyMonitor {
   int fault_count() const { return fault_count_; }
   const FaultRecord& fault_at(int i) const { return faults_[static_cast<std::size_t>(i)]; }
   bool has_fault(const char* name) const;
+  // The largest grip span change seen since construction (check_arms), for the run summary.
+  double max_grip_span_change_seen_m() const { return max_grip_span_change_seen_m_; }
   std::uint64_t faults_dropped() const { return faults_dropped_; }  // list was full
   const SafetyConfig& config() const { return config_; }
 
@@ -196,6 +206,7 @@ class SafetyMonitor {
   std::array<hal::JointArray, hal::kArms> last_good_q_{};
   std::array<bool, hal::kArms> have_good_q_{};
   std::array<hal::JointArray, hal::kArms> hold_q_{};
+  double max_grip_span_change_seen_m_ = 0.0;
 
   std::array<double, kSpeedRing> speed_x_ring_{};
   std::array<double, kSpeedRing> speed_y_ring_{};

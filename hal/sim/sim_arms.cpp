@@ -55,6 +55,16 @@ void SimArms::fill(const ArmState& a, hal::JointState& out) const {
   if (a.nan_joint >= 0 && a.nan_joint < hal::kJointsPerArm) {
     out.position_rad[static_cast<std::size_t>(a.nan_joint)] = std::numeric_limits<double>::quiet_NaN();
   }
+  if (a.frozen_joint >= 0 && a.frozen_joint < hal::kJointsPerArm) {
+    out.position_rad[static_cast<std::size_t>(a.frozen_joint)] = a.frozen_position_rad;
+    out.velocity_radps[static_cast<std::size_t>(a.frozen_joint)] = 0.0;
+  }
+}
+
+void SimArms::set_frozen_encoder(int arm, int joint) {
+  ArmState& a = arm_[idx(arm)];
+  a.frozen_joint = joint >= 0 && joint < hal::kJointsPerArm ? joint : -1;
+  if (a.frozen_joint >= 0) a.frozen_position_rad = a.q(a.frozen_joint);
 }
 
 hal::Status SimArms::read(int arm, hal::JointState& out) {
@@ -128,6 +138,7 @@ void SimArms::set_stale_fault(int arm, bool on) {
 void SimArms::clear_faults() {
   for (ArmState& a : arm_) {
     a.nan_joint = -1;
+    a.frozen_joint = -1;
     a.read_fails = false;
     a.stale = false;
   }

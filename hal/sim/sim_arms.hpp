@@ -57,6 +57,9 @@ class SimArms final : public hal::ArmJoints {
   void set_nan_fault(int arm, int joint) { arm_[idx(arm)].nan_joint = joint; }
   void set_stale_fault(int arm, bool on);
   void set_read_failure(int arm, bool on) { arm_[idx(arm)].read_fails = on; }
+  // The joint's encoder stops: its position reads what it was now and its velocity 0 (both
+  // come from that encoder), while the reading stays fresh and the arm moves on. joint < 0 clears.
+  void set_frozen_encoder(int arm, int joint);
   void clear_faults();
 
   void hash_into(StateHash& h) const;
@@ -69,6 +72,8 @@ class SimArms final : public hal::ArmJoints {
     bool read_fails = false;
     bool stale = false;
     hal::JointState frozen{};
+    int frozen_joint = -1;
+    double frozen_position_rad = 0;
   };
   static std::size_t idx(int arm) { return static_cast<std::size_t>(arm); }
   void fill(const ArmState& a, hal::JointState& out) const;

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <thread>
 
@@ -114,6 +115,22 @@ TEST(FaultInjection, StaleJointData) {
       [](System& s, const TickTiming&) { robot_of(s).sim_arms().set_stale_fault(1, true); },
       ctrl::fault::kJointStale);
   expect_fault_within(o, ctrl::fault::kJointStale, 5);
+}
+
+// A joint encoder that stops mid-task (the reading stays fresh and inside every limit, the
+// drive alive): the grip span the two arms' FK give stops matching the rigid table once the
+// team's motion has moved that joint by enough. The left shoulder (s1) frozen during the lift of
+// lift_forward. (Without a fault the span changes by at most 0.4 mm over the twelve tasks; with
+// s1 frozen at this tick by 1-2 mm on the level tasks, where s1 hardly moves, and 13-19 mm on
+// the lifts.)
+TEST(FaultInjection, FrozenJointEncoder) {
+  const Outcome o = run_with(
+      [](System& s, const TickTiming&) { robot_of(s).sim_arms().set_frozen_encoder(0, 1); },
+      ctrl::fault::kGripSpan, 1, sim_config("lift_forward", kDurationPlan));
+  std::printf("frozen encoder: latched at tick %llu (%llu after the injection); faults %s\n",
+              static_cast<unsigned long long>(o.fault_tick),
+              static_cast<unsigned long long>(o.fault_tick - kInject), o.faults.c_str());
+  expect_fault_within(o, ctrl::fault::kGripSpan, 1000);
 }
 
 // Three consecutive ticks that take 12 ms of (simulated) time each: the third is a fault.

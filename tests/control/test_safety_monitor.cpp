@@ -109,6 +109,16 @@ const FaultCase kCases[] = {
      [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
        e.gripper_displacement_m[1] = {0.2, 0.2, 0.1};
      }},
+    // One gripper 2 cm further along the table than at the start, the other where it was: the
+    // rigid table's grip span changed by 2 cm (limit 1 cm), though each arm is well inside its
+    // displacement limit.
+    {fault::kGripSpan, -1,
+     [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
+       e.gripper_position_m[0] = {0.7, 0.25, 0.1};
+       e.gripper_position_m[1] = {0.7, -0.25, 0.1};
+       e.gripper_displacement_m[0] = {0.0, 0.02, 0.0};
+       e.gripper_displacement_m[1] = {0.0, 0.0, 0.0};
+     }},
     {fault::kBaseSpeed, 0,
      [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
        e.base_twist.vy_mps = 1.3;
