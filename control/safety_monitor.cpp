@@ -177,6 +177,7 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
       }
       if (std::fabs(tau) > c.max_effort_nm[ji]) latch(fault::kArmEffort, tick.tick, index, tau);
     }
+    if (js.drives_reported) check_joint_drives(js, a, tick, available);
     if (finite_all(js.position_rad)) {
       last_good_q_[ai] = js.position_rad;
       have_good_q_[ai] = true;
@@ -203,6 +204,41 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
     const double change = std::fabs(std::sqrt(now2) - std::sqrt(start2));
     if (change > max_grip_span_change_seen_m_) max_grip_span_change_seen_m_ = change;
     if (!(change <= c.max_grip_span_change_m)) latch(fault::kGripSpan, tick.tick, -1, change);
+  }
+}
+
+// A drive's own fault, EMCY or lost heartbeat (a wheel's or a joint's, named by `index`). In
+// init a fault or EMCY only blocks: init is where the fault_reset request goes out after an
+// operator reset(), so the old fault must not re-latch before it is cleared. Returns whether the
+// drive reports a fault state.
+bool SafetyMonitor::check_drive_status(const hal::DriveStatus& d, int index, const SafetyTick& tick,
+                                       bool& available) {
+  const bool faulted = is_drive_fault(d.state);
+  if (faulted) {
+    if (state_ == SafetyState::init) {
+      available = false;
+    } else {
+      latch(fault::kDriveFault, tick.tick, index, d.statusword);
+    }
+  }
+  if (d.emcy_pending) {
+    if (state_ == SafetyState::init) {
+      available = false;
+    } else {
+      latch(fault::kDriveEmcy, tick.tick, index, d.emcy_code);
+    }
+  }
+  if (!d.heartbeat_ok) availability(fault::kDriveHeartbeat, tick.tick, index, 0.0, available);
+  return faulted;
+}
+
+// The arm joints that are drives (on CAN). No drop-out check: the arm HAL reports a joint that
+// leaves operation enabled as stale or failed.
+void SafetyMonitor::check_joint_drives(const hal::JointState& js, int arm, const SafetyTick& tick,
+                                       bool& available) {
+  for (int j = 0; j < hal::kJointsPerArm; ++j) {
+    check_drive_status(js.drive[static_cast<std::size_t>(j)], arm * hal::kJointsPerArm + j, tick,
+                       available);
   }
 }
 
@@ -267,24 +303,7 @@ void SafetyMonitor::check_drives(const SensorFrame& frame, const SafetyTick& tic
     const auto wi = static_cast<std::size_t>(w);
     const hal::DriveStatus& d = frame.base.drive[wi];
     const int index = kWheelIndexBase + w;
-    // In init a drive fault or EMCY only blocks: init is where the fault_reset request goes out
-    // after an operator reset(), so the old fault must not re-latch before it is cleared.
-    if (is_drive_fault(d.state)) {
-      drive_fault_seen_ = true;
-      if (state_ == SafetyState::init) {
-        available = false;
-      } else {
-        latch(fault::kDriveFault, tick.tick, index, d.statusword);
-      }
-    }
-    if (d.emcy_pending) {
-      if (state_ == SafetyState::init) {
-        available = false;
-      } else {
-        latch(fault::kDriveEmcy, tick.tick, index, d.emcy_code);
-      }
-    }
-    if (!d.heartbeat_ok) availability(fault::kDriveHeartbeat, tick.tick, index, 0.0, available);
+    if (check_drive_status(d, index, tick, available)) drive_fault_seen_ = true;
     if (frame.now_ns - d.last_tpdo_ns > config_.max_tpdo_age_ns) {
       availability(fault::kTpdoStale, tick.tick, index, age_s(frame.now_ns, d.last_tpdo_ns),
                    available);

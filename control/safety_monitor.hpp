@@ -188,6 +188,10 @@ class SafetyMonitor {
   void check_base(const SensorFrame& frame, const StateEstimate& estimate, const SafetyTick& tick,
                   bool& available);
   void check_drives(const SensorFrame& frame, const SafetyTick& tick, bool& available);
+  bool check_drive_status(const hal::DriveStatus& d, int index, const SafetyTick& tick,
+                          bool& available);
+  void check_joint_drives(const hal::JointState& js, int arm, const SafetyTick& tick,
+                          bool& available);
   void check_estimate(const StateEstimate& estimate, const SafetyTick& tick);
   bool filter_command(const ControlOutput& command, const SafetyTick& tick);
   void hold_arms(const std::array<hal::JointArray, hal::kArms>& q);

@@ -2,6 +2,7 @@
 #include <array>
 #include <cstdint>
 
+#include "hal/drive_status.hpp"
 #include "hal/status.hpp"
 
 namespace tandem::hal {
@@ -16,6 +17,11 @@ struct JointState {
   JointArray position_rad{};
   JointArray velocity_radps{};
   JointArray effort_nm{};  // beyond holding the arm against gravity (impedance + interaction)
+  // Joints that are drives of their own (CiA 402 on CAN) report each drive's state, so that the
+  // safety monitor sees a joint's fault, EMCY or lost heartbeat as it sees a wheel's; arms
+  // reached through their own controller (the simulated arms) leave drives_reported false.
+  bool drives_reported = false;
+  std::array<DriveStatus, kJointsPerArm> drive{};
 };
 
 // Low-impedance joint position set-point: tau = K (q_set - q) - D qdot (+ backend gravity comp).

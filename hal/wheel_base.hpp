@@ -2,34 +2,12 @@
 #include <array>
 #include <cstdint>
 
+#include "hal/drive_status.hpp"
 #include "hal/status.hpp"
 
 namespace tandem::hal {
 
 inline constexpr int kWheels = 4;  // front-left, front-right, rear-left, rear-right
-
-// CiA 402 power states as decoded from the statusword.
-enum class DriveState : std::uint8_t {
-  not_ready_to_switch_on,
-  switch_on_disabled,
-  ready_to_switch_on,
-  switched_on,
-  operation_enabled,
-  quick_stop_active,
-  fault_reaction_active,
-  fault,
-  unknown,  // statusword pattern not in CiA 402 table, or no TPDO received yet
-};
-
-struct DriveStatus {
-  DriveState state = DriveState::unknown;
-  std::uint16_t statusword = 0;
-  bool heartbeat_ok = false;     // heartbeat received within the consumer time
-  bool emcy_pending = false;     // an EMCY other than "error reset / no error" was received
-  std::uint16_t emcy_code = 0;   // last EMCY error code (0x0000 = none)
-  std::uint8_t error_register = 0;
-  std::int64_t last_tpdo_ns = 0;  // when the last TPDO arrived (HAL clock)
-};
 
 struct WheelBaseState {
   std::int64_t stamp_ns = 0;

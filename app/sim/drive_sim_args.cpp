@@ -51,8 +51,11 @@ bool parse_fault(const std::string& spec, Fault& f, std::string& error) {
     f.kind = FaultKind::kill;
   } else if (parts[0] == "noheartbeat" && parts.size() == 2) {
     f.kind = FaultKind::no_heartbeat;
+  } else if (parts[0] == "freeze" && parts.size() == 2) {
+    f.kind = FaultKind::freeze_encoder;
   } else {
-    error = "--fault " + spec + ": expected emcy:NODE:CODE, kill:NODE or noheartbeat:NODE";
+    error =
+        "--fault " + spec + ": expected emcy:NODE:CODE, kill:NODE, noheartbeat:NODE or freeze:NODE";
     return false;
   }
   return true;

@@ -10,7 +10,7 @@
 
 namespace tandem::drive_sim {
 
-enum class FaultKind { emcy, kill, no_heartbeat };
+enum class FaultKind { emcy, kill, no_heartbeat, freeze_encoder };
 
 struct Fault {
   FaultKind kind = FaultKind::emcy;

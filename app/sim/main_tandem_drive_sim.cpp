@@ -8,6 +8,7 @@
 //   SPEC: emcy:NODE:CODE@SECONDS   fault with that EMCY code (hex 0x2310 or decimal)
 //         kill:NODE@SECONDS        the node stops answering (no frames in or out)
 //         noheartbeat:NODE@SECONDS the node stops its heartbeat producer
+//         freeze:NODE@SECONDS      the node's encoder stops (position held, velocity 0; alive)
 //         (a wheel or a joint node; with the same id on two interfaces, both)
 //   --joint-bus IFACE:ID,ID,...: arm joint drives (DriveKind::joint, CST / CSP) on IFACE, s0..w2
 //         in that order; 7 ids = one arm (the first --joint-bus is the left arm, a second the
@@ -100,7 +101,8 @@ int usage(const std::string& msg) {
                "tandem-drive-sim: %s\nusage: tandem-drive-sim [--can IFACE --nodes 1,2,3,4] "
                "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--joint-arm left|right] "
                "[--plant-step-ms MS] [--push FX,FY,FZ@START-STOP[:RAMP]] "
-               "[--duration S] [--step-ms MS] [--fault emcy:N:CODE@S|kill:N@S|noheartbeat:N@S]... "
+               "[--duration S] [--step-ms MS] [--fault "
+               "emcy:N:CODE@S|kill:N@S|noheartbeat:N@S|freeze:N@S]... "
                "[--panel ID --panel-file FILE]\n",
                msg.c_str());
   return 2;
@@ -146,6 +148,7 @@ void inject(const Fault& f, canopen::DriveEmulator& d, double t_s) {
   if (f.kind == FaultKind::emcy) d.inject_fault(f.code);
   if (f.kind == FaultKind::kill) d.kill();
   if (f.kind == FaultKind::no_heartbeat) d.set_heartbeat_enabled(false);
+  if (f.kind == FaultKind::freeze_encoder) d.set_encoder_frozen(true);
   std::printf("drive-fault t=%.3f node=%d\n", t_s, f.node);
 }
 

@@ -74,6 +74,7 @@ hal::Status CanopenArmJoints::read(int arm, hal::JointState& out) {
   const auto a = static_cast<std::size_t>(arm);
   hal::Status status = m.bus_ok() ? hal::Status::ok : hal::Status::failed;
   out.stamp_ns = now;
+  out.drives_reported = true;
   for (int j = 0; j < hal::kJointsPerArm; ++j) {
     const auto k = static_cast<std::size_t>(j);
     const int d = first_drive(arm) + j;
@@ -86,6 +87,7 @@ hal::Status CanopenArmJoints::read(int arm, hal::JointState& out) {
     torque_measured_[a][k] = measured;
     out.effort_nm[k] = measured ? torque_nm(u, r.torque) : 0.0;
     hal::Status s = m.status(d, now, status_[a][k]);
+    out.drive[k] = status_[a][k];
     // No torque actual since the power change for longer than a TPDO1 may be missing: as stale
     // as a missing TPDO1 (the monitor's effort check would otherwise look at 0 for good).
     if (!measured && s == hal::Status::ok && now - r.power_change_ns > m.config().tpdo_stale_ns) {

@@ -85,11 +85,18 @@ std::uint16_t DriveEmulator::statusword() const {
   return s;
 }
 
+void DriveEmulator::set_encoder_frozen(bool on) {
+  if (on && !encoder_frozen_) frozen_position_units_ = position_units();
+  encoder_frozen_ = on;
+}
+
 std::int32_t DriveEmulator::velocity_units() const {
+  if (encoder_frozen_) return 0;
   if (params_.kind == DriveKind::joint) return position_increments(joint_axis(), velocity_radps_);
   return to_drive_units(velocity_radps_, params_.velocity_unit_radps);
 }
 std::int32_t DriveEmulator::position_units() const {
+  if (encoder_frozen_) return frozen_position_units_;
   if (params_.kind == DriveKind::joint) return position_increments(joint_axis(), position_rad_);
   return to_drive_units(position_rad_, params_.position_unit_rad);
 }

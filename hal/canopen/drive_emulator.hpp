@@ -121,6 +121,9 @@ class DriveEmulator {
   void kill() { killed_ = true; }
   void power_cycle(std::int64_t now_ns);
   void set_heartbeat_enabled(bool on) { heartbeat_enabled_ = on; }
+  // The position encoder stops: 0x6064 holds the value it had and 0x606C reads 0 (both come from
+  // it), while the drive, its heartbeat and its dynamics go on. false: the encoder reads again.
+  void set_encoder_frozen(bool on);
   // XOR applied to the statusword as sent (TPDO and SDO), to emulate a corrupted statusword.
   void set_statusword_corruption(std::uint16_t xor_mask) { sw_xor_ = xor_mask; }
 
@@ -226,6 +229,8 @@ class DriveEmulator {
   std::int64_t next_hb_ns_ = 0;
   bool killed_ = false;
   bool heartbeat_enabled_ = true;
+  bool encoder_frozen_ = false;
+  std::int32_t frozen_position_units_ = 0;
 
   // object dictionary
   std::uint16_t producer_hb_ms_ = 0;  // 0x1017

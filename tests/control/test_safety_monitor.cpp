@@ -74,6 +74,16 @@ TEST(SafetyMonitor, AvailabilityProblemsHoldInitBackWithoutLatching) {
   EXPECT_TRUE(r.mon.has_fault(fault::kArmEffort));
 }
 
+void healthy_joint_drives(SensorFrame& f) {
+  for (hal::JointState& a : f.arm) {
+    a.drives_reported = true;
+    for (hal::DriveStatus& d : a.drive) {
+      d.state = hal::DriveState::operation_enabled;
+      d.heartbeat_ok = true;
+    }
+  }
+}
+
 struct FaultCase {
   const char* expected;
   int index;
@@ -118,6 +128,23 @@ const FaultCase kCases[] = {
        e.gripper_position_m[1] = {0.7, -0.25, 0.1};
        e.gripper_displacement_m[0] = {0.0, 0.02, 0.0};
        e.gripper_displacement_m[1] = {0.0, 0.0, 0.0};
+     }},
+    // Arm joints that are CiA 402 drives (on CAN): a joint's own fault and EMCY, named by joint.
+    {fault::kDriveEmcy, 9,
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       healthy_joint_drives(f);
+       f.arm[1].drive[2].emcy_pending = true;
+       f.arm[1].drive[2].emcy_code = 0x2310;
+     }},
+    {fault::kDriveFault, 3,
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       healthy_joint_drives(f);
+       f.arm[0].drive[3].state = hal::DriveState::fault;
+     }},
+    {fault::kDriveHeartbeat, 13,
+     [](SensorFrame& f, StateEstimate&, ControlOutput&, SafetyTick&) {
+       healthy_joint_drives(f);
+       f.arm[1].drive[6].heartbeat_ok = false;
      }},
     {fault::kBaseSpeed, 0,
      [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
@@ -193,10 +220,12 @@ TEST(SafetyMonitor, EachCheckRaisesItsFaultWhichLatchesUntilReset) {
     r.to_running();
     const SafetyOutput& o = r.step_with(fc.mutate);
     const std::uint64_t raised_at = r.tick.tick;
-    // A drive's own fault brakes all four at once (quick stop); every other fault ramps.
+    // A wheel drive's own fault brakes all four at once (quick stop); every other fault ramps,
+    // a joint drive's too (the wheels are sound, and the arms hold).
     const std::string name = fc.expected;
-    const bool drive_level = name == fault::kTpdoStale || name == fault::kDriveFault ||
-                             name == fault::kDriveHeartbeat || name == fault::kDriveEmcy;
+    const bool drive_level = (name == fault::kTpdoStale || name == fault::kDriveFault ||
+                              name == fault::kDriveHeartbeat || name == fault::kDriveEmcy) &&
+                             fc.index >= kWheelIndexBase;
     EXPECT_EQ(o.state, drive_level ? SafetyState::fault : SafetyState::safe_stop) << fc.expected;
     if (drive_level) {
       EXPECT_EQ(o.wheels.request, hal::DriveRequest::quick_stop) << fc.expected;

@@ -10,7 +10,8 @@
 # matter, a candump capture decoded independently (tandem-candump-check).
 # One `HIL-RESULT NAME PASS|FAIL detail` line per scenario; logs of a failed one follow it.
 # Scenarios: nominal, drive_killed, heartbeat_lost, emcy, fault_statusword, flood,
-# controller_killed, error_frames, error_storm, link_down, operator, sigstop, panel, arms_can.
+# controller_killed, error_frames, error_storm, link_down, operator, sigstop, panel, arms_can,
+# joint_lost, joint_emcy, joint_frozen.
 PATH=/bin:/sbin:/usr/bin:/usr/sbin
 L=/tmp/hil
 mkdir -p $L
@@ -52,7 +53,7 @@ want() {
   if [ -z "$ONLY" ]; then
     case " $EXPLICIT_ONLY " in *" $1 "*) return 1 ;; esac
   else
-    [ "$ONLY" = "$1" ] || return 1
+    case ",$ONLY," in *",$1,"*) ;; *) return 1 ;; esac  # --only A,B,...
   fi
   touch $L/.scenario_start
   ( sleep $SCENARIO_S
@@ -511,30 +512,31 @@ fi
 # guest_idle what the guest's one vCPU had left (6-26 % measured): this scenario needs most of
 # a host core. On a host loaded by other work (load average >= ~5 on 2 cores) the arms' drives
 # fell 0.3-0.6 s behind and the run failed (arm oscillation: gripper displacement, follow).
-if want arms_can; then
-  ok=1; why=""
-  candump -L vcan0 > $L/arms.can 2>&1 &
+# The robot on its three buses and the production firmware for DURATION s: one drive process
+# per bus (the wheels, each arm), stepped every 5 ms (the SYNC period), so that a bus's frames
+# are not queued behind the other buses' in one process on the guest's one vCPU. Extra
+# tandem-drive-sim arguments per arm (a --fault). Sets $idle: the guest's idle share over the run
+# (the one vCPU: what was left for the drives to catch up).
+arms_run() {  # PREFIX DURATION_S "LEFT_ARGS" "RIGHT_ARGS"
+  candump -L vcan0 > $L/$1.can 2>&1 &
   DUMP=$!
-  # One drive process per bus (the wheels, each arm), stepped every 5 ms (the SYNC period): a
-  # bus's frames are not queued behind the other buses' in one process on the guest's one vCPU.
-  tandem-drive-sim --step-ms 5 --can vcan0 --nodes 1,2,3,4 > $L/arms.d.log 2>&1 &
+  tandem-drive-sim --step-ms 5 --can vcan0 --nodes 1,2,3,4 > $L/$1.d.log 2>&1 &
   DRIVES=$!
   tandem-drive-sim --step-ms 5 --plant-step-ms 5 --joint-bus vcan1:11,12,13,14,15,16,17 \
-    --joint-arm left --push 2.5,0,0@3-9:0.5 > $L/arms.dl.log 2>&1 &
+    --joint-arm left --push 2.5,0,0@3-9:0.5 $3 > $L/$1.dl.log 2>&1 &
   DRIVES_L=$!
   tandem-drive-sim --step-ms 5 --plant-step-ms 5 --joint-bus vcan2:21,22,23,24,25,26,27 \
-    --joint-arm right --push 2.5,0,0@3-9:0.5 > $L/arms.dr.log 2>&1 &
+    --joint-arm right --push 2.5,0,0@3-9:0.5 $4 > $L/$1.dr.log 2>&1 &
   DRIVES_R=$!
   # The firmware's NMT reset must find them listening.
   until_ms=$(( $(now_ms) + 10000 ))
-  while [ "$(cat $L/arms.d.log $L/arms.dl.log $L/arms.dr.log | grep -c '^drive-sim ready')" -lt 3 ] &&
+  while [ "$(cat $L/$1.d.log $L/$1.dl.log $L/$1.dr.log | grep -c '^drive-sim ready')" -lt 3 ] &&
         [ $(now_ms) -lt $until_ms ]; do sleep 0.1; done
   FW=tandem  # the production firmware: the arms on CAN, no simulation in the process
   cpu0=$(head -n 1 /proc/stat)
-  tandem_bg arms 12 config/vcan-tcg-arms.yaml
-  tandem_wait arms
+  tandem_bg $1 $2 config/vcan-tcg-arms.yaml
+  tandem_wait $1
   cpu1=$(head -n 1 /proc/stat)
-  # The guest's idle share over the run (the one vCPU: what was left for the drives to catch up).
   idle=$(echo "$cpu0 $cpu1" | awk '{ t0 = 0; for (i = 2; i <= 11; i++) t0 += $i;
     t1 = 0; for (i = 13; i <= 22; i++) t1 += $i; printf "%d", 100 * ($16 - $5) / (t1 - t0) }')
   FW=tandem-sim
@@ -543,6 +545,10 @@ if want arms_can; then
   stop_drives
   kill -TERM $DRIVES_L $DRIVES_R 2>/dev/null
   wait $DRIVES_L $DRIVES_R 2>/dev/null
+}
+if want arms_can; then
+  ok=1; why=""
+  arms_run arms 12 "" ""
   syncs=$(counters arms syncs)
   tandem-candump-check $L/arms.can --expect-syncs "${syncs:-0}" --sync-tolerance $SYNC_TOL \
     --expect-count-tolerance 0.02 --min-target-mradps 100 > $L/arms.check 2>&1 || no wheels_did_not_follow
@@ -560,4 +566,22 @@ if want arms_can; then
   result arms_can $ok "$(summary arms) joints_enabled=$joints $(grep -h 'arm bus' $L/arms.err | sed 's/.*\(vcan[12]\): arm bus syncs=\([0-9]*\).*torque_saturations=\([0-9]*\).*/\1:syncs=\2,sat=\3/' | tr '\n' ' ')drive_lag_p99/max_ms=[${lag% }] guest_idle=${idle}% follow=[${fol% }] failed=[$why]" \
     $L/arms.err $L/arms.json $L/arms.check $L/arms.ctl $L/arms.d.log $L/arms.dl.log $L/arms.dr.log
 fi
+# ------------------------------------- joint faults (arms_can's robot, a joint fault at 6 s)
+# Mid-push, one joint drive: killed (no frames in or out), an EMCY over-current, or its encoder
+# frozen (position held, velocity 0, heartbeat and PDOs alive). The first latched fault must
+# name it (the regex), the run must end in the fault state without a watchdog trip. Under TCG
+# the ages are widened (max_joint_age_ms 1000, run_hil.sh), so a killed joint shows as its
+# arm's data stale after ~1 s, before the also widened heartbeat consumer; the frozen encoder
+# is caught once the push has moved the joint enough to change the grip span by 1 cm.
+arms_fault() {  # NAME "LEFT_ARGS" "RIGHT_ARGS" FIRST-FAULT-REGEX
+  arms_run $1 10 "$2" "$3"
+  f=$(first_fault $L/$1.json)
+  ok=0
+  echo "$f" | grep -Eq "^($4) @" && [ "$(jget $L/$1.json safety_state)" = fault ] && \
+    [ "$(jget $L/$1.json watchdog_trips)" = 0 ] && ok=1
+  result $1 $ok "$(summary $1) expected=[$4] guest_idle=${idle}%" $L/$1.err $L/$1.json $L/$1.dl.log $L/$1.dr.log
+}
+want joint_lost && arms_fault joint_lost "" "--fault kill:23@6" 'drive_heartbeat_lost\[9\]=[^ ]*|joint_data_stale\[7\]=[^ ]*'
+want joint_emcy && arms_fault joint_emcy "--fault emcy:12:8976@6" "" 'drive_emcy\[1\]=8976|drive_fault\[1\]=[0-9]*'
+want joint_frozen && arms_fault joint_frozen "--fault freeze:12@6" "" 'grip_span_inconsistent'
 echo "HIL-DONE"
