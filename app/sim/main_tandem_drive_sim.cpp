@@ -20,6 +20,7 @@
 //   --joint-arm left|right: the arm of the first --joint-bus (default left); right takes one
 //         --joint-bus of 7 ids: one process per arm bus (the HIL's arms_can), each arm with its
 //         own gravity, Jacobian and start pose.
+//   --fifo PRIO: run at SCHED_FIFO PRIO (above a SCHED_FIFO controller on the same CPU).
 //   --plant-step-ms N: how often the arms' gravity and push are recomputed (a zero-order hold,
 //         default 1 ms; the HIL under TCG uses the SYNC period, 5 ms: the model is most of a
 //         joint process's own CPU time there).
@@ -44,6 +45,7 @@
 // `drive-bus-summary iface=IF ...` per joint interface. Exits on SIGINT/SIGTERM or after
 // --duration.
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/resource.h>
 
@@ -100,7 +102,7 @@ int usage(const std::string& msg) {
   std::fprintf(stderr,
                "tandem-drive-sim: %s\nusage: tandem-drive-sim [--can IFACE --nodes 1,2,3,4] "
                "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--joint-arm left|right] "
-               "[--plant-step-ms MS] [--push FX,FY,FZ@START-STOP[:RAMP]] "
+               "[--plant-step-ms MS] [--fifo PRIO] [--push FX,FY,FZ@START-STOP[:RAMP]] "
                "[--duration S] [--step-ms MS] [--fault "
                "emcy:N:CODE@S|kill:N@S|noheartbeat:N@S|freeze:N@S]... "
                "[--panel ID --panel-file FILE]\n",
@@ -256,6 +258,7 @@ void print_joint_summaries(const sim::JointDriveSim& joints,
 
 int main(int argc, char** argv) {
   Args a;
+  int fifo_priority = 0;  // --fifo: 0 = the default scheduler
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
     if (i + 1 >= argc) return usage(k + ": expected a value");
@@ -277,6 +280,11 @@ int main(int argc, char** argv) {
       long ms = 0;
       if (!parse_int(v, 1, 20, ms)) return usage("--plant-step-ms " + v + ": expected 1..20");
       a.plant_step_ns = ms * 1'000'000;
+    } else if (k == "--fifo") {
+      long prio = 0;
+      if (!parse_int(v, 1, 99, prio))
+        return usage("--fifo " + v + ": expected a SCHED_FIFO priority 1..99");
+      fifo_priority = static_cast<int>(prio);
     } else if (k == "--push") {
       std::string error;
       if (!parse_push(v, a.push, error)) return usage(error);
@@ -312,6 +320,17 @@ int main(int argc, char** argv) {
   if ((a.panel != 0) != !a.panel_file.empty()) return usage("--panel and --panel-file go together");
   std::string error;
   if (!check_joint_ids(a, error)) return usage(error);
+  // The drives of a bench share a CPU with the controller, whose loop runs at SCHED_FIFO: above
+  // it they answer in time (they sleep in poll() between frames), below it they fall behind.
+  if (fifo_priority > 0) {
+    sched_param sp{};
+    sp.sched_priority = fifo_priority;
+    if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+      std::fprintf(stderr, "tandem-drive-sim: --fifo %d: sched_setscheduler: %s\n", fifo_priority,
+                   std::strerror(errno));
+      return 2;
+    }
+  }
 
   std::unique_ptr<socketcan::SocketCanBus> bus;
   if (wheels) {
