@@ -68,8 +68,8 @@ const char* validate(const SafetyConfig& c) {
   }
   if (!finite_pos(c.max_gripper_displacement_m))
     return "max_gripper_displacement_m: expected a finite number > 0";
-  if (!finite_pos(c.max_grip_span_change_m))
-    return "max_grip_span_change_m: expected a finite number > 0";
+  if (!(std::isfinite(c.max_grip_span_change_m) && c.max_grip_span_change_m >= 0.0))
+    return "max_grip_span_change_m: expected a finite number >= 0 (0 = no check)";
   if (!finite_pos(c.max_stiffness_nm_per_rad))
     return "max_stiffness_nm_per_rad: expected a finite number > 0";
   if (!finite_pos(c.max_damping_nms_per_rad))
@@ -203,7 +203,8 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
     }
     const double change = std::fabs(std::sqrt(now2) - std::sqrt(start2));
     if (change > max_grip_span_change_seen_m_) max_grip_span_change_seen_m_ = change;
-    if (!(change <= c.max_grip_span_change_m)) latch(fault::kGripSpan, tick.tick, -1, change);
+    if (c.max_grip_span_change_m > 0.0 && !(change <= c.max_grip_span_change_m))
+      latch(fault::kGripSpan, tick.tick, -1, change);
   }
 }
 

@@ -80,7 +80,8 @@ struct SafetyConfig {
   // either arm breaks that as soon as the table moves, though every reading stays fresh and
   // inside its limits: the one check that sees a stale position behind a live drive. The
   // simulation's grasp springs give at most 0.4 mm over every task; a real grasp's give has to
-  // be measured on the robot and the limit set above it.
+  // be measured on the robot and the limit set above it. 0 = no check: a bench whose two arms
+  // hold no table (config/vcan.yaml's simulated arms, each pushed on its own).
   double max_grip_span_change_m = 0.01;
   double max_stiffness_nm_per_rad = 500.0;  // command clamp
   double max_damping_nms_per_rad = 50.0;    // command clamp

@@ -462,5 +462,30 @@ TEST(SafetyMonitor, NoHeapAllocationInATick) {
   EXPECT_EQ(mon.state(), SafetyState::fault);
 }
 
+// max_grip_span_change_m = 0 turns the rigid-table check off (a bench whose arms hold no table);
+// the same 2 cm change latches with the default 1 cm limit.
+TEST(SafetyMonitor, GripSpanCheckOffAtZero) {
+  auto spread = [](SensorFrame&, StateEstimate& e, ControlOutput&, SafetyTick&) {
+    e.gripper_position_m[0] = {0.7, 0.25, 0.1};
+    e.gripper_position_m[1] = {0.7, -0.25, 0.1};
+    e.gripper_displacement_m[0] = {0.0, 0.02, 0.0};
+    e.gripper_displacement_m[1] = {0.0, 0.0, 0.0};
+  };
+  SafetyConfig off = no_rate_limit();
+  off.max_grip_span_change_m = 0.0;
+  ASSERT_EQ(validate(off), nullptr);
+  Rig a(off);
+  a.to_running();
+  EXPECT_EQ(a.step_with(spread).state, SafetyState::running);
+  EXPECT_FALSE(a.mon.has_fault(fault::kGripSpan));
+  EXPECT_NEAR(a.mon.max_grip_span_change_seen_m(), 0.02, 1e-9);  // still measured
+  Rig b;
+  b.to_running();
+  b.step_with(spread);
+  EXPECT_TRUE(b.mon.has_fault(fault::kGripSpan));
+  off.max_grip_span_change_m = -0.01;
+  EXPECT_NE(validate(off), nullptr);
+}
+
 }  // namespace
 }  // namespace tandem::ctrl

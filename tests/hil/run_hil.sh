@@ -120,8 +120,13 @@ PUSH
 # with it, and at equal priority they took its tick compute from ~1 ms to ~7 ms (median).
 grep -q '^  source: simulated$' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no arms.source: simulated line to put the arms on CAN" >&2; exit 2; }
 grep -qE '^  sched_fifo_priority: 0( |$)' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no loop.sched_fifo_priority: 0 line to raise for arms_can" >&2; exit 2; }
+# The grip span check on (vcan.yaml has none: no table there): the drive side has no table
+# either, but both arms get the same push, so their distance holds while the drives keep up;
+# the joint_frozen scenario is judged by it.
+grep -qE '^  max_grip_span_change_m: 0( |$)' "$root/config/vcan-tcg.yaml" || { echo "run_hil.sh: $config: no safety.max_grip_span_change_m: 0 line to turn on for arms_can" >&2; exit 2; }
 sed -e 's/^  source: simulated$/  source: can\n  left:\n    interface: vcan1\n  right:\n    interface: vcan2/' \
     -E -e 's/^(  sched_fifo_priority: )0( |$)/\180\2/' \
+    -E -e 's/^(  max_grip_span_change_m: )0( |$)/\10.01\2/' \
   "$root/config/vcan-tcg.yaml" > "$root/config/vcan-tcg-arms.yaml"
 # The sigstop scenario's config: the nominal push plus the Linux watchdog device (softdog in the
 # guest, loaded with soft_noboot=1 so it logs instead of rebooting the guest), 3 s: after the

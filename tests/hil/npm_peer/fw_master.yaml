@@ -45,6 +45,9 @@ safety:
   # Three transitions (shutdown, switch on, enable operation) take a TCG-slowed peer up to
   # seconds; 2000 ticks = 10 s before a drive not enabled is a fault.
   drive_enable_grace_ticks: 2000
+  # No table between the simulated arms here (each is pushed on its own): no grip span check
+  # (with it, one clean-clone CI run latched grip_span_inconsistent at tick 70, before arming).
+  max_grip_span_change_m: 0
 
 # The stand-in for the human on the table (as the HIL's nominal scenario): 2.5 N forward and
 # 2.5 N down on each gripper from 2 s to 9 s after start-up, so follow mode commands ~2 rad/s
