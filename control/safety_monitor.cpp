@@ -191,8 +191,7 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
     }
   }
   if (estimate.reference_set && estimate.arms_valid) {
-    // Start positions are current - displacement, so the span at the start needs no state here.
-    const auto& p = estimate.gripper_position_m;
+    const auto& p = estimate.gripper_position_m;  // start = current - displacement: no state
     const auto& d = estimate.gripper_displacement_m;
     double now2 = 0, start2 = 0;
     for (std::size_t k = 0; k < 3; ++k) {
@@ -208,10 +207,8 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
   }
 }
 
-// A drive's own fault, EMCY or lost heartbeat (a wheel's or a joint's, named by `index`). In
-// init a fault or EMCY only blocks: init is where the fault_reset request goes out after an
-// operator reset(), so the old fault must not re-latch before it is cleared. Returns whether the
-// drive reports a fault state.
+// A wheel's or joint's own fault, EMCY or lost heartbeat; true when in a fault state. In init a
+// fault or EMCY only blocks: the fault_reset after an operator reset() goes out from there.
 bool SafetyMonitor::check_drive_status(const hal::DriveStatus& d, int index, const SafetyTick& tick,
                                        bool& available) {
   const bool faulted = is_drive_fault(d.state);
@@ -233,8 +230,7 @@ bool SafetyMonitor::check_drive_status(const hal::DriveStatus& d, int index, con
   return faulted;
 }
 
-// The arm joints that are drives (on CAN). No drop-out check: the arm HAL reports a joint that
-// leaves operation enabled as stale or failed.
+// Joint drives (on CAN). No drop-out check: the arm HAL reports that as stale or failed.
 void SafetyMonitor::check_joint_drives(const hal::JointState& js, int arm, const SafetyTick& tick,
                                        bool& available) {
   for (int j = 0; j < hal::kJointsPerArm; ++j) {
