@@ -161,12 +161,18 @@ chmod +x "$root/init"
 
 console=$work/console.log
 start=$(date +%s)
-# One vCPU: with two, the guest kernel finds the TCG TSCs unsynchronised and falls back to the
-# emulated HPET, and the two vCPU threads wait on each other on a loaded host; the firmware then
-# saw wake-up delays of up to 2.5 s (load average 7), against at most 73 ms with one vCPU.
-timeout 540 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 512 -nographic -no-reboot -net none \
+# Two vCPUs (multi-threaded TCG: one host thread each), with the TSC trusted as clocksource
+# (tsc=reliable): without it the guest kernel finds the TCG TSCs unsynchronised and falls back
+# to the emulated HPET, and the firmware then saw wake-up delays of up to 2.5 s on a loaded host
+# (load average 7). Measured 17 Dec 2026, 17 scenarios: one vCPU left the guest 13-30 % idle
+# on a quiet host and 1-6 % on a slower one, where the arms-on-CAN scenarios failed; two vCPUs
+# with tsc=reliable left it 54-62 % idle (quiet host) and 32-41 % with a busy loop beside QEMU
+# on the host's two cores, the arms' drive lag p99 2-4 ms and 9-14 ms, every scenario passing.
+# HIL_SMP=1 brings back the old guest (for comparison).
+smp=${HIL_SMP:-2}
+timeout 540 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp $smp -m 512 -nographic -no-reboot -net none \
   -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
-  -append "console=ttyS0 quiet panic=-1" > "$console" 2>&1
+  -append "console=ttyS0 quiet panic=-1 tsc=reliable clocksource=tsc" > "$console" 2>&1
 qrc=$?
 elapsed=$(( $(date +%s) - start ))
 tr -d '\r' < "$console" > "$console.txt"

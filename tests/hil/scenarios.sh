@@ -47,10 +47,9 @@ now_ms() { awk '{ printf "%d", $1 * 1000 }' /proc/uptime; }
 # Each scenario runs under a timer (SCENARIO_S): when it fires it reports the scenario as failed
 # with every log the scenario wrote, then ends the scenario's processes so the script goes on.
 SCENARIO_S=150
-# Scenarios that run only when named (--only A,B): the four with the arms on CAN are a test of
-# the firmware only while the guest's one vCPU has room (see arms_can's header), which a slower
-# or busier host does not give.
-EXPLICIT_ONLY="arms_can joint_lost joint_emcy joint_frozen"
+# Scenarios that run only when named (--only A,B); none now. The four with the arms on CAN
+# were here while the guest had one vCPU (see arms_can's header).
+EXPLICIT_ONLY=""
 want() {
   if [ -z "$ONLY" ]; then
     case " $EXPLICIT_ONLY " in *" $1 "*) return 1 ;; esac
@@ -511,7 +510,7 @@ fi
 # stamps, one process per bus (arms: plant step 5 ms), and the firmware's loop runs at
 # SCHED_FIFO 80 as on the robot (run_hil.sh): lag p99 ~15-90 ms per process on a quiet host.
 # drive_lag in the result line is p99/max ms per process (wheels, left arm, right arm) and
-# guest_idle what the guest's one vCPU had left (6-26 % measured): this scenario needs most of
+# guest_idle what the guest had left (one vCPU: 6-26 %; two: 32-62 %): this scenario needed most of
 # a host core. On a host loaded by other work (load average >= ~5 on 2 cores) the arms' drives
 # fell 0.3-0.6 s behind and the run failed (arm oscillation: gripper displacement, follow).
 # The robot on its three buses and the production firmware for DURATION s: one drive process
@@ -570,14 +569,13 @@ arms_can_once() {
 }
 # The run is only a test of the firmware while the guest has CPU left: the firmware's loop
 # runs at SCHED_FIFO, so on a starved vCPU (TCG on a slower host) the drive processes fall
-# 0.2-0.5 s behind their frames and the arms oscillate. Measured 17 Dec 2026 on this machine:
-# passed with the guest 13-30 % idle (drive lag p99 11-72 ms) at 20:40-20:55; from 21:00 the
-# same binaries left the guest 1-6 % idle (the host ran ~30 % slower: a unit test 7.6 -> 10.1 s)
-# and it failed in a clean-clone CI run and in 5 of 6 attempts after. The drives at SCHED_FIFO
-# above the firmware (tandem-drive-sim --fifo 81) bounded their lag to ~100 ms but then the
-# firmware was starved and it failed still. Hence only when named (EXPLICIT_ONLY) until the
-# CAN I/O costs fewer system calls per frame. A failed attempt with the guest under 10 % idle
-# is reported in the result and run once more; a second failure fails the scenario.
+# 0.2-0.5 s behind their frames and the arms oscillate. Measured 17 Dec 2026 on this machine
+# with the guest's one vCPU of then: passed with the guest 13-30 % idle (drive lag p99 11-72
+# ms) on a quiet host; on a ~30 % slower host the guest was 1-6 % idle and it failed in 5 of 6
+# attempts. With two vCPUs (run_hil.sh) the guest stays 54-62 % idle here (32-41 % with a busy
+# loop beside QEMU) and it passed every time, so it is in the default run again. A failed
+# attempt with the guest under 10 % idle is reported in the result and run once more; a
+# second failure fails the scenario.
 if want arms_can; then
   arms_can_once
   if [ "$ok" = 0 ] && [ "${idle:-100}" -lt 10 ]; then
