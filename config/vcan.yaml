@@ -98,9 +98,14 @@ control:
   deadband_rad: 0.005
   max_speed_mps: 1.3          # a brisk leader walks at up to 1.2 m/s
   max_yaw_rate_radps: 0.8
-  max_accel_mps2: 1.5
+  max_wheel_speed_radps: 30.0  # = (sqrt(2) * 1.3 + 0.53 * 0.8) / 0.0762: the envelope of the two above
+  max_accel_mps2: 2.5          # the control law and limits of config/sim.yaml, which the
+                               # closed-loop tests validate (tests/app/test_config.cpp keeps the
+                               # three shipped configs equal here); see its comments for why
   max_yaw_accel_radps2: 2.0
-  ff_gain: 1.0               # intent mode: predicted velocity feed-forward
+  ff_gain: 0.5               # intent mode: predicted velocity feed-forward; 1.0 is an undamped
+                             # integrator (config/sim.yaml). At 1.0 the HIL's lateral_left in
+                             # intent mode read 0.23 m/s rms base velocity error (0.16 at 0.5)
   ff_horizon_steps: 10
   ff_window_steps: 5
   ff_max_speed_mps: 1.5
@@ -116,7 +121,7 @@ safety:
   max_base_yaw_rate_radps: 1.5
   max_base_accel_mps2: 3.0
   accel_window_ticks: 10
-  max_wheel_speed_radps: 15.0
+  max_wheel_speed_radps: 30.0       # clamp >= control's (as config/sim.yaml)
   max_wheel_accel_radps2: 60.0      # set-point rate limit (the controller's own: ~42)
   max_joint_age_ms: 20
   max_base_age_ms: 20

@@ -32,6 +32,15 @@
 //         0x10) is read from FILE (a number, e.g. 3) every 20 ms, so a script presses buttons
 //         by writing the file. --nodes may be empty (a panel alone, in its own process).
 //
+//   --world TASK [--world-seed N] [--world-dyad D] [--world-lead-in S] [--world-settle S2]: the
+//   table and the
+//         simulated human leader on this side (app/sim/drive_sim_world.hpp): the human leads
+//         the dyad-motion task TASK (seed N, dyad style D) once every drive is enabled and S
+//         seconds (default 3) have passed. Needs both arms (14 joint ids) and the four wheels
+//         (--nodes in FL, FR, RL, RR order) in this process. Prints `world start ...`, `world
+//         done ...` S2 seconds (default 1) after the plan's end, and `world-summary ...` at exit
+//         (goal error, rms base velocity error, interaction force: ground truth).
+//
 // What a drive does when the master's heartbeat stops is what the master configured by SDO
 // (0x1016:01 consumer, 0x6007 abort connection, 0x1029:01 error behaviour; the profiles' defaults
 // until then), as on a real drive: nothing here decides it.
@@ -65,6 +74,7 @@
 #include "app/posix_clock.hpp"
 #include "app/sim/drive_sim_args.hpp"
 #include "app/sim/drive_sim_lag.hpp"
+#include "app/sim/drive_sim_world.hpp"
 #include "hal/canopen/drive_emulator.hpp"
 #include "hal/canopen/input_node.hpp"
 #include "hal/canopen/rx_ids.hpp"
@@ -105,7 +115,8 @@ int usage(const std::string& msg) {
                "[--plant-step-ms MS] [--fifo PRIO] [--push FX,FY,FZ@START-STOP[:RAMP]] "
                "[--duration S] [--step-ms MS] [--fault "
                "emcy:N:CODE@S|kill:N@S|noheartbeat:N@S|freeze:N@S]... "
-               "[--panel ID --panel-file FILE]\n",
+               "[--panel ID --panel-file FILE] [--world TASK [--world-seed N] "
+               "[--world-dyad D] [--world-lead-in S] [--world-settle S]]\n",
                msg.c_str());
   return 2;
 }
@@ -239,11 +250,11 @@ void print_joint_summaries(const sim::JointDriveSim& joints,
         " hb_timeouts=%" PRIu64 " send_failures=%" PRIu64 " malformed=%" PRIu64
         " consumer=0x%08X abort_connection=%d comm_error=%u\n",
         d.node_id(), joints.arm_of(k) == 0 ? "left" : "right", joints.bus_name(k).c_str(),
-        canopen::to_string(d.nmt_state()), canopen::to_string(d.state()), joints.position_rad(k),
-        static_cast<int>(d.torque_actual_per_mille()), d.last_emcy_code(), c.syncs, c.rpdos,
-        c.sdo_requests, c.heartbeat_timeouts, c.send_failures, c.malformed,
-        static_cast<unsigned>(d.consumer_heartbeat()), static_cast<int>(d.abort_connection()),
-        static_cast<unsigned>(d.comm_error_behaviour()));
+        canopen::to_string(d.nmt_state()), canopen::to_string(d.state()),
+        joints.drive_position_rad(k), static_cast<int>(d.torque_actual_per_mille()),
+        d.last_emcy_code(), c.syncs, c.rpdos, c.sdo_requests, c.heartbeat_timeouts, c.send_failures,
+        c.malformed, static_cast<unsigned>(d.consumer_heartbeat()),
+        static_cast<int>(d.abort_connection()), static_cast<unsigned>(d.comm_error_behaviour()));
   }
   for (const auto& b : buses) {
     const hal::BusCounters bc = b->counters();
@@ -259,6 +270,7 @@ void print_joint_summaries(const sim::JointDriveSim& joints,
 int main(int argc, char** argv) {
   Args a;
   int fifo_priority = 0;  // --fifo: 0 = the default scheduler
+  WorldArgs world_args;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
     if (i + 1 >= argc) return usage(k + ": expected a value");
@@ -302,6 +314,23 @@ int main(int argc, char** argv) {
       a.panel = static_cast<int>(id);
     } else if (k == "--panel-file") {
       a.panel_file = v;
+    } else if (k == "--world") {
+      world_args.task = v;
+    } else if (k == "--world-seed") {
+      long seed = 0;
+      if (!parse_int(v, 0, 2147483647L, seed))
+        return usage("--world-seed " + v + ": expected 0..2^31-1");
+      world_args.seed = static_cast<std::uint64_t>(seed);
+    } else if (k == "--world-dyad") {
+      long d = 0;
+      if (!parse_int(v, 0, 1000, d)) return usage("--world-dyad " + v + ": expected 0..1000");
+      world_args.dyad = static_cast<int>(d);
+    } else if (k == "--world-settle") {
+      if (!parse_double(v, world_args.settle_after_s) || !(world_args.settle_after_s >= 0.0))
+        return usage("--world-settle " + v + ": expected seconds >= 0");
+    } else if (k == "--world-lead-in") {
+      if (!parse_double(v, world_args.lead_in_s))
+        return usage("--world-lead-in " + v + ": expected seconds");
     } else if (k == "--fault") {
       Fault f;
       std::string error;
@@ -320,6 +349,16 @@ int main(int argc, char** argv) {
   if ((a.panel != 0) != !a.panel_file.empty()) return usage("--panel and --panel-file go together");
   std::string error;
   if (!check_joint_ids(a, error)) return usage(error);
+  if (!world_args.task.empty()) {
+    const std::string e = validate(world_args);
+    if (!e.empty()) return usage(e);
+    std::size_t joint_ids = 0;
+    for (const Args::JointBus& b : a.joint_buses) joint_ids += b.ids.size();
+    if (a.nodes.size() != model::kMecanumWheels || joint_ids != 14 || a.first_arm != 0)
+      return usage(
+          "--world needs the four wheels (--nodes FL,FR,RL,RR) and both arms (14 joint "
+          "ids) in this process");
+  }
   // The drives of a bench share a CPU with the controller, whose loop runs at SCHED_FIFO: above
   // it they answer in time (they sleep in poll() between frames), below it they fall behind.
   if (fifo_priority > 0) {
@@ -356,6 +395,14 @@ int main(int argc, char** argv) {
   for (std::uint8_t n : a.nodes) drives.push_back(std::make_unique<canopen::DriveEmulator>(n, *bus));
   std::vector<Seen> seen(drives.size());
   std::vector<Seen> joint_seen(joints ? static_cast<std::size_t>(joints->drive_count()) : 0);
+  std::unique_ptr<DriveSideWorld> world;
+  if (!world_args.task.empty()) {
+    world = std::make_unique<DriveSideWorld>(
+        world_args, *joints,
+        std::array<const canopen::DriveEmulator*, model::kMecanumWheels>{
+            drives[0].get(), drives[1].get(), drives[2].get(), drives[3].get()});
+  }
+  bool world_done_printed = false;
   std::unique_ptr<canopen::InputNodeEmulator> panel;
   if (a.panel != 0)
     panel = std::make_unique<canopen::InputNodeEmulator>(static_cast<std::uint8_t>(a.panel), *bus);
@@ -403,7 +450,7 @@ int main(int argc, char** argv) {
       std::printf(
           "joint t=%.3f node=%u nmt=%s state=%s position_rad=%.4f arm=%s iface=%s emcy=0x%04X\n",
           rel(now), d.node_id(), canopen::to_string(d.nmt_state()), canopen::to_string(d.state()),
-          joints->position_rad(k), joints->arm_of(k) == 0 ? "left" : "right",
+          joints->drive_position_rad(k), joints->arm_of(k) == 0 ? "left" : "right",
           joints->bus_name(k).c_str(), d.last_emcy_code());
       std::fflush(stdout);
     }
@@ -466,6 +513,17 @@ int main(int argc, char** argv) {
     if (ready == 0 && t > last_ns) last_ns = t;
     for (auto& d : drives) d->advance_to(last_ns - t0);
     if (joints) joints->advance_to(last_ns - t0);
+    if (world && !world->started()) {
+      if (world->start_when_enabled(last_ns - t0, error)) world->print_start(stdout, rel(last_ns));
+      if (!error.empty()) {
+        std::fprintf(stderr, "tandem-drive-sim: --world: %s\n", error.c_str());
+        return 1;
+      }
+    }
+    if (world && !world_done_printed && world->done()) {
+      world_done_printed = true;
+      world->print_summary(stdout, "world done", rel(last_ns));
+    }
     if (panel) {
       if (last_ns >= next_panel_read) {
         next_panel_read = last_ns + 20'000'000;
@@ -506,6 +564,7 @@ int main(int argc, char** argv) {
                 bc.tx_frames, bc.rx_frames, bc.tx_dropped, bc.rx_dropped, bc.error_frames);
   }
   if (joints) print_joint_summaries(*joints, joint_bus);
+  if (world) world->print_summary(stdout, "world-summary", rel(clock.now_ns()));
   lag.print(rel(clock.now_ns()));
   return 0;
 }

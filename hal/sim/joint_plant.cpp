@@ -48,11 +48,16 @@ void JointPlant::set_position_rad(const model::JointVector& q) {
   q_ = q;
 }
 
-void JointPlant::step(double t_s) {
+void JointPlant::read() {
   for (int j = 0; j < hal::kJointsPerArm; ++j) {
     const auto jj = static_cast<std::size_t>(j);
     q_(j) = config_.polarity[jj] * joints_[jj]->actual_position_rad();
+    qd_(j) = config_.polarity[jj] * joints_[jj]->actual_velocity_radps();
   }
+}
+
+void JointPlant::step(double t_s) {
+  read();
   // Gravity's own torque on the joints is minus the torque that holds the arm (the gradient of
   // the potential energy): it pulls the arm down.
   tau_ext_ =
@@ -65,6 +70,7 @@ void JointPlant::step(double t_s) {
   force_n_ = Eigen::Vector3d(share * config_.push.force_n[0], share * config_.push.force_n[1],
                              share * config_.push.force_n[2]);
   if (share > 0.0) tau_ext_ += jac.topRows<3>().transpose() * force_n_;
+  tau_ext_ += tau_world_;
   for (int j = 0; j < hal::kJointsPerArm; ++j) {
     const auto jj = static_cast<std::size_t>(j);
     const double tau = tau_ext_(j);
@@ -166,6 +172,7 @@ std::unique_ptr<JointDriveSim> JointDriveSim::create(const std::vector<JointBusS
 
   std::unique_ptr<JointDriveSim> sim(new JointDriveSim());
   sim->plant_step_ns_ = config.plant_step_ns;
+  sim->first_arm_ = config.first_arm;
   sim->drives_.reserve(total);
   int arm = config.first_arm;
   for (const JointBusSpec& b : buses) {
@@ -216,15 +223,51 @@ void JointDriveSim::on_frame(const hal::CanBus& from, const hal::CanFrame& f, st
 void JointDriveSim::advance_to(std::int64_t now_ns) {
   while (next_plant_ns_ <= now_ns) {
     for (Slot& s : drives_) s.drive->advance_to(next_plant_ns_);
+    if (world_ != nullptr) {
+      for (auto& p : plants_) p->read();
+      world_->advance_to(next_plant_ns_);
+    }
     for (auto& p : plants_) p->step(static_cast<double>(next_plant_ns_) * 1e-9);
     next_plant_ns_ += plant_step_ns_;
   }
   for (Slot& s : drives_) s.drive->advance_to(now_ns);
 }
 
-double JointDriveSim::position_rad(int i) const {
+double JointDriveSim::drive_position_rad(int i) const {
   const Slot& s = drives_[static_cast<std::size_t>(i)];
   return s.polarity * s.drive->actual_position_rad();
+}
+
+}  // namespace tandem::sim
+
+namespace tandem::sim {
+
+bool JointDriveSim::attach_world(SimClock::Listener* world, std::string& error) {
+  if (world != nullptr && (arm_count() != hal::kArms || first_arm_ != 0)) {
+    error =
+        "a world (table and human) needs both arms in one process: expected 14 joint ids, "
+        "got " +
+        std::to_string(arm_count() * hal::kJointsPerArm);
+    return false;
+  }
+  world_ = world;
+  return true;
+}
+
+const model::JointVector& JointDriveSim::position_rad(int arm) const {
+  return plants_[static_cast<std::size_t>(arm - first_arm_)]->position_rad();
+}
+
+const model::JointVector& JointDriveSim::velocity_radps(int arm) const {
+  return plants_[static_cast<std::size_t>(arm - first_arm_)]->velocity_radps();
+}
+
+void JointDriveSim::step(double /*dt_s*/,
+                         const std::array<model::JointVector, hal::kArms>& external_torque_nm) {
+  for (int a = 0; a < arm_count(); ++a) {
+    plants_[static_cast<std::size_t>(a)]->set_world_torque_nm(
+        external_torque_nm[static_cast<std::size_t>(a + first_arm_)]);
+  }
 }
 
 }  // namespace tandem::sim

@@ -35,6 +35,8 @@
 #include "hal/arm_joints.hpp"
 #include "hal/can_bus.hpp"
 #include "hal/canopen/drive_emulator.hpp"
+#include "hal/sim/arm_plant.hpp"
+#include "hal/sim/sim_clock.hpp"
 #include "model/baxter_kinematics.hpp"
 
 namespace tandem::sim {
@@ -68,12 +70,17 @@ class JointPlant {
 
   // Puts every joint at q (URDF, rad), at rest.
   void set_position_rad(const model::JointVector& q);
+  // Reads the joints' angles and rates (what position_rad() / velocity_radps() give).
+  void read();
   // Reads the joints and sets the external torques for the coming interval; t_s is the push's
   // time (seconds since the simulation started).
   void step(double t_s);
+  // A world's torque on the joints (the table's pull, URDF frame), added from the next step on.
+  void set_world_torque_nm(const model::JointVector& tau) { tau_world_ = tau; }
 
   // As of the last step (URDF frame).
   const model::JointVector& position_rad() const { return q_; }
+  const model::JointVector& velocity_radps() const { return qd_; }
   const model::JointVector& external_torque_nm() const { return tau_ext_; }
   const Eigen::Vector3d& gripper_position_m() const { return gripper_m_; }
   const Eigen::Vector3d& push_force_n() const { return force_n_; }
@@ -83,6 +90,8 @@ class JointPlant {
   JointPlantConfig config_;
   Joints joints_;
   model::JointVector q_ = model::JointVector::Zero();
+  model::JointVector qd_ = model::JointVector::Zero();
+  model::JointVector tau_world_ = model::JointVector::Zero();
   model::JointVector tau_ext_ = model::JointVector::Zero();
   Eigen::Vector3d gripper_m_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();
@@ -121,7 +130,7 @@ struct JointDriveSimConfig {
 // The config with initial_q = sim::nominal_arm_configuration of each arm.
 JointDriveSimConfig default_joint_drive_sim_config();
 
-class JointDriveSim {
+class JointDriveSim final : public ArmPlant {
  public:
   // nullptr and `error` ("--joint-bus NAME: expected ...") when the specs do not describe one
   // or two arms of 7 distinct node ids 1..127 per bus, or the config is unusable.
@@ -135,7 +144,20 @@ class JointDriveSim {
   // A frame received on `from`: the drives on that bus get it (after advancing to now_ns).
   void on_frame(const hal::CanBus& from, const hal::CanFrame& f, std::int64_t now_ns);
   // Drives and plants up to now_ns (plant steps at plant_step_ns; time from 0, monotonic).
+  // Each plant step: the drives to its time, the arms read, the attached world (if any)
+  // advanced with those angles, then gravity, push and the world's torques set.
   void advance_to(std::int64_t now_ns);
+
+  // The world the arms hold (the table and the human: hal/sim/sim_world.hpp, built on this
+  // object as its ArmPlant), advanced at every plant step from then on. Only with both arms
+  // in this process (false and `error` otherwise); nullptr detaches.
+  bool attach_world(SimClock::Listener* world, std::string& error);
+  // ArmPlant (both arms here): arm 0 left, 1 right; step() sets the world's torques only, the
+  // drives integrate their joints themselves as time advances.
+  const model::JointVector& position_rad(int arm) const override;
+  const model::JointVector& velocity_radps(int arm) const override;
+  void step(double dt_s,
+            const std::array<model::JointVector, hal::kArms>& external_torque_nm) override;
 
   int arm_count() const { return static_cast<int>(plants_.size()); }
   // The i-th arm simulated (i = 0 is config.first_arm's; its config().arm says which).
@@ -148,7 +170,7 @@ class JointDriveSim {
   int arm_of(int i) const { return drives_[static_cast<std::size_t>(i)].arm; }  // 0 left, 1 right
   const std::string& bus_name(int i) const { return drives_[static_cast<std::size_t>(i)].name; }
   // URDF angle of drive i (polarity applied).
-  double position_rad(int i) const;
+  double drive_position_rad(int i) const;
 
  private:
   struct Slot {
@@ -163,6 +185,8 @@ class JointDriveSim {
   std::vector<std::unique_ptr<JointPlant>> plants_;
   std::int64_t plant_step_ns_ = 1'000'000;
   std::int64_t next_plant_ns_ = 0;
+  int first_arm_ = 0;
+  SimClock::Listener* world_ = nullptr;
 };
 
 }  // namespace tandem::sim

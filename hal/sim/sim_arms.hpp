@@ -18,6 +18,7 @@
 
 #include "hal/arm_joints.hpp"
 #include "hal/clock.hpp"
+#include "hal/sim/arm_plant.hpp"
 #include "hal/sim/state_hash.hpp"
 #include "model/baxter_kinematics.hpp"
 
@@ -35,7 +36,7 @@ struct SimArmsConfig {
 // Returns nullptr when usable, else "field: expected ..." (a string literal).
 const char* validate(const SimArmsConfig& config);
 
-class SimArms final : public hal::ArmJoints {
+class SimArms final : public hal::ArmJoints, public ArmPlant {
  public:
   SimArms(const hal::Clock& clock, const SimArmsConfig& config,
           const std::array<model::JointVector, hal::kArms>& initial_q);
@@ -44,11 +45,12 @@ class SimArms final : public hal::ArmJoints {
   hal::Status write(int arm, const hal::JointCommand& cmd) override;
 
   // Physics, called by the world once per substep with the external joint torques.
-  void step(double dt_s, const std::array<model::JointVector, hal::kArms>& external_torque_nm);
+  void step(double dt_s,
+            const std::array<model::JointVector, hal::kArms>& external_torque_nm) override;
 
   // Ground truth.
-  const model::JointVector& position_rad(int arm) const { return arm_[idx(arm)].q; }
-  const model::JointVector& velocity_radps(int arm) const { return arm_[idx(arm)].qd; }
+  const model::JointVector& position_rad(int arm) const override { return arm_[idx(arm)].q; }
+  const model::JointVector& velocity_radps(int arm) const override { return arm_[idx(arm)].qd; }
   const model::JointVector& effort_nm(int arm) const { return arm_[idx(arm)].tau_imp; }
   const model::JointVector& reference_rad(int arm) const { return arm_[idx(arm)].q_ref; }
   std::uint64_t writes(int arm) const { return arm_[idx(arm)].writes; }

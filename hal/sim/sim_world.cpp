@@ -1,9 +1,9 @@
 #include "hal/sim/sim_world.hpp"
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <utility>
-
-#include <Eigen/Geometry>
 
 namespace tandem::sim {
 namespace {
@@ -66,14 +66,14 @@ const char* validate(const WorldConfig& c) {
   return nullptr;
 }
 
-SimWorld::SimWorld(const WorldConfig& config, SimArms& arms,
+SimWorld::SimWorld(const WorldConfig& config, ArmPlant& arms,
                    const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels,
-                   LeaderPath path, std::int64_t start_ns)
+                   LeaderPath path, std::int64_t start_ns, std::int64_t plan_delay_ns)
     : config_(config),
       arms_(arms),
       wheels_(wheels),
       path_(std::move(path)),
-      start_ns_(start_ns),
+      start_ns_(start_ns + plan_delay_ns),
       now_ns_(start_ns) {
   const std::array<double, 4>& start = plan().start;
   const TableConfig& t = config_.table;
@@ -132,6 +132,7 @@ const TrialPlan& SimWorld::plan() const {
 }
 
 TablePose SimWorld::leader(double t_s) const {
+  t_s = std::max(t_s, 0.0);  // the plan's delay: the start, held
   if (const auto* r = std::get_if<RecordedLeader>(&path_)) return r->at(t_s);
   return leader_at(std::get<TrialPlan>(path_), t_s);
 }

@@ -35,9 +35,9 @@
 #include <variant>
 
 #include "hal/canopen/drive_emulator.hpp"
+#include "hal/sim/arm_plant.hpp"
 #include "hal/sim/dyad_motion.hpp"
 #include "hal/sim/recorded_leader.hpp"
-#include "hal/sim/sim_arms.hpp"
 #include "hal/sim/sim_clock.hpp"
 #include "hal/sim/state_hash.hpp"
 #include "model/baxter_kinematics.hpp"
@@ -112,9 +112,12 @@ class SimWorld final : public SimClock::Listener {
   // `wheels`: the four drives in hal::WheelBase order; a null entry is a wheel that never
   // turns. `path` is copied (start-up allocation). The base is placed so the table, held at the
   // arms' current grasp pose, starts at the path's plan().start (x, y, yaw).
-  SimWorld(const WorldConfig& config, SimArms& arms,
+  // `plan_delay_ns`: the world runs from start_ns, the leader's path from start_ns +
+  // plan_delay_ns; until then the human holds the start (a robot whose drives just came up
+  // takes the table's weight, and its operator arms it, before the person walks off).
+  SimWorld(const WorldConfig& config, ArmPlant& arms,
            const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels,
-           LeaderPath path, std::int64_t start_ns);
+           LeaderPath path, std::int64_t start_ns, std::int64_t plan_delay_ns = 0);
 
   void advance_to(std::int64_t now_ns) override;
 
@@ -138,7 +141,7 @@ class SimWorld final : public SimClock::Listener {
   // The dyad-motion plan, or for a recorded path its motionless stand-in (start, duration).
   const TrialPlan& plan() const;
   bool recorded_leader() const { return std::holds_alternative<RecordedLeader>(path_); }
-  double elapsed_s() const;
+  double elapsed_s() const;  // since the path's t = 0 (< 0 during plan_delay_ns)
 
   // --- fault / disturbance hooks ---------------------------------------------------------
   void set_human_engaged(bool engaged) { human_engaged_ = engaged; }
@@ -156,10 +159,10 @@ class SimWorld final : public SimClock::Listener {
   TablePose leader(double t_s) const;  // the path, before the start-up offsets
 
   WorldConfig config_;
-  SimArms& arms_;
+  ArmPlant& arms_;
   std::array<const canopen::DriveEmulator*, model::kMecanumWheels> wheels_;
   LeaderPath path_;
-  std::int64_t start_ns_;
+  std::int64_t start_ns_;  // the path's t = 0
   std::int64_t now_ns_;
   std::array<double, 4> intent_offset_{};  // added to the plan's x, y, z, yaw
   Eigen::Vector3d human_ff_force_n_ = Eigen::Vector3d::Zero();

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "app/canopen_config.hpp"
 #include "app/config.hpp"
@@ -494,4 +496,47 @@ TEST(Config, OldHeartbeatConsumerKeyOnlyWithTheDerivedValue) {
   // Not offered as a key in the unknown-key list.
   const std::string u = only_error("can:\n  interfac: can0\n");
   EXPECT_EQ(u.find("heartbeat_consumer_ms"), std::string::npos) << u;
+}
+
+namespace {
+
+// The `name:` block of a YAML file as "key: value" lines, comments and blank lines dropped.
+std::vector<std::string> yaml_block(const std::string& path, const std::string& name) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  std::string line;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] != ' ' && line[0] != '#') inside = line == name + ":";
+    if (!inside || line == name + ":") continue;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    while (!line.empty() && line.back() == ' ') line.pop_back();
+    if (!line.empty()) out.push_back(line);
+  }
+  return out;
+}
+
+}  // namespace
+
+// The robot and the bench run the control law and limits the closed-loop tests validate
+// (config/sim.yaml). They once drifted apart: robot.yaml and vcan.yaml kept ff_gain 1.0 (the
+// undamped integrator sim.yaml's comment describes), max_accel 1.5 and a 15 rad/s wheel limit
+// after sim.yaml was retuned, and only the HIL's lateral_left task in intent mode showed it
+// (0.23 m/s rms base velocity error; the lockstep run with robot.yaml's values: 0.224).
+TEST(Config, TheShippedConfigsRunTheControlLawTheClosedLoopTestsValidate) {
+  for (const char* block : {"control", "safety"}) {
+    const std::vector<std::string> sim = yaml_block("config/sim.yaml", block);
+    ASSERT_GT(sim.size(), 10u) << block;
+    for (const char* path : {"config/robot.yaml", "config/vcan.yaml"}) {
+      std::vector<std::string> other = yaml_block(path, block);
+      // The one bench difference: vcan.yaml's simulated arms hold no table, so no grip span.
+      if (std::string(path) == "config/vcan.yaml") {
+        for (auto& l : other) {
+          if (l == "  max_grip_span_change_m: 0") l = "  max_grip_span_change_m: 0.01";
+        }
+      }
+      EXPECT_EQ(other, sim) << path << " '" << block << "' differs from config/sim.yaml's";
+    }
+  }
 }

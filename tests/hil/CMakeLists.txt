@@ -34,9 +34,9 @@ add_test(NAME hil_vcan
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_hil.sh --bin ${CMAKE_BINARY_DIR}/bin
                  --config ${PROJECT_SOURCE_DIR}/config/vcan.yaml --work ${CMAKE_BINARY_DIR}/hil/work
                  ${_hil_native})
-# Alone: under TCG the guest's one vCPU and the drive processes need the host's cores, and
-# arms_can fails at a host load of about 5 on 2 cores (drive lag, guest stalls).
-set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+# Alone: under TCG the guest's two vCPUs are the host's two cores. 23 scenarios, ~6 min on this
+# host (the guest's own limit is 900 s, run_hil.sh).
+set_tests_properties(hil_vcan PROPERTIES LABELS "hil" TIMEOUT 1000 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
 # An independent CANopen peer (issue 12 item 4, tests/hil/npm_peer/run_npm_peer.sh): the
 # firmware's master against drives made of the `canopen` npm package (npm_peer_fw_master), and

@@ -75,21 +75,43 @@ cp "$config" "$root/config/vcan.yaml"
 # vCPU; up to 2.5 s with two), which the firmware's limits (tens of ms) rightly call a fault, and
 # runs the 50-step MLP rollout in ~5.5 ms (median, in-guest), longer than the 5 ms period. Every other key is the file's own;
 # the MLP's timing is measured on the host (tests/timing/jitter.sh, docs/timing.md).
-widen() {  # KEY FROM TO: exactly one line `KEY: FROM` must exist
-  n=$(grep -cE "^ +$1: +$2( |\$)" "$root/config/vcan-tcg.yaml")
-  [ "$n" = 1 ] || { echo "run_hil.sh: $config: expected one line '$1: $2' to widen for TCG, found $n" >&2; exit 2; }
-  sed -i -E "s/^( +$1: +)$2( |\$)/\1$3\2/" "$root/config/vcan-tcg.yaml"
+widen_in() {  # FILE KEY FROM TO: exactly one line `KEY: FROM` must exist in FILE
+  n=$(grep -cE "^ +$2: +$3( |\$)" "$1")
+  [ "$n" = 1 ] || { echo "run_hil.sh: $(basename "$1"): expected one line '$2: $3' to change for the guest, found $n" >&2; exit 2; }
+  sed -i -E "s|^( +$2: +)$3( \|\$)|\1$4\2|" "$1"
 }
+widen_tcg() {  # FILE
+  widen_in "$1" missed_heartbeats 10 200
+  widen_in "$1" missed_periods 3 400
+  widen_in "$1" stop_retry_us 1000 5000
+  widen_in "$1" max_joint_age_ms 20 1000
+  widen_in "$1" max_base_age_ms 20 1000
+  widen_in "$1" max_tpdo_age_ms 20 1000
+  widen_in "$1" max_consecutive_overruns 3 400
+  widen_in "$1" sdo_timeout_ms 50 500   # 18 drives served by TCG processes: an SDO answer may take longer
+  widen_in "$1" predictor float constant_velocity
+}
+widen() { widen_in "$root/config/vcan-tcg.yaml" "$@"; }
 cp "$config" "$root/config/vcan-tcg.yaml"
-widen missed_heartbeats 10 200
-widen missed_periods 3 400
-widen stop_retry_us 1000 5000
-widen max_joint_age_ms 20 1000
-widen max_base_age_ms 20 1000
-widen max_tpdo_age_ms 20 1000
-widen max_consecutive_overruns 3 400
-widen sdo_timeout_ms 50 500   # 18 drives served by one TCG process: an SDO answer may take longer
-widen predictor float constant_velocity
+widen_tcg "$root/config/vcan-tcg.yaml"
+# config/robot.yaml itself, for the scenarios with every drive on CAN (arms_can, the joint
+# faults, the tasks): only what the guest cannot have is changed, each line checked to exist
+# once: its three interfaces are the guest's vcan0-2 (robot: can0-2), the control socket is in
+# /tmp without a group (the guest has no `tandem` group), the model is the tree's (the package
+# installs it under /usr/share), and the TCG widenings above. Everything else runs as on the
+# robot: realtime required at SCHED_FIFO 80 on CPU 1 with memory locked, the watchdog device
+# (softdog in the guest), the drives' reaction to a lost master, the grip span check.
+robot_cfg=$root/config/robot-tcg.yaml
+cp "$here/../../config/robot.yaml" "$robot_cfg"
+widen_in "$robot_cfg" interface can0 vcan0
+widen_in "$robot_cfg" interface can1 vcan1
+widen_in "$robot_cfg" interface can2 vcan2
+widen_in "$robot_cfg" socket_path /run/tandem/ctl.sock /tmp/tandem-robot.sock
+widen_in "$robot_cfg" socket_group tandem '""'
+widen_in "$robot_cfg" path /usr/share/tandem/models/default.tdm config/models/default.tdm
+widen_tcg "$robot_cfg"
+mkdir -p "$root/config/models"
+cp "$here/../../config/models/default.tdm" "$root/config/models/"
 # The nominal scenario's stand-in for the human on the table: nothing else moves the socketcan
 # backend's simulated arms, so without it follow mode commands zero wheel speed and the
 # follow check compares zeros. 2.5 N forward and 2.5 N down on each gripper displaces it
@@ -142,6 +164,7 @@ for ko in drivers/net/can/dev/can-dev.ko net/can/can.ko net/can/can-raw.ko drive
   cp "$m/$ko" "$root/lib/can/"
 done
 cp "$scenarios" "$root/bin/scenarios.sh"
+cp "$(dirname "$scenarios")/scenarios_robot.sh" "$root/bin/scenarios_robot.sh"
 cat > "$root/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
@@ -170,7 +193,7 @@ start=$(date +%s)
 # on the host's two cores, the arms' drive lag p99 2-4 ms and 9-14 ms, every scenario passing.
 # HIL_SMP=1 brings back the old guest (for comparison).
 smp=${HIL_SMP:-2}
-timeout 540 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp $smp -m 512 -nographic -no-reboot -net none \
+timeout 900 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp $smp -m 512 -nographic -no-reboot -net none \
   -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
   -append "console=ttyS0 quiet panic=-1 tsc=reliable clocksource=tsc" > "$console" 2>&1
 qrc=$?
