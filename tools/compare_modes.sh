@@ -2,7 +2,8 @@
 # Closed-loop comparison of the control modes: every (task, seed) of the motion model and every
 # recorded leader trial, run in follow and in intent mode with the same config, whole tasks.
 # Writes OUT/runs/*.json (each run's --summary-json), OUT/runs.csv (one row per run) and
-# OUT/summary.md (per task: faults, RMS interaction force per mode and intent's change).
+# OUT/summary.md (per task: faults, RMS interaction force per mode, mean +- sd over seeds, and
+# intent's change).
 #
 # Usage: tools/compare_modes.sh [--out DIR] [--config FILE] [--tasks "a b ..."] [--seeds "1 2 ..."]
 #                               [--leader-trials "f1.csv f2.csv ..."] [--jobs 2] [--tandem BIN]
@@ -70,23 +71,45 @@ for json in "$out"/runs/*.json; do
   echo "$name,$mode,$nf,$(field "$json" rms_interaction_force_n),$(field "$json" rms_base_velocity_error_mps),$(field "$json" goal_error_m),$(field "$json" intent_ticks),$(field "$json" running_ticks)" >> "$csv"
 done
 
-# Per task kind (name without the seed) and over everything: mean RMS force per mode, faults.
-awk -F, 'NR > 1 {
-  k = $1; sub(/_s[0-9]+$/, "", k)
-  n[k, $2]++; f[k, $2] += $4; fl[k, $2] += ($3 > 0); keys[k] = 1
-  g = ($1 ~ /^trial_/) ? "recorded leaders" : "motion model tasks"; groups[g] = 1
-  N[g, $2]++; F[g, $2] += $4; FL[g, $2] += ($3 > 0)
-} END {
-  print "| task | runs | faulted (follow / intent) | RMS force follow N | RMS force intent N | intent vs follow |"
-  print "|---|---|---|---|---|---|"; fflush()
-  for (k in keys) {
-    ff = f[k, "follow"] / n[k, "follow"]; fi = f[k, "intent"] / n[k, "intent"]
-    printf "| %s | %d | %d / %d | %.2f | %.2f | %+.1f %% |\n", k, n[k, "follow"], fl[k, "follow"], fl[k, "intent"], ff, fi, 100 * (fi / ff - 1) | "sort"
-  }
-  close("sort")
-  for (g in groups) {
-    ff = F[g, "follow"] / N[g, "follow"]; fi = F[g, "intent"] / N[g, "intent"]
-    printf "| **all %s** | %d | %d / %d | %.2f | %.2f | %+.1f %% |\n", g, N[g, "follow"], FL[g, "follow"], FL[g, "intent"], ff, fi, 100 * (fi / ff - 1)
-  }
-}' "$csv" > "$out/summary.md"
+# Per task kind (name without the seed) and over everything: RMS force per mode as mean +-
+# sample sd over the seeds, intent's change per seed (mean +- sd), faulted runs. The bold rows:
+# the change of the means over all runs, and for the motion model per seed over its tasks.
+python3 - "$csv" > "$out/summary.md" <<'PY'
+import collections, csv, re, statistics as st, sys
+by = collections.defaultdict(dict)  # task -> seed -> mode -> RMS force
+faulted = collections.defaultdict(lambda: [0, 0])
+for r in csv.DictReader(open(sys.argv[1])):
+    m = re.match(r"(.*)_s(\d+)$", r["name"])
+    task, seed = (m.group(1), int(m.group(2))) if m else (r["name"], 0)
+    by[task].setdefault(seed, {})[r["mode"]] = float(r["rms_force_n"])
+    faulted[task][0 if r["mode"] == "follow" else 1] += int(r["faults"]) > 0
+def ms(v, fmt="%.2f"):
+    return (fmt % st.mean(v)) + (" +- " + fmt % st.stdev(v) if len(v) > 1 else "")
+print("| task | runs | faulted (follow / intent) | RMS force follow N | RMS force intent N | intent vs follow, per seed |")
+print("|---|---|---|---|---|---|")
+groups = {"motion model tasks": collections.defaultdict(lambda: [[], []]), "recorded leaders": collections.defaultdict(lambda: [[], []])}
+gfault = collections.defaultdict(lambda: [0, 0])
+for task in sorted(by):
+    seeds = [s for s in sorted(by[task]) if {"follow", "intent"} <= by[task][s].keys()]
+    f = [by[task][s]["follow"] for s in seeds]
+    i = [by[task][s]["intent"] for s in seeds]
+    change = [100 * (b / a - 1) for a, b in zip(f, i)]
+    print(f"| {task} | {len(seeds)} | {faulted[task][0]} / {faulted[task][1]} | {ms(f)} | {ms(i)} | {ms(change, '%+.1f')} % |")
+    g = "recorded leaders" if task.startswith("trial_") else "motion model tasks"
+    for s, a, b in zip(seeds, f, i):
+        groups[g][s][0].append(a)
+        groups[g][s][1].append(b)
+    gfault[g][0] += faulted[task][0]
+    gfault[g][1] += faulted[task][1]
+for g, per in groups.items():
+    f = [x for v in per.values() for x in v[0]]
+    i = [x for v in per.values() for x in v[1]]
+    if not f:
+        continue
+    extra = ""
+    if g == "motion model tasks" and len(per) > 1:
+        cs = [100 * (st.mean(v[1]) / st.mean(v[0]) - 1) for _, v in sorted(per.items())]
+        extra = f" (per seed over its tasks: {st.mean(cs):+.1f} +- {st.stdev(cs):.1f} %)"
+    print(f"| **all {g}** | {len(f)} | {gfault[g][0]} / {gfault[g][1]} | {st.mean(f):.2f} | {st.mean(i):.2f} | {100 * (st.mean(i) / st.mean(f) - 1):+.1f} %{extra} |")
+PY
 cat "$out/summary.md"
