@@ -23,6 +23,8 @@
 #                        measured 17 Dec 2026 on this 2-core machine shared with other builds
 #                        and trainings (load 4-9): 43.5 min, four of six trainings stopped by
 #                        time; the last two runs, on a quieter machine, took 8.5 min together
+#                        Idle, 18 Dec 2026 (load 0.3): 20.4 min, five of six trainings
+#                        converged (114-309 s), one stopped by the budget (381 s, stage 46)
 #   --batches N          batch budget of one training (train --max-batches), 0 = none (0): a
 #                        load-independent end; with it, make --minutes generous so that the
 #                        batches, not the clock, end every run, and runs repeat under any load
