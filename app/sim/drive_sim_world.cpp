@@ -73,16 +73,11 @@ void DriveSideWorld::advance_to(std::int64_t now_ns) {
   world_->advance_to(now_ns);
   const double t = world_->elapsed_s();
   if (t < 0.0 || t > plan_.duration_s) return;
-  // The base's velocity at the table centre against the centre's intended velocity, in the
-  // base frame, from ground truth on both sides (as the lockstep summary does).
-  const sim::PlanarPose& b = world_->base_pose();
-  const sim::TablePose in = world_->human_intent();
-  const double c = std::cos(b.yaw_rad), s = std::sin(b.yaw_rad);
-  const Eigen::Vector3d& p = world_->table().position_m;
-  const double dx = p.x() - b.x_m, dy = p.y() - b.y_m;
-  velocity_error_.add(app::base_velocity_error_mps(world_->base_twist(), c * dx + s * dy,
-                                                   -s * dx + c * dy, c * in.vx_mps + s * in.vy_mps,
-                                                   -s * in.vx_mps + c * in.vy_mps));
+  // The base's velocity at the table centre against the centre's intended velocity (the
+  // lockstep summary's metric, app/metrics.hpp).
+  const sim::SimWorld::InBase r = world_->intent_in_base_frame();
+  velocity_error_.add(
+      app::base_velocity_error_mps(world_->base_twist(), r.x_m, r.y_m, r.vx_mps, r.vy_mps));
   const double f = world_->interaction_force_n(0).norm() + world_->interaction_force_n(1).norm();
   force_.add(f);
   peak_force_n_ = std::max(peak_force_n_, f);

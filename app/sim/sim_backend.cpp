@@ -142,20 +142,12 @@ ctrl::Vec3 SimBackend::velocity_mps() const {
 }
 
 ReferenceVelocity::InBase SimBackend::in_base_frame() const {
-  // Ground truth on both sides (true base pose, true table centre, the leader's intent), so
-  // odometry drift does not enter the comparison.
-  const sim::SimWorld& world = robot_->world();
-  const sim::PlanarPose& b = world.base_pose();
-  const sim::TablePose intent = world.human_intent();
-  const double c = std::cos(b.yaw_rad);
-  const double s = std::sin(b.yaw_rad);
-  const double dx = world.table().position_m.x() - b.x_m;
-  const double dy = world.table().position_m.y() - b.y_m;
+  const sim::SimWorld::InBase t = robot_->world().intent_in_base_frame();
   InBase r;
-  r.x_m = c * dx + s * dy;
-  r.y_m = -s * dx + c * dy;
-  r.vx_mps = c * intent.vx_mps + s * intent.vy_mps;
-  r.vy_mps = -s * intent.vx_mps + c * intent.vy_mps;
+  r.x_m = t.x_m;
+  r.y_m = t.y_m;
+  r.vx_mps = t.vx_mps;
+  r.vy_mps = t.vy_mps;
   return r;
 }
 

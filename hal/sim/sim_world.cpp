@@ -148,6 +148,20 @@ TablePose SimWorld::human_intent_at(double t_s) const {
 
 Eigen::Matrix3d SimWorld::base_rotation() const { return rot_z(base_.yaw_rad); }
 
+SimWorld::InBase SimWorld::intent_in_base_frame() const {
+  const TablePose intent = human_intent();
+  const double c = std::cos(base_.yaw_rad);
+  const double s = std::sin(base_.yaw_rad);
+  const double dx = table_.position_m.x() - base_.x_m;
+  const double dy = table_.position_m.y() - base_.y_m;
+  InBase r;
+  r.x_m = c * dx + s * dy;
+  r.y_m = -s * dx + c * dy;
+  r.vx_mps = c * intent.vx_mps + s * intent.vy_mps;
+  r.vy_mps = -s * intent.vx_mps + c * intent.vy_mps;
+  return r;
+}
+
 void SimWorld::set_external_force(const Eigen::Vector3d& force_n, std::int64_t until_ns) {
   external_force_ = force_n;
   external_until_ns_ = until_ns;

@@ -138,6 +138,13 @@ class SimWorld final : public SimClock::Listener {
   TablePose human_intent() const { return human_intent_at(elapsed_s()); }
   // The same at any time since the start (e.g. the plan's end: the goal).
   TablePose human_intent_at(double t_s) const;
+  // The table centre and the leader's intended velocity for it, in the base frame, from ground
+  // truth on both sides (true base pose, true table centre, the intent): what a metric of how
+  // well the base follows compares the base's motion with, free of odometry drift.
+  struct InBase {
+    double x_m = 0, y_m = 0, vx_mps = 0, vy_mps = 0;
+  };
+  InBase intent_in_base_frame() const;
   // The dyad-motion plan, or for a recorded path its motionless stand-in (start, duration).
   const TrialPlan& plan() const;
   bool recorded_leader() const { return std::holds_alternative<RecordedLeader>(path_); }
