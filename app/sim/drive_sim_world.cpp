@@ -8,8 +8,6 @@
 namespace tandem::drive_sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 sim::TrialPlan make_plan(const WorldArgs& a) {
   sim::Task task{};
   sim::parse_task(a.task, task);  // validate() checked it
@@ -21,11 +19,7 @@ sim::TrialPlan make_plan(const WorldArgs& a) {
 std::string validate(const WorldArgs& w) {
   sim::Task task{};
   if (!sim::parse_task(w.task, task)) {
-    std::string names;
-    for (int i = 0; i < sim::kTaskCount; ++i) {
-      names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
-    }
-    return "--world " + w.task + ": expected a task (" + names + ")";
+    return "--world " + w.task + ": expected a task (" + sim::task_names() + ")";
   }
   if (w.dyad < 0) return "--world-dyad: expected a dyad index >= 0";
   if (!(w.lead_in_s >= 0.0 && w.lead_in_s <= 600.0))
@@ -58,10 +52,6 @@ bool DriveSideWorld::start_when_enabled(std::int64_t now_ns, std::string& error)
     return false;
   }
   return true;
-}
-
-double DriveSideWorld::plan_duration_s() const {
-  return plan_.duration_s;
 }
 
 bool DriveSideWorld::done() const {
@@ -100,10 +90,8 @@ void DriveSideWorld::print_summary(std::FILE* out, const char* tag, double t_s) 
     std::fflush(out);
     return;
   }
-  const sim::TablePose goal = world_->human_intent_at(plan_.duration_s);
-  const sim::TableState& tb = world_->table();
-  const double goal_m = std::hypot(tb.position_m.x() - goal.x_m, tb.position_m.y() - goal.y_m);
-  const double yaw = std::fabs(std::remainder(tb.yaw_rad - goal.yaw_rad, 2.0 * kPi));
+  const double goal_m = world_->goal_error_m();
+  const double yaw = world_->goal_yaw_error_rad();
   const model::BaseTwist& tw = world_->base_twist();
   std::fprintf(out,
                "%s t=%.3f started=1 elapsed_s=%.2f plan_duration_s=%.2f goal_error_m=%.4f "

@@ -16,7 +16,7 @@
 // test's quantities (tests/app/test_closed_loop.cpp): the table's distance and heading from the
 // plan's goal at the end, rms base velocity error at the table centre (app/metrics.hpp), and
 // the force the table puts on the grippers (rms of the two forces' norms summed, and peak).
-// Allocation: at start() only.
+// Allocation: at start_when_enabled() only.
 #include <array>
 #include <cstdint>
 #include <cstdio>
@@ -53,7 +53,6 @@ class DriveSideWorld final : public sim::SimClock::Listener {
   bool started() const { return world_ != nullptr; }
   // The plan has ended and settle_after_s passed.
   bool done() const;
-  double plan_duration_s() const;
 
   void advance_to(std::int64_t now_ns) override;
 

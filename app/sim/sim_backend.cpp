@@ -127,12 +127,7 @@ std::unique_ptr<hal::OperatorInput> SimBackend::scripted_operator(const Operator
 }
 
 bool SimBackend::goal_error_m(double& out) const {
-  const sim::SimWorld& world = robot_->world();
-  // The world anchors the plan where the table settled at start (x, y, z and yaw), so the goal
-  // is the intent at the plan's end in world coordinates, not the raw plan.
-  const sim::TablePose goal = world.human_intent_at(world.plan().duration_s);
-  const auto& p = world.table().position_m;
-  out = std::hypot(p.x() - goal.x_m, p.y() - goal.y_m);
+  out = robot_->world().goal_error_m();
   return true;
 }
 
@@ -156,10 +151,7 @@ namespace {
 void check_sim_config(const Config& c, std::vector<std::string>& errors) {
   sim::Task task{};
   if (sim::parse_task(c.sim.task, task)) return;
-  std::string names;
-  for (int i = 0; i < sim::kTaskCount; ++i) {
-    names += (i ? ", " : "") + std::string(sim::task_name(static_cast<sim::Task>(i)));
-  }
+  const std::string names = sim::task_names();
   errors.push_back(c.source + ": 'sim.task': expected one of " + names + ", got \"" + c.sim.task +
                    "\"");
 }

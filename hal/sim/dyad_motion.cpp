@@ -405,6 +405,13 @@ std::string_view task_name(Task t) { return kTaskNames[static_cast<std::size_t>(
 std::string_view follower_name(Follower f) {
   return f == Follower::sighted ? "sighted" : "blindfolded";
 }
+std::string task_names() {
+  std::string names;
+  for (std::size_t i = 0; i < kTaskNames.size(); ++i)
+    names += (i ? ", " : "") + std::string(kTaskNames[i]);
+  return names;
+}
+
 bool parse_task(std::string_view name, Task& out) {
   for (std::size_t i = 0; i < kTaskNames.size(); ++i) {
     if (kTaskNames[i] == name) {

@@ -22,6 +22,7 @@
 // centre(t) = (L(t) + F(t)) / 2, F(t) = L(t - lag) with phases shifted by follower_phase_rad.
 #include <array>
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -49,6 +50,8 @@ std::string_view task_name(Task t);
 std::string_view follower_name(Follower f);
 // False when the name is unknown; `out` is then untouched.
 bool parse_task(std::string_view name, Task& out);
+// Every task name, comma separated (for "expected one of ..." messages).
+std::string task_names();
 bool parse_follower(std::string_view name, Follower& out);
 
 // How one dyad moves; drawn once per dyad.

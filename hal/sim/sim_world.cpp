@@ -148,6 +148,17 @@ TablePose SimWorld::human_intent_at(double t_s) const {
 
 Eigen::Matrix3d SimWorld::base_rotation() const { return rot_z(base_.yaw_rad); }
 
+double SimWorld::goal_error_m() const {
+  const TablePose goal = human_intent_at(plan().duration_s);
+  return std::hypot(table_.position_m.x() - goal.x_m, table_.position_m.y() - goal.y_m);
+}
+
+double SimWorld::goal_yaw_error_rad() const {
+  constexpr double kTwoPi = 6.28318530717958647692;
+  const TablePose goal = human_intent_at(plan().duration_s);
+  return std::fabs(std::remainder(table_.yaw_rad - goal.yaw_rad, kTwoPi));
+}
+
 SimWorld::InBase SimWorld::intent_in_base_frame() const {
   const TablePose intent = human_intent();
   const double c = std::cos(base_.yaw_rad);

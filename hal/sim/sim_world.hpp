@@ -145,6 +145,10 @@ class SimWorld final : public SimClock::Listener {
     double x_m = 0, y_m = 0, vx_mps = 0, vy_mps = 0;
   };
   InBase intent_in_base_frame() const;
+  // How far the table is from the goal (the intent at the plan's end; the plan is anchored
+  // where the table settled): planar distance, and heading error wrapped to [0, pi].
+  double goal_error_m() const;
+  double goal_yaw_error_rad() const;
   // The dyad-motion plan, or for a recorded path its motionless stand-in (start, duration).
   const TrialPlan& plan() const;
   bool recorded_leader() const { return std::holds_alternative<RecordedLeader>(path_); }
