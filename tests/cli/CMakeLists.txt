@@ -23,3 +23,12 @@ if(TARGET tandem-lab)
     set_tests_properties(sweep_${_c} PROPERTIES LABELS "cli" TIMEOUT 180)
   endforeach()
 endif()
+
+# The report scripts behind docs/results.md's spreads (tools/*_spread.sh) on hand-made inputs
+# with exactly known mean and sd, and their errors (tests/cli/spread_test.sh).
+foreach(_c eval_spread loro_spread stats_spread compare_spread)
+  add_test(NAME spread_${_c}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/spread_test.sh ${_c}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(spread_${_c} PROPERTIES LABELS "cli" TIMEOUT 60)
+endforeach()
