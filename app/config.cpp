@@ -230,6 +230,14 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.integer("ff_window_steps", k.ff_window_steps, 1, 50);
     r.number("ff_max_speed_mps", k.ff_max_speed_mps, 0.0, 5.0);
     r.number("ff_max_disagreement_mps", k.ff_max_disagreement_mps, 0.0, 5.0);
+    {
+      MapReader t = r.section("tank");
+      t.boolean("enabled", k.tank.enabled);
+      t.number("initial_j", k.tank.initial_j, 0.0, 1000.0);
+      t.number("max_j", k.tank.max_j, 0.0, 1000.0);
+      t.number("harvest_fraction", k.tank.harvest_fraction, 0.0, 1.0);
+      t.finish();
+    }
     r.finish();
   }
   {

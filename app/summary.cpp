@@ -46,6 +46,10 @@ std::string num(double v) {
   return buf;
 }
 
+std::string num(const std::optional<double>& v, const char* none = "null") {
+  return v ? num(*v) : none;
+}
+
 std::string timing(const TimingSummary& t) {
   return "{\"min\": " + num(t.min_us) + ", \"median\": " + num(t.median_us) +
          ", \"p99\": " + num(t.p99_us) + ", \"max\": " + num(t.max_us) + "}";
@@ -64,6 +68,13 @@ std::string guard(const RunSummary::Guard& g) {
          ", \"net_mse_mps2\": " + num(g.net_mse_mps2) + ", \"const_vel_mse_mps2\": " +
          num(g.const_vel_mse_mps2) + ", \"guarded_mse_mps2\": " + num(g.guarded_mse_mps2) +
          ", \"scored_steps\": " + std::to_string(g.scored_steps) + "}";
+}
+
+std::string tank(const RunSummary::Tank& t) {
+  return "{\"enabled\": " + std::string(t.enabled ? "true" : "false") +
+         ", \"energy_j\": " + num(t.energy_j) + ", \"delivered_j\": " + num(t.delivered_j) +
+         ", \"absorbed_j\": " + num(t.absorbed_j) + ", \"unlimited_j\": " + num(t.unlimited_j) +
+         ", \"limited_ticks\": " + std::to_string(t.limited_ticks) + "}";
 }
 
 std::string saturation(const RunSummary::FixedSaturation& f) {
@@ -104,10 +115,18 @@ std::string to_json(const RunSummary& s) {
     << ", \"resets\": " << s.operator_input.resets << ", \"estops\": " << s.operator_input.estops
     << ", \"refused\": " << s.operator_input.refused << "},\n"
     << "  \"rms_interaction_force_n\": " << num(s.rms_interaction_force_n) << ",\n"
+    << "  \"peak_interaction_force_n\": " << num(s.peak_interaction_force_n) << ",\n"
+    << "  \"human_work_j\": " << num(s.human_work_j) << ",\n"
+    << "  \"human_positive_work_j\": " << num(s.human_positive_work_j) << ",\n"
+    << "  \"lag_s\": " << num(s.lag_s) << ",\n"
+    << "  \"lag_correlation\": " << num(s.lag_correlation) << ",\n"
+    << "  \"base_jerk_rms_mps3\": " << num(s.base_jerk_rms_mps3) << ",\n"
+    << "  \"time_to_complete_s\": " << num(s.time_to_complete_s) << ",\n"
     << "  \"rms_base_velocity_error_mps\": " << num(s.rms_base_velocity_error_mps) << ",\n"
     << "  \"prediction_mse_mps2\": " << num(s.prediction_mse_mps2) << ",\n"
     << "  \"predictions_scored\": " << s.predictions_scored << ",\n"
     << "  \"guard\": " << guard(s.guard) << ",\n"
+    << "  \"tank\": " << tank(s.tank) << ",\n"
     << "  \"fixed_point_saturation\": " << saturation(s.fixed_saturation) << ",\n"
     << "  \"running_ticks\": " << s.running_ticks << ",\n"
     << "  \"intent_ticks\": " << s.intent_ticks << ",\n"
@@ -139,7 +158,15 @@ std::string to_text(const RunSummary& s) {
   o << "\n  rms interaction force " << num(s.rms_interaction_force_n)
     << " N, rms base velocity error " << num(s.rms_base_velocity_error_mps)
     << " m/s, prediction mse " << num(s.prediction_mse_mps2) << " (m/s)^2 over "
-    << s.predictions_scored << " predictions\n";
+    << s.predictions_scored << " predictions\n"
+    << "  interaction: peak force " << num(s.peak_interaction_force_n) << " N";
+  if (s.human_work_j) {
+    o << ", human work " << num(s.human_work_j) << " J (positive " << num(s.human_positive_work_j)
+      << " J), lag " << num(s.lag_s, "n/a") << " s (r " << num(s.lag_correlation, "n/a")
+      << "), base jerk rms " << num(s.base_jerk_rms_mps3, "n/a") << " m/s^3, time to complete "
+      << (s.time_to_complete_s ? num(*s.time_to_complete_s) + " s" : "not settled");
+  }
+  o << "\n";
   if (s.fixed_saturation.fixed) {
     const auto& f = s.fixed_saturation;
     o << "  fixed-point clamps: input " << f.input << ", hidden " << f.hidden[0] << "/" << f.hidden[1] << "/"
@@ -152,7 +179,9 @@ std::string to_text(const RunSummary& s) {
       << num(s.guard.const_vel_mse_mps2) << " / guarded " << num(s.guard.guarded_mse_mps2) << " (m/s)^2\n";
   }
   o << "  intent feed-forward on " << s.intent_ticks << " of " << s.running_ticks
-    << " running ticks\n"
+    << " running ticks; energy tank " << (s.tank.enabled ? "on" : "off") << ": delivered "
+    << num(s.tank.delivered_j) << " J of " << num(s.tank.unlimited_j) << " J asked, absorbed "
+    << num(s.tank.absorbed_j) << " J, cut on " << s.tank.limited_ticks << " ticks\n"
     << "  log rows " << s.log_rows << ", dropped " << s.log_rows_dropped << "\n";
   if (s.have_goal) o << "  goal error " << num(s.goal_error_m) << " m\n";
   return o.str();

@@ -1,6 +1,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,13 @@ struct RunSummary {
     std::uint64_t arms = 0, disarms = 0, resets = 0, estops = 0, refused = 0;
   } operator_input;
   double rms_interaction_force_n = 0;
+  double peak_interaction_force_n = 0;
+  // From the simulator's ground truth (app/interaction_metrics.hpp); unset on the real robot, and
+  // time_to_complete_s also when the table did not end the run within the goal tolerances.
+  std::optional<double> human_work_j, human_positive_work_j;
+  std::optional<double> lag_s, lag_correlation;
+  std::optional<double> base_jerk_rms_mps3;
+  std::optional<double> time_to_complete_s;
   double rms_base_velocity_error_mps = 0;
   double prediction_mse_mps2 = 0;
   std::uint64_t predictions_scored = 0;
@@ -53,6 +61,13 @@ struct RunSummary {
     double net_mse_mps2 = 0, const_vel_mse_mps2 = 0, guarded_mse_mps2 = 0;
     std::uint64_t scored_steps = 0;
   } guard;
+  // The energy tank of the intent term (control.tank) over the run: what the intent term
+  // delivered to the person, what the robot absorbed, what the term asked for, ticks it was cut.
+  struct Tank {
+    bool enabled = false;
+    double energy_j = 0, delivered_j = 0, absorbed_j = 0, unlimited_j = 0;
+    std::uint64_t limited_ticks = 0;
+  } tank;
   // Clamps of the fixed-point network (model.predictor fixed) since its last reset: inputs,
   // hidden layers 1-3, outputs. Not zero means the run left the network's quantisation range.
   struct FixedSaturation {

@@ -230,6 +230,15 @@ RunSummary System::summary() const {
   const TickMetrics& m = tick_->metrics();
   s.rms_interaction_force_n = m.interaction_force_n.rms();
   s.rms_base_velocity_error_mps = m.base_velocity_error_mps.rms();
+  s.peak_interaction_force_n = m.interaction.peak_force_n();
+  s.human_work_j = m.interaction.human_work_j();
+  s.human_positive_work_j = m.interaction.human_positive_work_j();
+  if (const auto lag = m.interaction.lag()) {
+    s.lag_s = lag->lag_s;
+    s.lag_correlation = lag->correlation;
+  }
+  s.base_jerk_rms_mps3 = m.interaction.base_jerk_rms_mps3();
+  s.time_to_complete_s = m.interaction.time_to_complete_s();
   s.prediction_mse_mps2 = m.prediction.mse_mps2();
   s.predictions_scored = m.prediction.scored();
   if (const est::GuardedPredictor* g = predictor_.guard) {
@@ -244,6 +253,15 @@ RunSummary System::summary() const {
     s.guard.const_vel_mse_mps2 = gs.total_const_vel_se / steps;
     s.guard.guarded_mse_mps2 = gs.total_guarded_se / steps;
     s.guard.scored_steps = gs.scored_steps;
+  }
+  {
+    const ctrl::EnergyTankState& t = controller_->output().tank;
+    s.tank.enabled = controller_->config().tank.enabled;
+    s.tank.energy_j = t.energy_j;
+    s.tank.delivered_j = t.delivered_j;
+    s.tank.absorbed_j = t.absorbed_j;
+    s.tank.unlimited_j = t.unlimited_j;
+    s.tank.limited_ticks = t.limited_ticks;
   }
   if (const est::SaturationCounts* f = predictor_.fixed_saturation) {
     s.fixed_saturation.fixed = true;

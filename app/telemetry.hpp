@@ -32,6 +32,8 @@ struct TelemetryRow {
   float wakeup_latency_us = 0;
   float prev_compute_us = 0;  // the previous tick's (this one is still running)
   std::uint32_t overruns = 0;
+  float tank_energy_j = 0;  // the energy tank of the intent term (control/energy_tank.hpp)
+  float tank_scale = 1;     // its factor on the feed-forward this tick (1 = untouched)
 };
 
 // The column names, in the order write_row() prints them.

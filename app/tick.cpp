@@ -1,32 +1,10 @@
 #include "app/tick.hpp"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
-#include <Eigen/LU>
 #include <cmath>
-
-#include "model/baxter_kinematics.hpp"
 
 namespace tandem::app {
 
 namespace {
-
-// Linear force at the gripper that explains the measured joint efforts, tau = Jv^T F, solved in
-// the least-squares sense: F = (Jv Jv^T)^-1 Jv tau. Zero when the arm is singular or the
-// reading is not finite (the safety monitor reports those; this is only a metric).
-double interaction_force_n(int arm, const hal::JointState& js, double gripper_offset_m) {
-  const model::JointVector q = model::to_joint_vector(js.position_rad);
-  const model::JointVector tau = model::to_joint_vector(js.effort_nm);
-  if (!q.allFinite() || !tau.allFinite()) return 0.0;
-  const model::Jacobian6x7 j =
-      model::gripper_jacobian(static_cast<model::Arm>(arm), q, gripper_offset_m);
-  const Eigen::Matrix<double, 3, 7> jv = j.topRows<3>();
-  const Eigen::Matrix3d a = jv * jv.transpose();
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
-  if (ldlt.info() != Eigen::Success || std::abs(a.determinant()) < 1e-9) return 0.0;
-  const Eigen::Vector3d f = ldlt.solve(jv * tau);
-  return f.allFinite() ? f.norm() : 0.0;
-}
 
 float max_abs(const hal::JointArray& a) {
   double m = 0;
@@ -47,7 +25,9 @@ ControlTick::ControlTick(hal::Clock& clock, hal::ArmJoints& arms, hal::WheelBase
       predictor_(predictor),
       controller_(controller),
       safety_(safety),
-      settings_(settings) {}
+      settings_(settings) {
+  metrics_.interaction = InteractionMetrics(controller_.config().period_s);
+}
 
 const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
                                                const TickTiming& t) {
@@ -107,7 +87,7 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
       (stop_sent_ && (idle_stop || stopped_long)) || (settings_.end_when_stopped && stopped_long);
   publish_operator(s, t);
 
-  update_metrics(e, c);
+  update_metrics(e, c, t);
   fill_row(t, e, c, s);
   pub_state_.store(row_.safety_state, std::memory_order_relaxed);
   pub_speed_.store(static_cast<float>(std::hypot(e.base_twist.vx_mps, e.base_twist.vy_mps)),
@@ -271,7 +251,8 @@ void ControlTick::publish_operator(const ctrl::SafetyOutput& s, const TickTiming
   if (operator_ != nullptr) operator_->publish(o);
 }
 
-void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c) {
+void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c,
+                                 const TickTiming& t) {
   if (e.history_reset) metrics_.prediction.break_chain();
   if (e.valid) {
     for (int i = 0; i < e.new_samples; ++i) {
@@ -281,18 +262,22 @@ void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::Contr
   } else {
     metrics_.prediction.break_chain();
   }
-  if (safety_.state() != ctrl::SafetyState::running) return;
+  const bool running = safety_.state() == ctrl::SafetyState::running;
+  // Differences and lags pair consecutive running ticks one period apart only.
+  if (!running || t.skipped_periods > 0) metrics_.interaction.break_chain();
+  if (!running) return;
   ++metrics_.running_ticks;
   if (c.feedforward_used) ++metrics_.intent_ticks;
-  const double offset = estimator_.config().gripper_offset_m;
   double force = 0;
-  for (int arm = 0; arm < hal::kArms; ++arm) {
-    const auto a = static_cast<std::size_t>(arm);
-    const double f = interaction_force_n(arm, frame_.arm[a], offset);
+  for (std::size_t a = 0; a < hal::kArms; ++a) {
+    const ctrl::Vec3& v = e.gripper_force_n[a];
+    const double f = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
     row_.interaction_force_n[a] = static_cast<float>(f);
     force += f;
   }
   metrics_.interaction_force_n.add(force);
+  metrics_.interaction.add_force(force);
+  if (reference_ != nullptr) metrics_.interaction.add_truth(reference_->truth());
   // The base's motion at the table point whose intended velocity is known: with a reference
   // (simulation), the table centre and the leader's intent; without one, the handle (the grippers'
   // mid-point) and its measured velocity, turned into the base frame by the odometry heading.
@@ -350,6 +335,8 @@ void ControlTick::fill_row(const TickTiming& t, const ctrl::StateEstimate& e,
     r.max_abs_effort_nm[a] = max_abs(frame_.arm[a].effort_nm);
   r.safety_state = static_cast<std::uint8_t>(s.state);
   r.intent_used = c.feedforward_used ? 1 : 0;
+  r.tank_energy_j = static_cast<float>(c.tank.energy_j);
+  r.tank_scale = static_cast<float>(c.tank.scale);
   r.fault_count = static_cast<std::uint32_t>(safety_.fault_count());
   r.wakeup_latency_us = static_cast<float>(static_cast<double>(t.wakeup_latency_ns) * 1e-3);
   r.prev_compute_us = static_cast<float>(static_cast<double>(t.last_compute_ns) * 1e-3);

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstdint>
 
+#include "app/interaction_metrics.hpp"
 #include "app/metrics.hpp"
 #include "app/runner.hpp"
 #include "app/telemetry.hpp"
@@ -31,6 +32,9 @@ class ReferenceVelocity {
     double vx_mps = 0, vy_mps = 0;
   };
   virtual InBase in_base_frame() const = 0;
+  // Everything else the metrics of a run compare with (the human's power, the true motion of
+  // the base, the goal); what a real robot cannot measure.
+  virtual InteractionTruth truth() const = 0;
 };
 
 inline constexpr const char* kWatchdogFault = "watchdog_trip";
@@ -58,6 +62,7 @@ struct TickMetrics {
   RmsAccumulator interaction_force_n;  // per running tick: sum of both arms' force magnitudes
   RmsAccumulator base_velocity_error_mps;
   PredictionScorer prediction;
+  InteractionMetrics interaction;  // peak force and, with a reference, the ground-truth measures
   std::uint64_t running_ticks = 0;
   std::uint64_t intent_ticks = 0;  // feed-forward used
 };
@@ -115,7 +120,8 @@ class ControlTick final : public Periodic {
   void answer(bool accepted, const char* reason);
   void keep_faults();  // before a reset clears them
   void publish_operator(const ctrl::SafetyOutput& s, const TickTiming& t);
-  void update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c);
+  void update_metrics(const ctrl::StateEstimate& e, const ctrl::ControlOutput& c,
+                      const TickTiming& t);
   void fill_row(const TickTiming& t, const ctrl::StateEstimate& e, const ctrl::ControlOutput& c,
                 const ctrl::SafetyOutput& s);
 

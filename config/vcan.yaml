@@ -110,6 +110,11 @@ control:
   ff_window_steps: 5
   ff_max_speed_mps: 1.5
   ff_max_disagreement_mps: 0.5
+  tank:                      # energy tank on the person-robot port (control/energy_tank.hpp): the
+    enabled: true            # intent term may only deliver energy the tank holds, refilled by a share
+    initial_j: 1.0           # of what the robot absorbs from the person; so whatever the prediction,
+    max_j: 2.0               # the intent term cannot make the coupled system active
+    harvest_fraction: 0.5
 
 safety:
   joint_position_margin_rad: 0.02

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace tandem::ctrl {
 namespace {
@@ -101,6 +102,7 @@ const char* validate(const ControllerConfig& c) {
   if (!finite_pos(c.ff_max_speed_mps)) return "ff_max_speed_mps: expected a finite number > 0";
   if (!finite_pos(c.ff_max_disagreement_mps))
     return "ff_max_disagreement_mps: expected a finite number > 0";
+  if (const char* e = validate(c.tank)) return e;
   return nullptr;
 }
 
@@ -121,12 +123,14 @@ bool prediction_finite(const est::Prediction& prediction, int steps) {
   return true;
 }
 
-Controller::Controller(const ControllerConfig& config) : config_(config) {
+Controller::Controller(const ControllerConfig& config) : config_(config), tank_(config.tank) {
   reset();
 }
 
 void Controller::reset() {
+  tank_.reset();
   out_ = ControlOutput{};
+  out_.tank = tank_.state();
   last_cmd_ = model::BaseTwist{};
   was_fallback_ = false;
 }
@@ -243,6 +247,24 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
     }
   }
 
+  // The port's power: what each term's base velocity does against the force the grippers apply
+  // to the table (planar). The follower's is <= 0 by construction (it yields to the pull); the
+  // intent term may only spend what the tank holds. No valid force reading: nothing is paid for.
+  {
+    const auto& f = estimate.gripper_force_n;
+    const double fx = f[0][0] + f[1][0];
+    const double fy = f[0][1] + f[1][1];
+    const bool known = estimate.forces_valid && estimate.arms_valid;
+    const double passive_w = known ? fx * out_.feedback.vx_mps + fy * out_.feedback.vy_mps : 0.0;
+    const double intent_w =
+        known ? fx * out_.feedforward.vx_mps + fy * out_.feedforward.vy_mps
+              : (out_.feedforward_used ? std::numeric_limits<double>::quiet_NaN() : 0.0);
+    const double scale = tank_.step(passive_w, intent_w, config_.period_s);
+    out_.feedforward.vx_mps *= scale;
+    out_.feedforward.vy_mps *= scale;
+    out_.tank = tank_.state();
+  }
+
   model::BaseTwist want{out_.feedback.vx_mps + out_.feedforward.vx_mps,
                         out_.feedback.vy_mps + out_.feedforward.vy_mps, out_.feedback.wz_radps};
   if (!std::isfinite(want.vx_mps) || !std::isfinite(want.vy_mps) || !std::isfinite(want.wz_radps)) {
@@ -265,6 +287,19 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   const int periods =
       !estimate.history_reset && estimate.new_samples > 1 ? estimate.new_samples : 1;
   const double dt_s = periods * config_.period_s;
+  // The limit holds in the world frame, where the safety monitor (and the person) feel it: the
+  // last command seen from the base frame as it is now, after turning by the measured yaw rate,
+  // is the command that would not accelerate at all. Limiting the change in the base frame alone
+  // let a turn add its centripetal part on top (rotate_ccw under an oscillating prediction:
+  // base_accel_limit at 3 m/s^2 with 2.5 m/s^2 allowed).
+  const double turn =
+      std::isfinite(estimate.base_twist.wz_radps) ? -estimate.base_twist.wz_radps * dt_s : 0.0;
+  const double ct = std::cos(turn);
+  const double st = std::sin(turn);
+  const double prev_vx = ct * last_cmd_.vx_mps - st * last_cmd_.vy_mps;
+  const double prev_vy = st * last_cmd_.vx_mps + ct * last_cmd_.vy_mps;
+  last_cmd_.vx_mps = prev_vx;
+  last_cmd_.vy_mps = prev_vy;
   const double ddx = want.vx_mps - last_cmd_.vx_mps;
   const double ddy = want.vy_mps - last_cmd_.vy_mps;
   const double ddw = want.wz_radps - last_cmd_.wz_radps;

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 
+#include "control/energy_tank.hpp"
 #include "control/state_estimator.hpp"
 #include "estimator/types.hpp"
 #include "hal/arm_joints.hpp"
@@ -66,6 +67,8 @@ struct ControllerConfig {
   int ff_window_steps = 5;    // 1..ff_horizon_steps
   double ff_max_speed_mps = 1.5;
   double ff_max_disagreement_mps = 0.5;  // |predicted - measured (vx, vy)|
+  // Bounds the energy the intent terms deliver to the person (energy_tank.hpp); intent mode.
+  EnergyTankConfig tank{};
 };
 
 // Returns nullptr when the config is usable, else "field: expected ..." (a string literal).
@@ -85,6 +88,9 @@ struct ControlOutput {
   bool saturated = false;     // speed limit cut the command this tick
   bool rate_limited = false;  // acceleration limit cut the command this tick
 
+  // The tank on the person-robot port (intent mode; its books are kept in follow mode too).
+  // feedforward above is after the tank's scale.
+  EnergyTankState tank{};
   bool feedforward_used = false;
   bool fallback = false;  // intent mode, feed-forward refused this tick
   FallbackReason fallback_reason = FallbackReason::none;
@@ -128,6 +134,7 @@ class Controller {
                            int prediction_steps, double& vx_world, double& vy_world);
 
   ControllerConfig config_;
+  EnergyTank tank_;
   ControlOutput out_{};
   model::BaseTwist last_cmd_{};
   bool was_fallback_ = false;

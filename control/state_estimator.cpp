@@ -1,5 +1,7 @@
 #include "control/state_estimator.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 
 #include "model/baxter_kinematics.hpp"
@@ -107,7 +109,40 @@ void StateEstimator::integrate_odometry(const SensorFrame& frame) {
   est_.odometry_valid = true;
 }
 
+namespace {
+
+// F = (Jv Jv^T)^-1 Jv tau; false when the reading is not finite or the arm is singular.
+bool gripper_force(int arm, const hal::JointState& js, double gripper_offset_m, Vec3& out) {
+  out = Vec3{};
+  const model::JointVector q = model::to_joint_vector(js.position_rad);
+  const model::JointVector tau = model::to_joint_vector(js.effort_nm);
+  if (!q.allFinite() || !tau.allFinite()) return false;
+  const model::Jacobian6x7 j =
+      model::gripper_jacobian(static_cast<model::Arm>(arm), q, gripper_offset_m);
+  const Eigen::Matrix<double, 3, 7> jv = j.topRows<3>();
+  const Eigen::Matrix3d a = jv * jv.transpose();
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
+  if (ldlt.info() != Eigen::Success || std::abs(a.determinant()) < 1e-9) return false;
+  const Eigen::Vector3d f = ldlt.solve(jv * tau);
+  if (!f.allFinite()) return false;
+  out = {f.x(), f.y(), f.z()};
+  return true;
+}
+
+}  // namespace
+
 void StateEstimator::update_arms(const SensorFrame& frame) {
+  est_.forces_valid = true;
+  for (int a = 0; a < hal::kArms; ++a) {
+    const auto i = static_cast<std::size_t>(a);
+    const bool ok =
+        frame.arm_status[i] == hal::Status::ok &&
+        gripper_force(a, frame.arm[i], config_.gripper_offset_m, est_.gripper_force_n[i]);
+    if (!ok) {
+      est_.gripper_force_n[i] = Vec3{};
+      est_.forces_valid = false;
+    }
+  }
   est_.arms_valid = true;
   for (int a = 0; a < hal::kArms; ++a) {
     const auto i = static_cast<std::size_t>(a);

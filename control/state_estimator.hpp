@@ -83,6 +83,13 @@ struct StateEstimate {
   // displacement that a yaw of the base (not a translation) restores.
   double yaw_displacement_rad = 0.0;
 
+  // Force each gripper applies to what it holds (base frame), the linear force that explains
+  // the measured joint efforts (tau = Jv^T F, least squares): the port variable of the energy
+  // tank (energy_tank.hpp) and the interaction-force metric. Zero for an arm whose reading is
+  // not finite or whose Jacobian is singular; forces_valid says both arms gave one.
+  std::array<Vec3, hal::kArms> gripper_force_n{};
+  bool forces_valid = false;
+
   // The joint pose captured with the reference: what the follow controller holds.
   std::array<hal::JointArray, hal::kArms> reference_q_rad{};
 };

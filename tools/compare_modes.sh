@@ -3,7 +3,8 @@
 # recorded leader trial, run in follow and in intent mode with the same config, whole tasks.
 # Writes OUT/runs/*.json (each run's --summary-json), OUT/runs.csv (one row per run) and
 # OUT/summary.md (per task: faults, RMS interaction force per mode, mean +- sd over seeds, and
-# intent's change).
+# intent's change; then a second table of the pHRI measures per mode: peak force, the human's
+# positive work and intent's change of it, lag behind the leader, base jerk, time to complete).
 #
 # Usage: tools/compare_modes.sh [--out DIR] [--config FILE] [--tasks "a b ..."] [--seeds "1 2 ..."]
 #                               [--leader-trials "f1.csv f2.csv ..."] [--jobs 2] [--tandem BIN]
@@ -61,14 +62,19 @@ xargs -P "$jobs" -L 1 bash -c 'run_one "$@"' _ < "$jobs_file"
 fi
 
 # One CSV row per run, read from the summary JSON (one key per line, written by app/summary.cpp).
-field() { grep -m1 "\"$2\":" "$1" | sed -E 's/^[^:]*: *//; s/,$//; s/"//g'; }
+# A key the JSON lacks (a run from before it existed) is an empty cell, not the end of the script.
+field() { grep -m1 "\"$2\":" "$1" | sed -E 's/^[^:]*: *//; s/,$//; s/"//g' || true; }
 csv=$out/runs.csv
-echo "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks" > "$csv"
+# Appended after the first columns, which compare_spread.sh and tests/cli/spread_test.sh read.
+phri_keys="peak_interaction_force_n human_work_j human_positive_work_j lag_s lag_correlation base_jerk_rms_mps3 time_to_complete_s"
+echo "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks,${phri_keys// /,}" > "$csv"
 for json in "$out"/runs/*.json; do
   b=$(basename "$json" .json); mode=${b##*_}; name=${b%_*}
   faults=$(field "$json" faults)
   [[ $faults == "[]" ]] && nf=0 || nf=$(echo "$faults" | awk -F', ' '{print NF}')
-  echo "$name,$mode,$nf,$(field "$json" rms_interaction_force_n),$(field "$json" rms_base_velocity_error_mps),$(field "$json" goal_error_m),$(field "$json" intent_ticks),$(field "$json" running_ticks)" >> "$csv"
+  row="$name,$mode,$nf,$(field "$json" rms_interaction_force_n),$(field "$json" rms_base_velocity_error_mps),$(field "$json" goal_error_m),$(field "$json" intent_ticks),$(field "$json" running_ticks)"
+  for k in $phri_keys; do row+=",$(field "$json" "$k")"; done
+  echo "$row" >> "$csv"
 done
 
 # Per task kind (name without the seed) and over everything: RMS force per mode as mean +-
@@ -83,8 +89,8 @@ for r in csv.DictReader(open(sys.argv[1])):
     task, seed = (m.group(1), int(m.group(2))) if m else (r["name"], 0)
     by[task].setdefault(seed, {})[r["mode"]] = float(r["rms_force_n"])
     faulted[task][0 if r["mode"] == "follow" else 1] += int(r["faults"]) > 0
-def ms(v, fmt="%.2f"):
-    return (fmt % st.mean(v)) + (" +- " + fmt % st.stdev(v) if len(v) > 1 else "")
+def ms(v, fmt="%.2f", sd_fmt=None):
+    return (fmt % st.mean(v)) + (" +- " + (sd_fmt or fmt) % st.stdev(v) if len(v) > 1 else "")
 print("| task | runs | faulted (follow / intent) | RMS force follow N | RMS force intent N | intent vs follow, per seed |")
 print("|---|---|---|---|---|---|")
 groups = {"motion model tasks": collections.defaultdict(lambda: [[], []]), "recorded leaders": collections.defaultdict(lambda: [[], []])}
@@ -111,5 +117,66 @@ for g, per in groups.items():
         cs = [100 * (st.mean(v[1]) / st.mean(v[0]) - 1) for _, v in sorted(per.items())]
         extra = f" (per seed over its tasks: {st.mean(cs):+.1f} +- {st.stdev(cs):.1f} %)"
     print(f"| **all {g}** | {len(f)} | {gfault[g][0]} / {gfault[g][1]} | {st.mean(f):.2f} | {st.mean(i):.2f} | {100 * (st.mean(i) / st.mean(f) - 1):+.1f} %{extra} |")
+
+# The pHRI measures (app/interaction_metrics.hpp), same runs: per mode mean +- sd over the
+# seeds; a measure a run could not give (null: no ground truth, the table never settled at the
+# goal) is left out of its mean, and the cell says how many runs it has.
+def value(r, k):
+    v = r.get(k)
+    return None if v in (None, "", "null") else float(v)
+keys = ["peak_interaction_force_n", "human_positive_work_j", "lag_s", "base_jerk_rms_mps3", "time_to_complete_s"]
+pm = collections.defaultdict(dict)  # task -> seed -> mode -> row
+for r in csv.DictReader(open(sys.argv[1])):
+    m = re.match(r"(.*)_s(\d+)$", r["name"])
+    task, seed = (m.group(1), int(m.group(2))) if m else (r["name"], 0)
+    pm[task].setdefault(seed, {})[r["mode"]] = {k: value(r, k) for k in keys}
+def cell(v, n, fmt):
+    v = [x for x in v if x is not None]
+    if not v:
+        return "-"
+    return ms(v, fmt) + (f" ({len(v)} of {n})" if len(v) < n else "")
+def mean_cell(v, n, fmt):  # the bold rows: means, as in the first table
+    return (fmt % st.mean(v) + (f" ({len(v)} of {n})" if len(v) < n else "")) if v else "-"
+def change(f, i):
+    c = [100 * (b / a - 1) for a, b in zip(f, i) if a and b is not None]
+    return ms(c, "%+.1f", "%.1f") + " %" if c else "-"
+cols = [("peak force", "N", "peak_interaction_force_n", "%.1f"),
+        ("positive work", "J", "human_positive_work_j", "%.1f"),
+        ("lag", "s", "lag_s", "%.3f"),
+        ("base jerk rms", "m/s^3", "base_jerk_rms_mps3", "%.2f"),
+        ("time to complete", "s", "time_to_complete_s", "%.2f")]
+head = ["task", "runs"]
+for name, unit, k, _ in cols:
+    head += [f"{name} follow {unit}", f"{name} intent {unit}"]
+    if k == "human_positive_work_j":
+        head.append("positive work intent vs follow, per seed")
+print()
+print("| " + " | ".join(head) + " |")
+print("|" + "---|" * len(head))
+gm = {"motion model tasks": collections.defaultdict(lambda: [[], []]), "recorded leaders": collections.defaultdict(lambda: [[], []])}
+for task in sorted(pm):
+    seeds = [s for s in sorted(pm[task]) if {"follow", "intent"} <= pm[task][s].keys()]
+    row = [task, str(len(seeds))]
+    g = "recorded leaders" if task.startswith("trial_") else "motion model tasks"
+    for name, unit, k, fmt in cols:
+        f = [pm[task][s]["follow"][k] for s in seeds]
+        i = [pm[task][s]["intent"][k] for s in seeds]
+        row += [cell(f, len(seeds), fmt), cell(i, len(seeds), fmt)]
+        if k == "human_positive_work_j":
+            row.append(change(f, i))
+        gm[g][k][0].extend(f)
+        gm[g][k][1].extend(i)
+    print("| " + " | ".join(row) + " |")
+for g, per in gm.items():
+    if not per:
+        continue
+    n = len(per[cols[0][2]][0])
+    row = [f"**all {g}**", str(n)]
+    for name, unit, k, fmt in cols:
+        f, i = ([x for x in v if x is not None] for v in per[k])
+        row += [mean_cell(f, n, fmt), mean_cell(i, n, fmt)]
+        if k == "human_positive_work_j":
+            row.append(f"{100 * (st.mean(i) / st.mean(f) - 1):+.1f} %" if f and i and st.mean(f) else "-")
+    print("| " + " | ".join(row) + " |")
 PY
 cat "$out/summary.md"

@@ -146,6 +146,26 @@ ReferenceVelocity::InBase SimBackend::in_base_frame() const {
   return r;
 }
 
+InteractionTruth SimBackend::truth() const {
+  const sim::SimWorld& w = robot_->world();
+  const sim::TablePose intent = w.human_intent();
+  const Eigen::Vector3d at_centre = w.base_point_velocity_mps(w.table().position_m);
+  const sim::PlanarPose& b = w.base_pose();
+  const Eigen::Vector3d origin = w.base_point_velocity_mps(Eigen::Vector3d(b.x_m, b.y_m, 0.0));
+  InteractionTruth t;
+  t.elapsed_s = w.elapsed_s();
+  t.human_power_w = w.human_power_w();
+  t.intent_vx_mps = intent.vx_mps;
+  t.intent_vy_mps = intent.vy_mps;
+  t.robot_vx_mps = at_centre.x();
+  t.robot_vy_mps = at_centre.y();
+  t.base_vx_mps = origin.x();
+  t.base_vy_mps = origin.y();
+  t.goal_error_m = w.goal_error_m();
+  t.goal_yaw_error_rad = w.goal_yaw_error_rad();
+  return t;
+}
+
 namespace {
 
 void check_sim_config(const Config& c, std::vector<std::string>& errors) {

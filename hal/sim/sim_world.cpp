@@ -173,6 +173,20 @@ SimWorld::InBase SimWorld::intent_in_base_frame() const {
   return r;
 }
 
+// The last step's force with the velocity that step produced: the integrator moves the table by
+// that velocity (semi-implicit Euler), so their product is the power the step really delivered.
+double SimWorld::human_power_w() const {
+  const Eigen::Vector3d r_hold = rot_z(table_.yaw_rad) * hold_local_m_;
+  const Eigen::Vector3d v_hold = table_.velocity_mps + yaw_cross(table_.yaw_rate_radps, r_hold);
+  return human_force_.dot(v_hold) + human_torque_ * table_.yaw_rate_radps;
+}
+
+Eigen::Vector3d SimWorld::base_point_velocity_mps(const Eigen::Vector3d& point_m) const {
+  const Eigen::Vector3d r(point_m.x() - base_.x_m, point_m.y() - base_.y_m, 0.0);
+  return base_rotation() * Eigen::Vector3d(twist_.vx_mps, twist_.vy_mps, 0.0) +
+         yaw_cross(twist_.wz_radps, r);
+}
+
 void SimWorld::set_external_force(const Eigen::Vector3d& force_n, std::int64_t until_ns) {
   external_force_ = force_n;
   external_until_ns_ = until_ns;

@@ -133,6 +133,13 @@ class SimWorld final : public SimClock::Listener {
   // Force and yaw torque the human applies to the table (world frame).
   const Eigen::Vector3d& human_force_n() const { return human_force_; }
   double human_torque_nm() const { return human_torque_; }
+  // The human's power into the table (W): their force on the velocity of the point they hold
+  // plus their torque on the yaw rate. Positive while they drive the table (and through it the
+  // robot), negative while the table pushes them back.
+  double human_power_w() const;
+  // World velocity of the point of the base that is now at `point_m` (world): the base's true
+  // rigid-body motion there, planar (z = 0).
+  Eigen::Vector3d base_point_velocity_mps(const Eigen::Vector3d& point_m) const;
   // The leader's intent for the table centre at the current time, in world coordinates
   // (the plan plus the start-up offsets): what a perfect follower would do.
   TablePose human_intent() const { return human_intent_at(elapsed_s()); }

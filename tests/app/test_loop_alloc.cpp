@@ -1,6 +1,7 @@
 // Real-time proof for the whole loop: over 10,000 closed-loop ticks after start-up (HAL read
 // over the CANopen master and the simulated bus, state estimation, 50-step MLP rollout,
-// control, safety, HAL write, telemetry push) the loop thread makes no heap allocation.
+// control, safety, HAL write, telemetry push, the run's metrics with the simulator's ground
+// truth) the loop thread makes no heap allocation.
 // The counting allocator (tests/support/alloc_counter.hpp) sees operator new and, on glibc
 // without ASan, malloc; it counts only the loop thread, so the logger and watchdog threads
 // (which may allocate in stdio) do not blur the result. Under qemu-user (the aarch64 run) the
@@ -30,17 +31,23 @@ class Window final : public TickHook {
   Window(System& sys, std::uint64_t leak_at, std::uint64_t ticks)
       : sys_(sys), leak_at_(leak_at), ticks_(ticks) {}
   void before_tick(const TickTiming& t) override {
-    if (t.index == kFrom) tandem::testing::count_allocations_on_this_thread(true);
+    if (t.index == kFrom) {
+      tandem::testing::count_allocations_on_this_thread(true);
+      truth_at_start_ = sys_.tick().metrics().interaction.truth_samples();
+    }
     if (t.index == leak_at_) sink_ = new int(static_cast<int>(t.index));
     if (t.index == kFrom + ticks_) {
       tandem::testing::count_allocations_on_this_thread(false);
       done_ = true;
       running_at_end_ = sys_.safety().state() == ctrl::SafetyState::running;
+      truth_counted_ = sys_.tick().metrics().interaction.truth_samples() - truth_at_start_;
     }
   }
   bool done() const { return done_; }
   // The counted ticks were the controller's full path, not a safe stop's.
   bool running_at_end() const { return running_at_end_; }
+  // Ticks in the window whose interaction metrics took a ground-truth sample.
+  std::uint64_t truth_counted() const { return truth_counted_; }
   ~Window() override { delete sink_; }
 
  private:
@@ -50,6 +57,8 @@ class Window final : public TickHook {
   int* volatile sink_ = nullptr;
   bool done_ = false;
   bool running_at_end_ = false;
+  std::uint64_t truth_at_start_ = 0;
+  std::uint64_t truth_counted_ = 0;
 };
 
 long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::uint64_t ticks) {
@@ -69,6 +78,7 @@ long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::
   tandem::testing::count_allocations_on_this_thread(false);
   EXPECT_TRUE(w.done()) << "run ended after " << sys->runner().stats().ticks << " ticks";
   EXPECT_TRUE(w.running_at_end()) << fault_list(*sys);
+  EXPECT_EQ(w.truth_counted(), ticks);
   EXPECT_GT(sys->tick().last_prediction_steps(), 0);
   sys->finish();
   std::remove(c.telemetry.log_path.c_str());

@@ -1,5 +1,5 @@
 // The run summary reports what the predictor did: the guard's record, and the fixed-point
-// network's clamps (null when the network is not fixed point).
+// network's clamps (null when the network is not fixed point); and the interaction measures.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -36,6 +36,53 @@ TEST(Summary, FixedPointRunReportsItsClampsAndTheGuard) {
   EXPECT_NE(j.find("\"fixed_point_saturation\": {\"input\": 0, \"hidden\": [0, 0, 0], \"output\": 0}"),
             std::string::npos) << j;
   EXPECT_NE(j.find("\"guard\": {\"fallback_fraction\": "), std::string::npos) << j;
+}
+
+// A whole forward carry in follow mode: the person leads, so they put work into the robot and
+// the robot runs behind them; every pHRI measure is there, one key per line.
+TEST(Summary, ReportsTheInteractionMeasuresOfAWholeTask) {
+  auto sys = make_system(sim_config("forward", kDurationPlan, ctrl::ControlMode::follow));
+  ASSERT_TRUE(sys);
+  std::atomic<bool> stop{false};
+  sys->run(stop);
+  sys->finish();
+  const RunSummary s = sys->summary();
+  EXPECT_GE(s.peak_interaction_force_n, s.rms_interaction_force_n);
+  EXPECT_GT(s.rms_interaction_force_n, 0.0);
+  ASSERT_TRUE(s.human_work_j && s.human_positive_work_j);
+  EXPECT_GT(*s.human_work_j, 0.0);
+  EXPECT_GE(*s.human_positive_work_j, *s.human_work_j);
+  ASSERT_TRUE(s.lag_s && s.lag_correlation);
+  EXPECT_GT(*s.lag_s, 0.0);  // the follower is late, never early
+  EXPECT_LT(*s.lag_s, 0.6);
+  EXPECT_GT(*s.lag_correlation, 0.9);
+  EXPECT_LE(*s.lag_correlation, 1.0 + 1e-12);
+  ASSERT_TRUE(s.base_jerk_rms_mps3);
+  EXPECT_GT(*s.base_jerk_rms_mps3, 0.0);
+  EXPECT_LT(*s.base_jerk_rms_mps3, 50.0);
+  ASSERT_TRUE(s.time_to_complete_s);  // it ends at the goal (test_closed_loop.cpp)
+  const double plan_s = sys->backend().plan_duration_s();
+  EXPECT_GT(*s.time_to_complete_s, 0.5 * plan_s);
+  EXPECT_LT(*s.time_to_complete_s, plan_s + 1.0);
+  const std::string j = to_json(s);
+  for (const char* key : {"peak_interaction_force_n", "human_work_j", "human_positive_work_j",
+                          "lag_s", "lag_correlation", "base_jerk_rms_mps3", "time_to_complete_s"}) {
+    const std::string line = "\n  \"" + std::string(key) + "\": ";
+    const std::size_t at = j.find(line);
+    ASSERT_NE(at, std::string::npos) << key << " in " << j;
+    EXPECT_NE(j.compare(at + line.size(), 4, "null"), 0) << key;
+  }
+}
+
+// Without ground truth (the real robot) the simulator's measures are null, not 0.
+TEST(Summary, GroundTruthMeasuresAreNullWithoutAReference) {
+  const std::string j = to_json(RunSummary{});
+  for (const char* key : {"human_work_j", "human_positive_work_j", "lag_s", "lag_correlation",
+                          "base_jerk_rms_mps3", "time_to_complete_s"}) {
+    EXPECT_NE(j.find("\n  \"" + std::string(key) + "\": null,\n"), std::string::npos) << key;
+  }
+  EXPECT_NE(j.find("\n  \"peak_interaction_force_n\": 0,\n"), std::string::npos) << j;
+  EXPECT_NE(to_text(RunSummary{}).find("  interaction: peak force 0 N\n"), std::string::npos);
 }
 
 TEST(Summary, FloatRunHasNoFixedPointCounters) {

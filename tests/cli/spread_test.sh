@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Usage: spread_test.sh CASE   (run from the repository root)
 # The report scripts behind docs/results.md's spreads (tools/eval_spread.sh, loro_spread.sh,
-# stats_spread.sh, compare_spread.sh) on hand-made inputs whose mean and sd are known exactly:
+# stats_spread.sh, compare_spread.sh; compare_modes.sh's tables) on hand-made inputs whose mean
+# and sd are known exactly:
 # run k (k = 1, 2, 3) has const_vel mse[h] = 2 and mlp_float mse[h] = k, so mlp_float's h1-50
 # mean is k (mean 2, sd 1) and its ratio to const_vel k / 2 (mean 1, sd 0.5); each script's
 # errors name the directory and what is missing.
@@ -111,6 +112,38 @@ PY
     tools/compare_spread.sh "$tmp/c1" "$tmp/c2" > "$tmp/out" 2> "$tmp/err"
     expect_rc $? 1
     expect_err "$tmp/c2: other tasks or seeds than $tmp/c1"
+    ;;
+  compare_modes_table)
+    # tools/compare_modes.sh --table-only on hand-made summaries (one key per line, as
+    # app/summary.cpp writes them): task a, seeds 1-3, each measure x - 1, x, x + 1 (sd 1) or
+    # constant; intent's time to complete null on seed 3 (never settled). trial_old is a run
+    # from before the pHRI keys: empty cells, and the script goes on.
+    mkdir -p "$tmp/cm/runs"
+    summary() {  # summary FILE RMS [KEY VALUE]...
+      local f=$1; shift
+      { echo "{"; echo "  \"faults\": [],"; echo "  \"rms_interaction_force_n\": $1,"; shift
+        echo "  \"intent_ticks\": 1,"; echo "  \"running_ticks\": 1,"
+        while (( $# )); do echo "  \"$1\": $2,"; shift 2; done
+        echo "  \"goal_error_m\": 0.01"; echo "}"; } > "$f"
+    }
+    for s in 1 2 3; do
+      summary "$tmp/cm/runs/a_s${s}_follow.json" 10 peak_interaction_force_n $((28 + s)) \
+        human_positive_work_j 10 lag_s 0.3 base_jerk_rms_mps3 $((3 + s)) time_to_complete_s $((14 + s))
+      summary "$tmp/cm/runs/a_s${s}_intent.json" 9 peak_interaction_force_n $((18 + s)) \
+        human_positive_work_j $((7 + s)) lag_s 0.2 base_jerk_rms_mps3 6 \
+        time_to_complete_s "$( ((s == 3)) && echo null || echo $((14 + s)) )"
+    done
+    summary "$tmp/cm/runs/trial_old_follow.json" 10
+    summary "$tmp/cm/runs/trial_old_intent.json" 10
+    tools/compare_modes.sh --out "$tmp/cm" --table-only --tandem /bin/true > "$tmp/out" 2> "$tmp/err"
+    expect_rc $? 0
+    head -1 "$tmp/cm/runs.csv" > "$tmp/out"
+    expect_out "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks,peak_interaction_force_n,human_work_j,human_positive_work_j,lag_s,lag_correlation,base_jerk_rms_mps3,time_to_complete_s"
+    cp "$tmp/cm/summary.md" "$tmp/out"
+    expect_out "| a | 3 | 0 / 0 | 10.00 +- 0.00 | 9.00 +- 0.00 | -10.0 +- +0.0 % |"
+    expect_out "| a | 3 | 30.0 +- 1.0 | 20.0 +- 1.0 | 10.0 +- 0.0 | 9.0 +- 1.0 | -10.0 +- 10.0 % | 0.300 +- 0.000 | 0.200 +- 0.000 | 5.00 +- 1.00 | 6.00 +- 0.00 | 16.00 +- 1.00 | 15.50 +- 0.71 (2 of 3) |"
+    expect_out "| **all motion model tasks** | 3 | 30.0 | 20.0 | 10.0 | 9.0 | -10.0 % | 0.300 | 0.200 | 5.00 | 6.00 | 16.00 | 15.50 (2 of 3) |"
+    expect_out "| trial_old | 1 | - | - | - | - | - | - | - | - | - | - | - |"
     ;;
   *) fail "unknown case" ;;
 esac

@@ -36,6 +36,8 @@ constexpr double kHalfGrip = 0.2;
 StateEstimate estimate_with(double dx, double dy, double dyaw = 0.0) {
   StateEstimate e;
   e.arms_valid = e.odometry_valid = e.reference_set = e.filter_ready = e.valid = true;
+  e.forces_valid =
+      true;  // no force on the grippers: the energy tank pays the intent term from its start
   e.mean_displacement_m = {dx, dy, 0.0};
   e.yaw_displacement_rad = dyaw;
   const double px = kP0x + dx;
@@ -160,6 +162,33 @@ TEST(Controller, RateLimitUsesTheTimeThatPassed) {
   e.history_reset = true;
   const ControlOutput& r = reset.step(e, kNoPrediction, 0);
   EXPECT_NEAR(std::hypot(r.twist_cmd.vx_mps, r.twist_cmd.vy_mps), step, 1e-12);
+}
+
+// The acceleration limit holds in the world frame: a constant base-frame command in a turning
+// base is a world velocity that turns, i.e. |v| * wz of acceleration, and that counts.
+TEST(Controller, RateLimitHoldsInTheWorldFrameWhileTurning) {
+  ControllerConfig c = config();  // max_accel 1 m/s^2, gain 2/s
+  Controller ctl(c);
+  StateEstimate e = estimate_with(0.2, 0.0);  // wants vx = 2 * (0.2 - deadband) = 0.396 m/s
+  for (int k = 0; k < 200; ++k) ctl.step(e, kNoPrediction, 0);
+  const double v = ctl.output().twist_cmd.vx_mps;
+  ASSERT_NEAR(v, 0.396, 1e-12);
+  // 0.396 m/s turning at 2 rad/s: 0.79 m/s^2, within the limit: the command is what is wanted.
+  e.base_twist.wz_radps = 2.0;
+  const ControlOutput& slow = ctl.step(e, kNoPrediction, 0);
+  EXPECT_FALSE(slow.rate_limited);
+  EXPECT_NEAR(slow.twist_cmd.vx_mps, v, 1e-12);
+  // At 5 rad/s it is 1.98 m/s^2: limited, and the change against the last command as seen from
+  // the turned base is one period's worth of max_accel.
+  e.base_twist.wz_radps = 5.0;
+  const model::BaseTwist before = ctl.output().twist_cmd;
+  const ControlOutput& fast = ctl.step(e, kNoPrediction, 0);
+  EXPECT_TRUE(fast.rate_limited);
+  const double turn = -5.0 * c.period_s;
+  const double px = std::cos(turn) * before.vx_mps - std::sin(turn) * before.vy_mps;
+  const double py = std::sin(turn) * before.vx_mps + std::cos(turn) * before.vy_mps;
+  EXPECT_NEAR(std::hypot(fast.twist_cmd.vx_mps - px, fast.twist_cmd.vy_mps - py),
+              c.max_accel_mps2 * c.period_s, 1e-12);
 }
 
 TEST(Controller, FollowSaturatesAtMaxSpeedAndYawRate) {
@@ -398,6 +427,40 @@ TEST(Controller, IntentFallsBackToFollowWhenThePredictionIsNotTrustworthy) {
     EXPECT_EQ(oi.twist_cmd.vy_mps, of.twist_cmd.vy_mps) << fc.name;
     EXPECT_EQ(oi.wheels.velocity_radps, of.wheels.velocity_radps) << fc.name;
   }
+}
+
+// The intent term pushing the table (the grippers' force along its velocity) is paid from the
+// energy tank: 20 N x 0.4 m/s = 8 W, 0.04 J per tick, so the initial 1 J lasts 25 ticks and the
+// feed-forward then fades to zero; pulled the other way (the robot holding back against a pull)
+// it absorbs energy and is never cut.
+TEST(Controller, TheIntentTermIsPaidFromTheEnergyTank) {
+  ControllerConfig c = config(ControlMode::intent);
+  c.ff_gain = 1.0;
+  const est::Prediction p = constant_prediction(0.4f, 0.0f);
+  for (double fx : {10.0, -10.0}) {
+    Controller ctl(c);
+    StateEstimate e = estimate_with(0.0, 0.0);
+    e.gripper_force_n[0] = {fx, 0.0, 0.0};
+    e.gripper_force_n[1] = {fx, 0.0, 0.0};
+    for (int k = 0; k < 24; ++k)
+      ASSERT_NEAR(ctl.step(e, p, est::kHorizon).feedforward.vx_mps, 0.4, 1e-6) << k;
+    for (int k = 0; k < 20; ++k) ctl.step(e, p, est::kHorizon);
+    const ControlOutput& out = ctl.output();
+    if (fx > 0) {
+      EXPECT_NEAR(out.feedforward.vx_mps, 0.0, 1e-9);
+      EXPECT_GT(out.tank.limited_ticks, 0u);
+      EXPECT_NEAR(out.tank.delivered_j, c.tank.initial_j, 1e-9);
+    } else {
+      EXPECT_NEAR(out.feedforward.vx_mps, 0.4, 1e-6);
+      EXPECT_EQ(out.tank.limited_ticks, 0u);
+      EXPECT_NEAR(out.tank.absorbed_j, 44 * 8.0 * c.period_s, 1e-6);
+    }
+  }
+  // No valid force reading: nothing is paid for.
+  Controller blind(c);
+  StateEstimate e = estimate_with(0.0, 0.0);
+  e.forces_valid = false;
+  EXPECT_EQ(blind.step(e, p, est::kHorizon).feedforward.vx_mps, 0.0);
 }
 
 TEST(Controller, FallbacksAreCountedInTicksAndEvents) {
