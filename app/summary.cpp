@@ -116,6 +116,7 @@ std::string to_json(const RunSummary& s) {
     << ", \"refused\": " << s.operator_input.refused << "},\n"
     << "  \"rms_interaction_force_n\": " << num(s.rms_interaction_force_n) << ",\n"
     << "  \"peak_interaction_force_n\": " << num(s.peak_interaction_force_n) << ",\n"
+    << "  \"rms_planar_force_n\": " << num(s.rms_planar_force_n) << ",\n"
     << "  \"human_work_j\": " << num(s.human_work_j) << ",\n"
     << "  \"human_positive_work_j\": " << num(s.human_positive_work_j) << ",\n"
     << "  \"lag_s\": " << num(s.lag_s) << ",\n"
@@ -159,7 +160,8 @@ std::string to_text(const RunSummary& s) {
     << " N, rms base velocity error " << num(s.rms_base_velocity_error_mps)
     << " m/s, prediction mse " << num(s.prediction_mse_mps2) << " (m/s)^2 over "
     << s.predictions_scored << " predictions\n"
-    << "  interaction: peak force " << num(s.peak_interaction_force_n) << " N";
+    << "  interaction: peak force " << num(s.peak_interaction_force_n)
+    << " N, rms planar (net horizontal) force " << num(s.rms_planar_force_n) << " N";
   if (s.human_work_j) {
     o << ", human work " << num(s.human_work_j) << " J (positive " << num(s.human_positive_work_j)
       << " J), lag " << num(s.lag_s, "n/a") << " s (r " << num(s.lag_correlation, "n/a")

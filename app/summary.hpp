@@ -43,6 +43,7 @@ struct RunSummary {
   } operator_input;
   double rms_interaction_force_n = 0;
   double peak_interaction_force_n = 0;
+  double rms_planar_force_n = 0;  // net horizontal force of the grippers on the table
   // From the simulator's ground truth (app/interaction_metrics.hpp); unset on the real robot, and
   // time_to_complete_s also when the table did not end the run within the goal tolerances.
   std::optional<double> human_work_j, human_positive_work_j;

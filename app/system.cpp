@@ -229,6 +229,7 @@ RunSummary System::summary() const {
       to_string(c.operator_input.input), oc.arms, oc.disarms, oc.resets, oc.estops, oc.refused};
   const TickMetrics& m = tick_->metrics();
   s.rms_interaction_force_n = m.interaction_force_n.rms();
+  s.rms_planar_force_n = m.planar_force_n.rms();
   s.rms_base_velocity_error_mps = m.base_velocity_error_mps.rms();
   s.peak_interaction_force_n = m.interaction.peak_force_n();
   s.human_work_j = m.interaction.human_work_j();

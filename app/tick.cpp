@@ -276,6 +276,8 @@ void ControlTick::update_metrics(const ctrl::StateEstimate& e, const ctrl::Contr
     force += f;
   }
   metrics_.interaction_force_n.add(force);
+  metrics_.planar_force_n.add(std::hypot(e.gripper_force_n[0][0] + e.gripper_force_n[1][0],
+                                         e.gripper_force_n[0][1] + e.gripper_force_n[1][1]));
   metrics_.interaction.add_force(force);
   if (reference_ != nullptr) metrics_.interaction.add_truth(reference_->truth());
   // The base's motion at the table point whose intended velocity is known: with a reference

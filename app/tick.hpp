@@ -60,6 +60,10 @@ inline constexpr int kMaxClearedFaults = 64;
 
 struct TickMetrics {
   RmsAccumulator interaction_force_n;  // per running tick: sum of both arms' force magnitudes
+  // The net horizontal force both grippers apply to the table: the drag the person has to
+  // overcome, without the table's weight share and the arms' squeeze, which the sum of
+  // magnitudes above carries and no controller can remove.
+  RmsAccumulator planar_force_n;
   RmsAccumulator base_velocity_error_mps;
   PredictionScorer prediction;
   InteractionMetrics interaction;  // peak force and, with a reference, the ground-truth measures

@@ -66,7 +66,7 @@ fi
 field() { grep -m1 "\"$2\":" "$1" | sed -E 's/^[^:]*: *//; s/,$//; s/"//g' || true; }
 csv=$out/runs.csv
 # Appended after the first columns, which compare_spread.sh and tests/cli/spread_test.sh read.
-phri_keys="peak_interaction_force_n human_work_j human_positive_work_j lag_s lag_correlation base_jerk_rms_mps3 time_to_complete_s"
+phri_keys="peak_interaction_force_n human_work_j human_positive_work_j lag_s lag_correlation base_jerk_rms_mps3 time_to_complete_s rms_planar_force_n"
 echo "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks,${phri_keys// /,}" > "$csv"
 for json in "$out"/runs/*.json; do
   b=$(basename "$json" .json); mode=${b##*_}; name=${b%_*}
@@ -124,7 +124,7 @@ for g, per in groups.items():
 def value(r, k):
     v = r.get(k)
     return None if v in (None, "", "null") else float(v)
-keys = ["peak_interaction_force_n", "human_positive_work_j", "lag_s", "base_jerk_rms_mps3", "time_to_complete_s"]
+keys = ["rms_planar_force_n", "peak_interaction_force_n", "human_positive_work_j", "lag_s", "base_jerk_rms_mps3", "time_to_complete_s"]
 pm = collections.defaultdict(dict)  # task -> seed -> mode -> row
 for r in csv.DictReader(open(sys.argv[1])):
     m = re.match(r"(.*)_s(\d+)$", r["name"])
@@ -140,7 +140,11 @@ def mean_cell(v, n, fmt):  # the bold rows: means, as in the first table
 def change(f, i):
     c = [100 * (b / a - 1) for a, b in zip(f, i) if a and b is not None]
     return ms(c, "%+.1f", "%.1f") + " %" if c else "-"
-cols = [("peak force", "N", "peak_interaction_force_n", "%.1f"),
+# Planar: the net horizontal force on the table, the drag the person feels (the RMS force of
+# the first table carries the table's weight share, which no controller removes).
+with_change = {"rms_planar_force_n": "planar force", "human_positive_work_j": "positive work"}
+cols = [("rms planar force", "N", "rms_planar_force_n", "%.2f"),
+        ("peak force", "N", "peak_interaction_force_n", "%.1f"),
         ("positive work", "J", "human_positive_work_j", "%.1f"),
         ("lag", "s", "lag_s", "%.3f"),
         ("base jerk rms", "m/s^3", "base_jerk_rms_mps3", "%.2f"),
@@ -148,8 +152,8 @@ cols = [("peak force", "N", "peak_interaction_force_n", "%.1f"),
 head = ["task", "runs"]
 for name, unit, k, _ in cols:
     head += [f"{name} follow {unit}", f"{name} intent {unit}"]
-    if k == "human_positive_work_j":
-        head.append("positive work intent vs follow, per seed")
+    if k in with_change:
+        head.append(f"{with_change[k]} intent vs follow, per seed")
 print()
 print("| " + " | ".join(head) + " |")
 print("|" + "---|" * len(head))
@@ -162,7 +166,7 @@ for task in sorted(pm):
         f = [pm[task][s]["follow"][k] for s in seeds]
         i = [pm[task][s]["intent"][k] for s in seeds]
         row += [cell(f, len(seeds), fmt), cell(i, len(seeds), fmt)]
-        if k == "human_positive_work_j":
+        if k in with_change:
             row.append(change(f, i))
         gm[g][k][0].extend(f)
         gm[g][k][1].extend(i)
@@ -175,7 +179,7 @@ for g, per in gm.items():
     for name, unit, k, fmt in cols:
         f, i = ([x for x in v if x is not None] for v in per[k])
         row += [mean_cell(f, n, fmt), mean_cell(i, n, fmt)]
-        if k == "human_positive_work_j":
+        if k in with_change:
             row.append(f"{100 * (st.mean(i) / st.mean(f) - 1):+.1f} %" if f and i and st.mean(f) else "-")
     print("| " + " | ".join(row) + " |")
 PY

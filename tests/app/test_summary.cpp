@@ -49,6 +49,9 @@ TEST(Summary, ReportsTheInteractionMeasuresOfAWholeTask) {
   const RunSummary s = sys->summary();
   EXPECT_GE(s.peak_interaction_force_n, s.rms_interaction_force_n);
   EXPECT_GT(s.rms_interaction_force_n, 0.0);
+  // The net horizontal force: the drag, without the weight share and the arms' squeeze.
+  EXPECT_GT(s.rms_planar_force_n, 1.0);
+  EXPECT_LT(s.rms_planar_force_n, s.rms_interaction_force_n);
   ASSERT_TRUE(s.human_work_j && s.human_positive_work_j);
   EXPECT_GT(*s.human_work_j, 0.0);
   EXPECT_GE(*s.human_positive_work_j, *s.human_work_j);
@@ -65,8 +68,9 @@ TEST(Summary, ReportsTheInteractionMeasuresOfAWholeTask) {
   EXPECT_GT(*s.time_to_complete_s, 0.5 * plan_s);
   EXPECT_LT(*s.time_to_complete_s, plan_s + 1.0);
   const std::string j = to_json(s);
-  for (const char* key : {"peak_interaction_force_n", "human_work_j", "human_positive_work_j",
-                          "lag_s", "lag_correlation", "base_jerk_rms_mps3", "time_to_complete_s"}) {
+  for (const char* key :
+       {"peak_interaction_force_n", "rms_planar_force_n", "human_work_j", "human_positive_work_j",
+        "lag_s", "lag_correlation", "base_jerk_rms_mps3", "time_to_complete_s"}) {
     const std::string line = "\n  \"" + std::string(key) + "\": ";
     const std::size_t at = j.find(line);
     ASSERT_NE(at, std::string::npos) << key << " in " << j;
@@ -82,7 +86,10 @@ TEST(Summary, GroundTruthMeasuresAreNullWithoutAReference) {
     EXPECT_NE(j.find("\n  \"" + std::string(key) + "\": null,\n"), std::string::npos) << key;
   }
   EXPECT_NE(j.find("\n  \"peak_interaction_force_n\": 0,\n"), std::string::npos) << j;
-  EXPECT_NE(to_text(RunSummary{}).find("  interaction: peak force 0 N\n"), std::string::npos);
+  EXPECT_NE(to_text(RunSummary{})
+                .find("  interaction: peak force 0 N, rms planar (net horizontal) force 0 N\n"),
+            std::string::npos);
+  EXPECT_NE(j.find("\n  \"tank\": {\"enabled\": false, "), std::string::npos) << j;
 }
 
 TEST(Summary, FloatRunHasNoFixedPointCounters) {
