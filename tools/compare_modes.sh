@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Closed-loop comparison of the control modes: every (task, seed) of the motion model and every
 # recorded leader trial, run in follow and in intent mode with the same config, whole tasks.
-# Writes OUT/runs/*.json (each run's --summary-json), OUT/runs.csv (one row per run) and
+# Writes OUT/runs/*.json (each run's --summary-json), OUT/runs.csv (one row per run),
+# OUT/changes.csv and OUT/changes.png (intent's change per task, plotted when gnuplot is there) and
 # OUT/summary.md (per task: faults, RMS interaction force per mode, mean +- sd over seeds, and
 # intent's change; then a second table of the pHRI measures per mode: peak force, the human's
 # positive work and intent's change of it, lag behind the leader, base jerk, time to complete).
@@ -183,4 +184,49 @@ for g, per in gm.items():
             row.append(f"{100 * (st.mean(i) / st.mean(f) - 1):+.1f} %" if f and i and st.mean(f) else "-")
     print("| " + " | ".join(row) + " |")
 PY
+
+# The plot (docs/partner.md): per task, intent's change against follow of the means over its
+# seeds, for the RMS force, the planar force and the human's positive work.
+python3 - "$csv" > "$out/changes.csv" <<'PY'
+import collections, csv, re, statistics as st, sys
+keys = ["rms_force_n", "rms_planar_force_n", "human_positive_work_j"]
+vals = collections.defaultdict(lambda: {"follow": collections.defaultdict(list), "intent": collections.defaultdict(list)})
+for r in csv.DictReader(open(sys.argv[1])):
+    task = re.sub(r"_s\d+$", "", r["name"]).replace("trial_", "rec:")
+    for long, short in (("cmu-mocap-131_131_", "cmu"), ("panda-comanip_", "panda_"), ("kth-handover_sample_", "kth_")):
+        task = task.replace(long, short)
+    for k in keys:
+        if r.get(k) not in (None, "", "null"):
+            vals[task][r["mode"]][k].append(float(r[k]))
+print("task," + ",".join(keys))
+for task in sorted(vals, key=lambda t: (t.startswith("rec:"), t)):
+    cells = []
+    for k in keys:
+        f, i = vals[task]["follow"][k], vals[task]["intent"][k]
+        cells.append(f"{100 * (st.mean(i) / st.mean(f) - 1):.2f}" if f and i and st.mean(f) else "NaN")
+    print(task + "," + ",".join(cells))
+PY
+if command -v gnuplot > /dev/null; then
+  gnuplot <<GP || echo "compare_modes.sh: gnuplot failed; no $out/changes.png" >&2
+set terminal pngcairo size 1400,700 noenhanced
+set output "$out/changes.png"
+set datafile separator ","
+set title "intent against follow: change of the mean over seeds, per task (negative = less)"
+set ylabel "%"
+set style data histograms
+set style histogram clustered gap 1
+set style fill solid 0.8 border -1
+set xtics rotate by -45 scale 0
+set bmargin 6
+set rmargin 6
+set grid ytics
+set key top left
+set yrange [-60:20]
+plot "$out/changes.csv" using 2:xtic(1) title "RMS interaction force", \\
+     "" using 3 title "RMS planar (net horizontal) force", \\
+     "" using 4 title "human's positive work"
+GP
+else
+  echo "compare_modes.sh: gnuplot not installed (tools/deps.sh plot); no $out/changes.png" >&2
+fi
 cat "$out/summary.md"

@@ -145,6 +145,15 @@ PY
     expect_out "| a | 3 | 12.00 +- 0.00 | 7.00 +- 1.00 | -41.7 +- 8.3 % | 30.0 +- 1.0 | 20.0 +- 1.0 | 10.0 +- 0.0 | 9.0 +- 1.0 | -10.0 +- 10.0 % | 0.300 +- 0.000 | 0.200 +- 0.000 | 5.00 +- 1.00 | 6.00 +- 0.00 | 16.00 +- 1.00 | 15.50 +- 0.71 (2 of 3) |"
     expect_out "| **all motion model tasks** | 3 | 12.00 | 7.00 | -41.7 % | 30.0 | 20.0 | 10.0 | 9.0 | -10.0 % | 0.300 | 0.200 | 5.00 | 6.00 | 16.00 | 15.50 (2 of 3) |"
     expect_out "| trial_old | 1 | - | - | - | - | - | - | - | - | - | - | - | - | - | - |"
+    # The plot's data: per task the change of the means (RMS 9 vs 10, planar 7 vs 12, positive
+    # work 9 vs 10); the old run has only the RMS force.
+    cp "$tmp/cm/changes.csv" "$tmp/out"
+    expect_out "task,rms_force_n,rms_planar_force_n,human_positive_work_j"
+    expect_out "a,-10.00,-41.67,-10.00"
+    expect_out "rec:old,0.00,NaN,NaN"
+    if command -v gnuplot > /dev/null; then
+      [[ -s $tmp/cm/changes.png ]] || fail "gnuplot is installed but no changes.png"
+    fi
     ;;
   *) fail "unknown case" ;;
 esac
