@@ -295,6 +295,40 @@ TEST(Config, GuardIsOnByDefaultAndInEveryShippedConfig) {
   }
 }
 
+// The energy tank of the intent term (control.tank): on in every shipped config, its values
+// read, its fields checked alone and together (initial_j <= max_j, named in the message).
+TEST(Config, EnergyTankIsOnInEveryShippedConfigAndValidated) {
+  for (const char* path : {"config/sim.yaml", "config/vcan.yaml", "config/robot.yaml"}) {
+    const auto r = load_config_file(path);
+    for (const auto& e : r.errors) ADD_FAILURE() << e;
+    EXPECT_TRUE(r.config.control.tank.enabled) << path;
+  }
+  const auto r = load_config_string(
+      "control:\n  tank:\n    enabled: false\n    initial_j: 0.5\n    max_j: 3\n"
+      "    harvest_fraction: 0.25\n",
+      "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  const tandem::ctrl::EnergyTankConfig& t = r.config.control.tank;
+  EXPECT_FALSE(t.enabled);
+  EXPECT_DOUBLE_EQ(t.initial_j, 0.5);
+  EXPECT_DOUBLE_EQ(t.max_j, 3.0);
+  EXPECT_DOUBLE_EQ(t.harvest_fraction, 0.25);
+  const std::string m = "control:\n  tank:\n";
+  std::string e = only_error(m + "    harvest_fraction: 2\n");
+  EXPECT_NE(
+      e.find("t.yaml:3: 'control.tank.harvest_fraction': expected a number in [0, 1], got \"2\""),
+      std::string::npos)
+      << e;
+  e = only_error(m + "    initial_j: 5\n    max_j: 2\n");
+  EXPECT_NE(e.find("control.tank.initial_j: expected a number in [0, max_j]"), std::string::npos)
+      << e;
+  e = only_error(m + "    size_j: 2\n");
+  EXPECT_NE(e.find("unknown key 'control.tank.size_j' (expected one of: enabled, initial_j, max_j, "
+                   "harvest_fraction)"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Config, GuardValuesAreRead) {
   const auto r = load_config_string(
       "model:\n  guard:\n    enabled: false\n    time_constant_s: 3.5\n    margin: 0.05\n"
