@@ -51,7 +51,6 @@ class EnergyTank {
   double step(double passive_power_w, double intent_power_w, double dt_s);
 
   const EnergyTankState& state() const { return state_; }
-  const EnergyTankConfig& config() const { return config_; }
 
  private:
   EnergyTankConfig config_;
