@@ -234,35 +234,46 @@ want emcy && inject_scenario emcy 'drive_emcy\[101\]=8976' 082#1023010000000000 
 want fault_statusword && inject_scenario fault_statusword 'drive_fault\[102\]=8' 183#080000000000 5
 
 # ------------------------------------------------- bus flood on other ids with cangen (8 s)
+# cangen -g 0 -p 10 writes as fast as vcan0 takes frames and polls when the socket's queue is
+# full, for the whole run (about 25 000 frames/s in the guest, three times what a saturated
+# 1 Mbit/s bus carries). With -i instead of -p it counted refused writes as sent and spent its
+# frames in a fraction of a second. candump -d counts what its own socket dropped; the flood's
+# size is what it captured plus that.
 if want flood; then
-  candump -L vcan0,080:7FF > $L/flood.sync.can 2>&1 &
+  candump -L vcan0,080:7FF,77F:7FF > $L/flood.sync.can 2>&1 &
   DUMP=$!
-  candump -L vcan0,6A0:7FF > $L/flood.ids.can 2>&1 &
+  candump -d -L vcan0,6A0:7FF > $L/flood.ids.can 2>&1 &
   DUMPF=$!
   start_drives $L/flood.d.log
   tandem_bg flood 8
   running $L/flood.d.log
-  cangen vcan0 -g 0 -i -I 6A0 -L 8 -D i -n 20000 > $L/flood.gen.log 2>&1 &
+  cangen vcan0 -g 0 -p 10 -I 6A0 -L 8 -D i > $L/flood.gen.log 2>&1 &
   G=$!
   tandem_wait flood
   kill $G 2>/dev/null; wait $G 2>/dev/null
   sleep 0.2
   kill $DUMP $DUMPF; wait $DUMP $DUMPF 2>/dev/null
   stop_drives
-  nflood=$(grep -c ' 6A0#' $L/flood.ids.can)
-  t1=$(head -n 1 $L/flood.ids.can | cut -d'(' -f2 | cut -d')' -f1)
-  t2=$(tail -n 1 $L/flood.ids.can | cut -d'(' -f2 | cut -d')' -f1)
+  ncap=$(grep -c ' 6A0#' $L/flood.ids.can)
+  ndrop=$(grep -o 'total drops [0-9]*' $L/flood.ids.can | tail -n 1 | cut -d' ' -f3)
+  nflood=$((ncap + ${ndrop:-0}))
+  t1=$(grep ' 6A0#' $L/flood.ids.can | head -n 1 | cut -d'(' -f2 | cut -d')' -f1)
+  t2=$(grep ' 6A0#' $L/flood.ids.can | tail -n 1 | cut -d'(' -f2 | cut -d')' -f1)
+  span=$(awk -v a="$t1" -v b="$t2" 'BEGIN { printf "%.1f", (b > a) ? b - a : 0 }')
   rate=$(awk -v n="$nflood" -v a="$t1" -v b="$t2" 'BEGIN { if (b > a) printf "%.0f", n / (b - a); else print 0 }')
   syncs=$(counters flood syncs); dropped=$(counters flood tx_dropped); txf=$(counters flood tx_failed)
   captured=$(grep -c ' 080#$' $L/flood.sync.can)
   tandem-candump-check $L/flood.sync.can --nodes "" --sync-tolerance $SYNC_TOL > $L/flood.check 2>&1
+  crc=$?
   period=$(grep 'check sync_period' $L/flood.check)
-  # Every SYNC the firmware counted is on the bus, or counted as dropped by the bus.
+  # Every SYNC the firmware counted is on the bus, or counted as dropped by the bus; its SYNC and
+  # heartbeat keep their periods; the flood lasted most of the run.
   ok=0
   [ "$(jget $L/flood.json safety_state)" = safe_stop ] && [ -z "$(faults $L/flood.json)" ] && \
     [ "${captured:-0}" -le "${syncs:-0}" ] && [ $((captured + dropped)) -ge "${syncs:-1}" ] && \
-    echo "$period" | grep -q PASS && [ "$nflood" -ge 5000 ] && ok=1
-  result flood $ok "flood_frames=$nflood flood_rate_fps=$rate $(summary flood) syncs_sent=$syncs syncs_captured=$captured tx_dropped=$dropped tx_failed=$txf [$period]" \
+    [ $crc = 0 ] && [ "$nflood" -ge 20000 ] && \
+    awk -v s="$span" 'BEGIN { exit !(s >= 4.0) }' && ok=1
+  result flood $ok "flood_frames=$nflood (captured=$ncap candump_dropped=${ndrop:-0}) flood_s=$span flood_rate_fps=$rate $(summary flood) syncs_sent=$syncs syncs_captured=$captured tx_dropped=$dropped tx_failed=$txf [$period] [$(grep 'check master_heartbeat' $L/flood.check)]" \
     $L/flood.err $L/flood.json $L/flood.check
 fi
 
