@@ -7,7 +7,7 @@ namespace tandem::app {
 const char* usage() {
   return "usage:\n"
          "  tandem run --config FILE [--duration S|plan] [--task NAME] [--seed N]\n"
-         "             [--mode follow|intent] [--leader-trial FILE.csv] [--log FILE]\n"
+         "             [--mode follow|intent|preview] [--leader-trial FILE.csv] [--log FILE]\n"
          "             [--summary-json FILE] [--realtime] [--quiet]\n"
          "  tandem check-config FILE\n"
          "  tandem ctl [--socket PATH | --config FILE] arm|disarm|reset|estop|status\n"
@@ -165,8 +165,10 @@ ParsedArgs parse_args(const std::vector<std::string>& args) {
         o.mode = ControlMode::follow;
       } else if (v == "intent") {
         o.mode = ControlMode::intent;
+      } else if (v == "preview") {
+        o.mode = ControlMode::preview;
       } else {
-        p.error = "option --mode: expected follow or intent, got '" + v + "'";
+        p.error = "option --mode: expected follow, intent or preview, got '" + v + "'";
         return p;
       }
     } else if (a == "--leader-trial") {

@@ -35,6 +35,8 @@ const char* to_string(PredictorKind k) {
     case PredictorKind::fixed_mlp: return "fixed";
     case PredictorKind::constant_velocity: return "constant_velocity";
     case PredictorKind::poly8: return "poly8";
+    case PredictorKind::oracle:
+      return "oracle";
   }
   return "unknown";
 }
@@ -160,7 +162,8 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
              {{"float", PredictorKind::float_mlp},
               {"fixed", PredictorKind::fixed_mlp},
               {"constant_velocity", PredictorKind::constant_velocity},
-              {"poly8", PredictorKind::poly8}});
+              {"poly8", PredictorKind::poly8},
+              {"oracle", PredictorKind::oracle}});
     {
       // Ranges are est::validate(GuardConfig)'s, so a file that loads always builds a guard.
       MapReader g = r.section("guard");
@@ -213,7 +216,10 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
   {
     MapReader r = top.section("control");
     ctrl::ControllerConfig& k = c.control;
-    r.choice("mode", k.mode, {{"follow", ControlMode::follow}, {"intent", ControlMode::intent}});
+    r.choice("mode", k.mode,
+             {{"follow", ControlMode::follow},
+              {"intent", ControlMode::intent},
+              {"preview", ControlMode::preview}});
     r.joint_array("stiffness_nm_per_rad", k.stiffness_nm_per_rad, 0.0, 2000.0);
     r.joint_array("damping_nms_per_rad", k.damping_nms_per_rad, 0.0, 200.0);
     r.number("gain_xy_per_s", k.gain_xy_per_s, 0.0, 50.0);
@@ -228,6 +234,7 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
     r.number("ff_gain", k.ff_gain, 0.0, 2.0);
     r.integer("ff_horizon_steps", k.ff_horizon_steps, 1, 50);
     r.integer("ff_window_steps", k.ff_window_steps, 1, 50);
+    r.number("preview_smoothing", k.preview_smoothing, 0.0, 1e6);
     r.number("ff_max_speed_mps", k.ff_max_speed_mps, 0.0, 5.0);
     r.number("ff_max_disagreement_mps", k.ff_max_disagreement_mps, 0.0, 5.0);
     {

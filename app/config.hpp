@@ -21,7 +21,8 @@ using ctrl::ControlMode;
 enum class Backend : std::uint8_t { sim, socketcan };
 enum class RealtimePolicy : std::uint8_t { off, best_effort, required };
 enum class OnRingFull : std::uint8_t { drop, wait };
-enum class PredictorKind : std::uint8_t { float_mlp, fixed_mlp, constant_velocity, poly8 };
+// oracle: simulation only, the leader's true future intent (an upper bound for any predictor).
+enum class PredictorKind : std::uint8_t { float_mlp, fixed_mlp, constant_velocity, poly8, oracle };
 
 const char* to_string(Backend b);
 const char* to_string(RealtimePolicy p);

@@ -1,5 +1,6 @@
 #include "app/predictor_factory.hpp"
 
+#include "app/oracle_predictor.hpp"
 #include "estimator/baselines.hpp"
 #include "estimator/iterated_predictor.hpp"
 #include "estimator/model_file.hpp"
@@ -56,8 +57,20 @@ bool make_unguarded(const ModelConfig& model, PredictorBundle& out, std::string&
 
 }  // namespace
 
-bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error) {
+bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error,
+                    const ReferenceVelocity* reference, double period_s) {
   out = PredictorBundle{};
+  if (model.predictor == PredictorKind::oracle) {
+    if (reference == nullptr) {
+      error =
+          "model.predictor: oracle reads the leader's true future intent, which only the "
+          "simulation backend knows; expected float, fixed, constant_velocity or poly8";
+      return false;
+    }
+    out.predictor = std::make_unique<OraclePredictor>(*reference, period_s);
+    out.model_description = "oracle (the simulated leader's true future intent)";
+    return true;
+  }
   if (!make_unguarded(model, out, error)) return false;
   if (!model.guard.enabled || model.predictor == PredictorKind::constant_velocity) return true;
   if (const std::string e = est::validate(model.guard); !e.empty()) {

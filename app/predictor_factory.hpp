@@ -3,6 +3,7 @@
 #include <string>
 
 #include "app/config.hpp"
+#include "app/tick.hpp"
 #include "estimator/guarded_predictor.hpp"
 #include "estimator/mlp_fixed.hpp"
 #include "estimator/predictor.hpp"
@@ -22,7 +23,10 @@ struct PredictorBundle {
 
 // Start-up only. model.path empty = the estimator's deterministic reference model (a stand-in
 // until a trained model is shipped); errors name the file and field. Every predictor but
-// constant velocity itself is wrapped in the guard when model.guard.enabled.
-bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error);
+// constant velocity itself (and the oracle) is wrapped in the guard when model.guard.enabled.
+// `reference`: what knows the leader's intent (the simulation backend), else null; the oracle
+// predictor needs it and is refused without it.
+bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error,
+                    const ReferenceVelocity* reference = nullptr, double period_s = 0.005);
 
 }  // namespace tandem::app

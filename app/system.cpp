@@ -26,9 +26,19 @@ std::string format_fault(const ctrl::FaultRecord& f) {
 std::unique_ptr<System> System::create(const Config& config, bool realtime, std::string& error) {
   std::unique_ptr<System> s(new System(config));
   const Config& c = s->config_;
+  if (c.model.predictor == PredictorKind::oracle && c.backend != Backend::sim) {
+    error = c.source + ": 'model.predictor': oracle reads the simulated leader's true future " +
+            "intent; backend " + to_string(c.backend) +
+            " has none; expected float, fixed, constant_velocity or poly8";
+    return nullptr;
+  }
   s->backend_ = make_backend(c, realtime, error);
   if (!s->backend_) return nullptr;
-  if (!make_predictor(c.model, s->predictor_, error)) return nullptr;
+  // (A sim backend without a reference, should there be one, is refused by make_predictor.)
+  if (!make_predictor(c.model, s->predictor_, error, s->backend_->reference(),
+                      static_cast<double>(c.loop.period_ns) * 1e-9)) {
+    return nullptr;
+  }
 
   s->estimator_ = std::make_unique<ctrl::StateEstimator>(c.estimator);
   s->controller_ = std::make_unique<ctrl::Controller>(c.control);

@@ -35,6 +35,9 @@ class ReferenceVelocity {
   // Everything else the metrics of a run compare with (the human's power, the true motion of
   // the base, the goal); what a real robot cannot measure.
   virtual InteractionTruth truth() const = 0;
+  // The leader's intent for the table centre `ahead_s` from now, world frame, as a predictor
+  // sample (vx, vy, vz, ax, ay, az): what a perfect prediction would say (predictor: oracle).
+  virtual est::Sample intent_ahead(double ahead_s) const = 0;
 };
 
 inline constexpr const char* kWatchdogFault = "watchdog_trip";

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "control/preview.hpp"
+
 namespace tandem::ctrl {
 namespace {
 
@@ -52,6 +54,8 @@ const char* to_string(ControlMode mode) {
       return "follow";
     case ControlMode::intent:
       return "intent";
+    case ControlMode::preview:
+      return "preview";
   }
   return "unknown";
 }
@@ -99,6 +103,8 @@ const char* validate(const ControllerConfig& c) {
     return "ff_horizon_steps: expected an integer in [1, 50]";
   if (c.ff_window_steps < 1 || c.ff_window_steps > c.ff_horizon_steps)
     return "ff_window_steps: expected an integer in [1, ff_horizon_steps]";
+  if (!finite_nonneg(c.preview_smoothing) || c.preview_smoothing > 1e6)
+    return "preview_smoothing: expected a number in [0, 1e6]";
   if (!finite_pos(c.ff_max_speed_mps)) return "ff_max_speed_mps: expected a finite number > 0";
   if (!finite_pos(c.ff_max_disagreement_mps))
     return "ff_max_disagreement_mps: expected a finite number > 0";
@@ -133,6 +139,8 @@ void Controller::reset() {
   out_.tank = tank_.state();
   last_cmd_ = model::BaseTwist{};
   was_fallback_ = false;
+  preview_vx_world_ = 0.0;
+  preview_vy_world_ = 0.0;
 }
 
 void Controller::commanded(const hal::WheelCommand& sent) {
@@ -144,7 +152,11 @@ bool Controller::trusted_feedforward(const StateEstimate& estimate,
                                      const est::Prediction& prediction, int prediction_steps,
                                      double& vx_world, double& vy_world) {
   FallbackReason& why = out_.fallback_reason;
-  if (prediction_steps < config_.ff_horizon_steps) {
+  const bool preview = config_.mode == ControlMode::preview;
+  // preview needs every step of the horizon; intent its slice.
+  const int last = preview ? est::kHorizon : config_.ff_horizon_steps;
+  const int first = preview ? 0 : config_.ff_horizon_steps - config_.ff_window_steps;
+  if (prediction_steps < last) {
     why = FallbackReason::no_prediction;
     return false;
   }
@@ -154,8 +166,7 @@ bool Controller::trusted_feedforward(const StateEstimate& estimate,
   }
   double sx = 0.0;
   double sy = 0.0;
-  const int first = config_.ff_horizon_steps - config_.ff_window_steps;
-  for (int h = first; h < config_.ff_horizon_steps; ++h) {
+  for (int h = first; h < last; ++h) {
     const est::Sample& row = prediction[static_cast<std::size_t>(h)];
     for (float v : row) {
       if (!std::isfinite(v)) {
@@ -172,13 +183,20 @@ bool Controller::trusted_feedforward(const StateEstimate& estimate,
     sx += vx;
     sy += vy;
   }
-  vx_world = sx / config_.ff_window_steps;
-  vy_world = sy / config_.ff_window_steps;
+  // The prediction (its mean over the rows used) must agree with the measurement. For preview
+  // that is not the plan's output: after a fallback the plan ramps in from zero, and that ramp
+  // must not count as disagreeing with a fast-moving table.
+  vx_world = sx / (last - first);
+  vy_world = sy / (last - first);
   const double ex = vx_world - static_cast<double>(estimate.sample[0]);
   const double ey = vy_world - static_cast<double>(estimate.sample[1]);
   if (std::hypot(ex, ey) > config_.ff_max_disagreement_mps) {
     why = FallbackReason::disagreement;
     return false;
+  }
+  if (preview) {
+    vx_world = preview_first(prediction, last, 0, preview_vx_world_, config_.preview_smoothing);
+    vy_world = preview_first(prediction, last, 1, preview_vy_world_, config_.preview_smoothing);
   }
   return true;
 }
@@ -229,10 +247,14 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   out_.feedforward_used = false;
   out_.fallback = false;
   out_.fallback_reason = FallbackReason::none;
-  if (config_.mode == ControlMode::intent) {
+  if (config_.mode != ControlMode::follow) {
     double vxw = 0.0;
     double vyw = 0.0;
-    if (trusted_feedforward(estimate, prediction, prediction_steps, vxw, vyw)) {
+    const bool used = trusted_feedforward(estimate, prediction, prediction_steps, vxw, vyw);
+    // The plan starts where the last feed-forward left off: zero after a fallback, so it ramps in.
+    preview_vx_world_ = used ? vxw : 0.0;
+    preview_vy_world_ = used ? vyw : 0.0;
+    if (used) {
       const double c = std::cos(estimate.base_pose.yaw_rad);
       const double s = std::sin(estimate.base_pose.yaw_rad);
       out_.feedforward.vx_mps = config_.ff_gain * (c * vxw + s * vyw);

@@ -4,7 +4,9 @@
 // moves by the measured displacement (gain * displacement, saturated and rate-limited) so the
 // arms return to their start pose. `intent` adds the predicted team velocity as a base velocity
 // feed-forward, which removes the steady-state displacement (= interaction force) that a pure
-// feedback law needs to move at all. Untrustworthy predictions fall back to `follow`.
+// feedback law needs to move at all. `preview` plans that feed-forward over the whole predicted
+// horizon (control/preview.hpp), so it changes before a predicted change of velocity arrives.
+// Untrustworthy predictions fall back to `follow`.
 // Allocation-free; step() never throws.
 #include <array>
 #include <cstdint>
@@ -18,7 +20,7 @@
 
 namespace tandem::ctrl {
 
-enum class ControlMode : std::uint8_t { follow, intent };
+enum class ControlMode : std::uint8_t { follow, intent, preview };
 const char* to_string(ControlMode mode);
 
 enum class FallbackReason : std::uint8_t {
@@ -65,6 +67,10 @@ struct ControllerConfig {
   double ff_gain = 1.0;
   int ff_horizon_steps = 10;  // 1..est::kHorizon
   int ff_window_steps = 5;    // 1..ff_horizon_steps
+  // preview mode: the plan's cost of a velocity change per step, lambda (control/preview.hpp),
+  // over all est::kHorizon predicted steps; ff_gain, ff_max_speed_mps, ff_max_disagreement_mps
+  // and the tank apply as in intent mode.
+  double preview_smoothing = 100.0;
   double ff_max_speed_mps = 1.5;
   double ff_max_disagreement_mps = 0.5;  // |predicted - measured (vx, vy)|
   // Bounds the energy the intent terms deliver to the person (energy_tank.hpp); intent mode.
@@ -92,7 +98,7 @@ struct ControlOutput {
   // feedforward above is after the tank's scale.
   EnergyTankState tank{};
   bool feedforward_used = false;
-  bool fallback = false;  // intent mode, feed-forward refused this tick
+  bool fallback = false;  // intent or preview mode, feed-forward refused this tick
   FallbackReason fallback_reason = FallbackReason::none;
   std::uint64_t fallback_ticks = 0;   // ticks in fallback since reset()
   std::uint64_t fallback_events = 0;  // transitions from feed-forward to fallback since reset()
@@ -130,6 +136,8 @@ class Controller {
   void commanded(const hal::WheelCommand& sent);
 
  private:
+  // intent: the mean of the configured slice; preview: the plan's first step. false with
+  // out_.fallback_reason set when the prediction cannot be used.
   bool trusted_feedforward(const StateEstimate& estimate, const est::Prediction& prediction,
                            int prediction_steps, double& vx_world, double& vy_world);
 
@@ -138,6 +146,9 @@ class Controller {
   ControlOutput out_{};
   model::BaseTwist last_cmd_{};
   bool was_fallback_ = false;
+  // preview: the last feed-forward sent, world frame, before the gain and the tank (the plan's u_0)
+  double preview_vx_world_ = 0.0;
+  double preview_vy_world_ = 0.0;
 };
 
 }  // namespace tandem::ctrl

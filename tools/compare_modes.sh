@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Closed-loop comparison of the control modes: every (task, seed) of the motion model and every
-# recorded leader trial, run in follow and in intent mode with the same config, whole tasks.
+# recorded leader trial, run in follow and in a second mode (--mode: intent, the default, or
+# preview) with the same config, whole tasks. "intent" below stands for that second mode.
 # Writes OUT/runs/*.json (each run's --summary-json), OUT/runs.csv (one row per run),
 # OUT/changes.csv and OUT/changes.png (intent's change per task, plotted when gnuplot is there) and
 # OUT/summary.md (per task: faults, RMS interaction force per mode, mean +- sd over seeds, and
@@ -9,6 +10,7 @@
 #
 # Usage: tools/compare_modes.sh [--out DIR] [--config FILE] [--tasks "a b ..."] [--seeds "1 2 ..."]
 #                               [--leader-trials "f1.csv f2.csv ..."] [--jobs 2] [--tandem BIN]
+#                               [--mode intent|preview]
 #                               [--table-only]   (rebuild runs.csv and summary.md from OUT/runs)
 # Defaults: all twelve tasks x seeds 1-4 (48 runs per mode), no recorded leaders, 2 jobs.
 set -euo pipefail
@@ -16,7 +18,7 @@ cd "$(dirname "$0")/.."
 out=out/compare config=config/sim.yaml jobs=2 tandem=build/release/bin/tandem-sim
 tasks="lateral_left lateral_right forward backward rotate_ccw rotate_cw hallway_left hallway_right lift_forward lift_lateral open_short open_long"
 seeds="1 2 3 4"
-trials="" table_only=0
+trials="" table_only=0 cmp=intent
 while (( $# )); do
   case $1 in
     --out) out=$2; shift 2 ;;
@@ -26,17 +28,19 @@ while (( $# )); do
     --leader-trials) trials=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
     --tandem) tandem=$2; shift 2 ;;
+    --mode) cmp=$2; shift 2 ;;
     --table-only) table_only=1; shift ;;
-    *) echo "compare_modes.sh: unknown argument '$1' (--out --config --tasks --seeds --leader-trials --jobs --tandem)" >&2; exit 2 ;;
+    *) echo "compare_modes.sh: unknown argument '$1' (--out --config --tasks --seeds --leader-trials --jobs --tandem --mode --table-only)" >&2; exit 2 ;;
   esac
 done
+[[ $cmp == intent || $cmp == preview ]] || { echo "compare_modes.sh: --mode: expected intent or preview, got '$cmp'" >&2; exit 2; }
 [[ -x $tandem ]] || { echo "compare_modes.sh: $tandem not built (cmake --build --preset release --target tandem-sim)" >&2; exit 2; }
 [[ -f $config ]] || { echo "compare_modes.sh: config '$config' not found" >&2; exit 2; }
 for f in $trials; do [[ -f $f ]] || { echo "compare_modes.sh: leader trial '$f' not found" >&2; exit 2; }; done
 mkdir -p "$out/runs"
 if [[ $table_only == 0 ]]; then
 jobs_file=$out/jobs.txt; : > "$jobs_file"
-for mode in follow intent; do
+for mode in follow $cmp; do
   for t in $tasks; do
     for s in $seeds; do echo "$mode task $t $s" >> "$jobs_file"; done
   done
@@ -81,8 +85,9 @@ done
 # Per task kind (name without the seed) and over everything: RMS force per mode as mean +-
 # sample sd over the seeds, intent's change per seed (mean +- sd), faulted runs. The bold rows:
 # the change of the means over all runs, and for the motion model per seed over its tasks.
-python3 - "$csv" > "$out/summary.md" <<'PY'
+python3 - "$csv" "$cmp" > "$out/summary.md" <<'PY'
 import collections, csv, re, statistics as st, sys
+M = sys.argv[2]  # the mode compared with follow
 by = collections.defaultdict(dict)  # task -> seed -> mode -> RMS force
 faulted = collections.defaultdict(lambda: [0, 0])
 for r in csv.DictReader(open(sys.argv[1])):
@@ -92,14 +97,14 @@ for r in csv.DictReader(open(sys.argv[1])):
     faulted[task][0 if r["mode"] == "follow" else 1] += int(r["faults"]) > 0
 def ms(v, fmt="%.2f", sd_fmt=None):
     return (fmt % st.mean(v)) + (" +- " + (sd_fmt or fmt) % st.stdev(v) if len(v) > 1 else "")
-print("| task | runs | faulted (follow / intent) | RMS force follow N | RMS force intent N | intent vs follow, per seed |")
+print(f"| task | runs | faulted (follow / {M}) | RMS force follow N | RMS force {M} N | {M} vs follow, per seed |")
 print("|---|---|---|---|---|---|")
 groups = {"motion model tasks": collections.defaultdict(lambda: [[], []]), "recorded leaders": collections.defaultdict(lambda: [[], []])}
 gfault = collections.defaultdict(lambda: [0, 0])
 for task in sorted(by):
-    seeds = [s for s in sorted(by[task]) if {"follow", "intent"} <= by[task][s].keys()]
+    seeds = [s for s in sorted(by[task]) if {"follow", M} <= by[task][s].keys()]
     f = [by[task][s]["follow"] for s in seeds]
-    i = [by[task][s]["intent"] for s in seeds]
+    i = [by[task][s][M] for s in seeds]
     change = [100 * (b / a - 1) for a, b in zip(f, i)]
     print(f"| {task} | {len(seeds)} | {faulted[task][0]} / {faulted[task][1]} | {ms(f)} | {ms(i)} | {ms(change, '%+.1f')} % |")
     g = "recorded leaders" if task.startswith("trial_") else "motion model tasks"
@@ -152,20 +157,20 @@ cols = [("rms planar force", "N", "rms_planar_force_n", "%.2f"),
         ("time to complete", "s", "time_to_complete_s", "%.2f")]
 head = ["task", "runs"]
 for name, unit, k, _ in cols:
-    head += [f"{name} follow {unit}", f"{name} intent {unit}"]
+    head += [f"{name} follow {unit}", f"{name} {M} {unit}"]
     if k in with_change:
-        head.append(f"{with_change[k]} intent vs follow, per seed")
+        head.append(f"{with_change[k]} {M} vs follow, per seed")
 print()
 print("| " + " | ".join(head) + " |")
 print("|" + "---|" * len(head))
 gm = {"motion model tasks": collections.defaultdict(lambda: [[], []]), "recorded leaders": collections.defaultdict(lambda: [[], []])}
 for task in sorted(pm):
-    seeds = [s for s in sorted(pm[task]) if {"follow", "intent"} <= pm[task][s].keys()]
+    seeds = [s for s in sorted(pm[task]) if {"follow", M} <= pm[task][s].keys()]
     row = [task, str(len(seeds))]
     g = "recorded leaders" if task.startswith("trial_") else "motion model tasks"
     for name, unit, k, fmt in cols:
         f = [pm[task][s]["follow"][k] for s in seeds]
-        i = [pm[task][s]["intent"][k] for s in seeds]
+        i = [pm[task][s][M][k] for s in seeds]
         row += [cell(f, len(seeds), fmt), cell(i, len(seeds), fmt)]
         if k in with_change:
             row.append(change(f, i))
@@ -187,10 +192,11 @@ PY
 
 # The plot (docs/partner.md): per task, intent's change against follow of the means over its
 # seeds, for the RMS force, the planar force and the human's positive work.
-python3 - "$csv" > "$out/changes.csv" <<'PY'
+python3 - "$csv" "$cmp" > "$out/changes.csv" <<'PY'
 import collections, csv, re, statistics as st, sys
+M = sys.argv[2]  # the mode compared with follow
 keys = ["rms_force_n", "rms_planar_force_n", "human_positive_work_j"]
-vals = collections.defaultdict(lambda: {"follow": collections.defaultdict(list), "intent": collections.defaultdict(list)})
+vals = collections.defaultdict(lambda: {"follow": collections.defaultdict(list), M: collections.defaultdict(list)})
 for r in csv.DictReader(open(sys.argv[1])):
     task = re.sub(r"_s\d+$", "", r["name"]).replace("trial_", "rec:")
     for long, short in (("cmu-mocap-131_131_", "cmu"), ("panda-comanip_", "panda_"), ("kth-handover_sample_", "kth_")):
@@ -202,7 +208,7 @@ print("task," + ",".join(keys))
 for task in sorted(vals, key=lambda t: (t.startswith("rec:"), t)):
     cells = []
     for k in keys:
-        f, i = vals[task]["follow"][k], vals[task]["intent"][k]
+        f, i = vals[task]["follow"][k], vals[task][M][k]
         cells.append(f"{100 * (st.mean(i) / st.mean(f) - 1):.2f}" if f and i and st.mean(f) else "NaN")
     print(task + "," + ",".join(cells))
 PY
@@ -211,7 +217,7 @@ if command -v gnuplot > /dev/null; then
 set terminal pngcairo size 1400,700 noenhanced
 set output "$out/changes.png"
 set datafile separator ","
-set title "intent against follow: change of the mean over seeds, per task (negative = less)"
+set title "$cmp against follow: change of the mean over seeds, per task (negative = less)"
 set ylabel "%"
 set style data histograms
 set style histogram clustered gap 1

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job: a closed-loop simulated run of one task with the shipped model, its summary and
 # a plot. Installs what is missing, builds (release preset) and runs.
-# Usage: tools/demo.sh [--task NAME] [--mode follow|intent] [--duration S] [--seed N]
+# Usage: tools/demo.sh [--task NAME] [--mode follow|intent|preview] [--duration S] [--seed N]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 task=hallway_left mode=intent duration=20 seed=1

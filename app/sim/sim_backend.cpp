@@ -166,6 +166,14 @@ InteractionTruth SimBackend::truth() const {
   return t;
 }
 
+est::Sample SimBackend::intent_ahead(double ahead_s) const {
+  const sim::SimWorld& w = robot_->world();
+  const sim::TablePose p = w.human_intent_at(w.elapsed_s() + ahead_s);
+  return {static_cast<float>(p.vx_mps),  static_cast<float>(p.vy_mps),
+          static_cast<float>(p.vz_mps),  static_cast<float>(p.ax_mps2),
+          static_cast<float>(p.ay_mps2), static_cast<float>(p.az_mps2)};
+}
+
 namespace {
 
 void check_sim_config(const Config& c, std::vector<std::string>& errors) {

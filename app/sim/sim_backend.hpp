@@ -53,6 +53,7 @@ class SimBackend final : public RobotBackend, private ReferenceVelocity {
   ctrl::Vec3 velocity_mps() const override;
   InBase in_base_frame() const override;
   InteractionTruth truth() const override;
+  est::Sample intent_ahead(double ahead_s) const override;
 
   std::unique_ptr<sim::SimRobot> robot_;
   std::unique_ptr<PacedClock> paced_;

@@ -51,6 +51,16 @@ TEST(Config, ValuesAreRead) {
   EXPECT_DOUBLE_EQ(r.config.safety.period_s, 0.004);  // shared from loop.period_us
 }
 
+TEST(Config, PreviewModeAndItsSmoothingAreRead) {
+  const auto r =
+      load_config_string("control:\n  mode: preview\n  preview_smoothing: 25\n", "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  EXPECT_EQ(r.config.control.mode, tandem::app::ControlMode::preview);
+  EXPECT_DOUBLE_EQ(r.config.control.preview_smoothing, 25.0);
+  const std::string e = only_error("control:\n  preview_smoothing: -1\n");
+  EXPECT_NE(e.find("t.yaml:2: 'control.preview_smoothing': expected"), std::string::npos) << e;
+}
+
 TEST(Config, UnknownTopLevelKeyNamesKeyLineAndAlternatives) {
   const std::string e = only_error("backend: sim\nlooop:\n  period_us: 5000\n");
   EXPECT_NE(e.find("t.yaml:2: unknown key 'looop'"), std::string::npos) << e;
@@ -91,8 +101,9 @@ TEST(Config, NumberOutOfRangeAndNotFinite) {
 
 TEST(Config, BadChoiceListsTheChoices) {
   const std::string e = only_error("control:\n  mode: lead\n");
-  EXPECT_NE(e.find("t.yaml:2: 'control.mode': expected one of follow, intent, got \"lead\""),
-            std::string::npos)
+  EXPECT_NE(
+      e.find("t.yaml:2: 'control.mode': expected one of follow, intent, preview, got \"lead\""),
+      std::string::npos)
       << e;
 }
 

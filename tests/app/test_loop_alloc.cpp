@@ -61,15 +61,17 @@ class Window final : public TickHook {
   std::uint64_t truth_counted_ = 0;
 };
 
-long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::uint64_t ticks) {
+long count_loop_allocations(std::uint64_t leak_at, ctrl::ControlMode mode, std::uint64_t ticks,
+                            PredictorKind predictor = PredictorKind::float_mlp) {
   // Two seconds past the window so the run is still going when counting stops.
   const double duration_s = static_cast<double>(kFrom + ticks) * 0.005 + 2.0;
   Config c = sim_config("open_long", duration_s, mode);
+  c.model.predictor = predictor;
   c.telemetry.log_path = "/tmp/tandem_app_alloc_" + std::to_string(getpid()) + ".csv";
   auto sys = make_system(c);
   if (!sys) return -1;
   // config/sim.yaml ships with the run-time guard on, so the counted ticks include it.
-  EXPECT_STREQ(sys->predictor()->name(), "guarded");
+  EXPECT_STREQ(sys->predictor()->name(), predictor == PredictorKind::oracle ? "oracle" : "guarded");
   Window w(*sys, leak_at, ticks);
   sys->set_hook(&w);
   tandem::testing::reset_allocations();
@@ -102,4 +104,15 @@ TEST(LoopAllocations, NoneOverTenThousandTicksFollow) {
 
 TEST(LoopAllocations, NoneOverTenThousandTicksIntent) {
   EXPECT_EQ(count_loop_allocations(~0ULL, ctrl::ControlMode::intent, window_ticks()), 0);
+}
+
+TEST(LoopAllocations, NoneOverTenThousandTicksPreview) {
+  EXPECT_EQ(count_loop_allocations(~0ULL, ctrl::ControlMode::preview, window_ticks()), 0);
+}
+
+// The oracle reads the simulated leader 50 times a tick: still nothing allocated.
+TEST(LoopAllocations, NoneOverTenThousandTicksPreviewWithTheOracle) {
+  EXPECT_EQ(count_loop_allocations(~0ULL, ctrl::ControlMode::preview, window_ticks(),
+                                   PredictorKind::oracle),
+            0);
 }

@@ -80,8 +80,9 @@ struct Outcome {
   std::uint64_t intent_ticks = 0;
 };
 
-Outcome run(const char* task, Attack attack, double frequency_hz, bool tank_on) {
-  Config c = sim_config(task, kDurationPlan, ctrl::ControlMode::intent);
+Outcome run(const char* task, Attack attack, double frequency_hz, bool tank_on,
+            ctrl::ControlMode mode) {
+  Config c = sim_config(task, kDurationPlan, mode);
   c.control.tank.enabled = tank_on;
   auto sys = make_system(c);
   Outcome o;
@@ -105,6 +106,9 @@ struct Case {
   // keeps pulling feeds the tank faster than the attack drains it) only the bound is checked.
   bool tank_decides;
   bool faults_without_tank = false;  // the attack that shows what the tank prevents
+  // intent, or preview: the same attack through the plan over the whole horizon, which passes
+  // every row of it (and the tank pays for what the plan sends).
+  ctrl::ControlMode mode = ctrl::ControlMode::intent;
 };
 
 class Passivity : public ::testing::TestWithParam<Case> {};
@@ -112,7 +116,7 @@ class Passivity : public ::testing::TestWithParam<Case> {};
 TEST_P(Passivity, TheIntentTermDeliversNoMoreThanTheTankHoldsAndNothingFaults) {
   const Case& k = GetParam();
   const ctrl::EnergyTankConfig cfg = sim_config(k.task, 1.0).control.tank;
-  const Outcome on = run(k.task, k.attack, k.frequency_hz, true);
+  const Outcome on = run(k.task, k.attack, k.frequency_hz, true, k.mode);
   EXPECT_EQ(on.faults, "");
   EXPECT_GT(on.intent_ticks, 1000u) << "the adversary must get through the trust checks";
   EXPECT_LE(on.tank.delivered_j, cfg.initial_j + cfg.harvest_fraction * on.tank.absorbed_j + 1e-9);
@@ -121,7 +125,7 @@ TEST_P(Passivity, TheIntentTermDeliversNoMoreThanTheTankHoldsAndNothingFaults) {
   EXPECT_GT(on.tank.limited_ticks, 0u);
   // Without the tank the same attack delivers more than the bound allows (and more than with
   // it): the tank, not the trust checks, is what held it.
-  const Outcome off = run(k.task, k.attack, k.frequency_hz, false);
+  const Outcome off = run(k.task, k.attack, k.frequency_hz, false, k.mode);
   EXPECT_GT(off.tank.delivered_j, cfg.initial_j + cfg.harvest_fraction * off.tank.absorbed_j);
   EXPECT_GT(off.tank.delivered_j, 2.0 * on.tank.delivered_j);
   if (k.faults_without_tank) {
@@ -144,13 +148,20 @@ INSTANTIATE_TEST_SUITE_P(Attacks, Passivity,
                                            Case{"backward", Attack::max_ahead, 0.0, true},
                                            Case{"open_short", Attack::resonance, 0.5, true},
                                            Case{"rotate_ccw", Attack::resonance, 2.0, false},
-                                           Case{"forward", Attack::wrong_sign, 0.0, false}),
+                                           Case{"forward", Attack::wrong_sign, 0.0, false},
+                                           Case{"lift_forward", Attack::max_ahead, 0.0, true, true,
+                                                ctrl::ControlMode::preview},
+                                           Case{"backward", Attack::resonance, 1.0, true, false,
+                                                ctrl::ControlMode::preview},
+                                           Case{"rotate_ccw", Attack::resonance, 2.0, false, false,
+                                                ctrl::ControlMode::preview}),
                          [](const ::testing::TestParamInfo<Case>& i) {
                            const char* a = i.param.attack == Attack::wrong_sign  ? "wrong_sign"
                                            : i.param.attack == Attack::resonance ? "resonance"
                                                                                  : "max_ahead";
                            return std::string(i.param.task) + "_" + a + "_" +
-                                  std::to_string(static_cast<int>(10 * i.param.frequency_hz));
+                                  std::to_string(static_cast<int>(10 * i.param.frequency_hz)) +
+                                  (i.param.mode == ctrl::ControlMode::preview ? "_preview" : "");
                          });
 
 }  // namespace

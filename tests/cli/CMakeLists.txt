@@ -27,7 +27,8 @@ endif()
 # The report scripts behind docs/results.md's spreads (tools/*_spread.sh) and the tables of
 # tools/compare_modes.sh on hand-made inputs with exactly known mean and sd, and their errors
 # (tests/cli/spread_test.sh).
-foreach(_c eval_spread loro_spread stats_spread compare_spread compare_modes_table)
+foreach(_c eval_spread loro_spread stats_spread compare_spread compare_modes_table
+           compare_predictors_table)
   add_test(NAME spread_${_c}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/spread_test.sh ${_c}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

@@ -30,7 +30,7 @@ case $case_name in
     expect_err "option --duration: expected seconds in [0, 86400] (0 = until SIGINT/SIGTERM) or plan (the task's whole plan), got 'abc'" ;;
   bad_mode)
     expect_rc "$(run run --config config/sim.yaml --mode lead)" 2
-    expect_err "option --mode: expected follow or intent, got 'lead'" ;;
+    expect_err "option --mode: expected follow, intent or preview, got 'lead'" ;;
   bad_seed)
     expect_rc "$(run run --config config/sim.yaml --seed -4)" 2
     expect_err "option --seed: expected an unsigned integer, got '-4'" ;;
@@ -67,7 +67,7 @@ case $case_name in
     expect_rc "$(run check-config "$tmp/bad.yaml")" 2
     line=$(grep -n '^  period_us: 5000' config/sim.yaml | cut -d: -f1)
     expect_err "$tmp/bad.yaml:$line: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""
-    expect_err "'control.mode': expected one of follow, intent, got \"lead\""
+    expect_err "'control.mode': expected one of follow, intent, preview, got \"lead\""
     expect_err "unknown key 'extra_section'"
     expect_err "3 error(s)" ;;
   leader_trial)

@@ -32,6 +32,26 @@ json.dump({"all": set_(1), "all_noise": set_(2), "true_target": {}}, open(path, 
 PY
 }
 
+# compare_modes.sh summaries (one key per line, as app/summary.cpp writes them): task a, seeds
+# 1-3, follow and MODE; each measure x - 1, x, x + 1 (sd 1) or constant; MODE's time to complete
+# null on seed 3 (never settled).
+summary() {  # summary FILE RMS [KEY VALUE]...
+  local f=$1; shift
+  { echo "{"; echo "  \"faults\": [],"; echo "  \"rms_interaction_force_n\": $1,"; shift
+    echo "  \"intent_ticks\": 1,"; echo "  \"running_ticks\": 1,"
+    while (( $# )); do echo "  \"$1\": $2,"; shift 2; done
+    echo "  \"goal_error_m\": 0.01"; echo "}"; } > "$f"
+}
+task_a_runs() {  # task_a_runs DIR MODE
+  for s in 1 2 3; do
+    summary "$1/a_s${s}_follow.json" 10 rms_planar_force_n 12 peak_interaction_force_n $((28 + s)) \
+      human_positive_work_j 10 lag_s 0.3 base_jerk_rms_mps3 $((3 + s)) time_to_complete_s $((14 + s))
+    summary "$1/a_s${s}_$2.json" 9 rms_planar_force_n $((5 + s)) peak_interaction_force_n $((18 + s)) \
+      human_positive_work_j $((7 + s)) lag_s 0.2 base_jerk_rms_mps3 6 \
+      time_to_complete_s "$( ((s == 3)) && echo null || echo $((14 + s)) )"
+  done
+}
+
 case $case_name in
   eval_spread)
     for k in 1 2 3; do results_json $k "$tmp/e$k/results.json"; done
@@ -114,25 +134,10 @@ PY
     expect_err "$tmp/c2: other tasks or seeds than $tmp/c1"
     ;;
   compare_modes_table)
-    # tools/compare_modes.sh --table-only on hand-made summaries (one key per line, as
-    # app/summary.cpp writes them): task a, seeds 1-3, each measure x - 1, x, x + 1 (sd 1) or
-    # constant; intent's time to complete null on seed 3 (never settled). trial_old is a run
-    # from before the pHRI keys: empty cells, and the script goes on.
+    # tools/compare_modes.sh --table-only on task_a_runs. trial_old is a run from before the
+    # pHRI keys: empty cells, and the script goes on.
     mkdir -p "$tmp/cm/runs"
-    summary() {  # summary FILE RMS [KEY VALUE]...
-      local f=$1; shift
-      { echo "{"; echo "  \"faults\": [],"; echo "  \"rms_interaction_force_n\": $1,"; shift
-        echo "  \"intent_ticks\": 1,"; echo "  \"running_ticks\": 1,"
-        while (( $# )); do echo "  \"$1\": $2,"; shift 2; done
-        echo "  \"goal_error_m\": 0.01"; echo "}"; } > "$f"
-    }
-    for s in 1 2 3; do
-      summary "$tmp/cm/runs/a_s${s}_follow.json" 10 rms_planar_force_n 12 peak_interaction_force_n $((28 + s)) \
-        human_positive_work_j 10 lag_s 0.3 base_jerk_rms_mps3 $((3 + s)) time_to_complete_s $((14 + s))
-      summary "$tmp/cm/runs/a_s${s}_intent.json" 9 rms_planar_force_n $((5 + s)) peak_interaction_force_n $((18 + s)) \
-        human_positive_work_j $((7 + s)) lag_s 0.2 base_jerk_rms_mps3 6 \
-        time_to_complete_s "$( ((s == 3)) && echo null || echo $((14 + s)) )"
-    done
+    task_a_runs "$tmp/cm/runs" intent
     summary "$tmp/cm/runs/trial_old_follow.json" 10
     summary "$tmp/cm/runs/trial_old_intent.json" 10
     tools/compare_modes.sh --out "$tmp/cm" --table-only --tandem /bin/true > "$tmp/out" 2> "$tmp/err"
@@ -154,6 +159,33 @@ PY
     if command -v gnuplot > /dev/null; then
       [[ -s $tmp/cm/changes.png ]] || fail "gnuplot is installed but no changes.png"
     fi
+    ;;
+  compare_predictors_table)
+    # tools/compare_predictors.sh --table-only: preview with two predictors, each dir made by
+    # task_a_runs (the oracle's with RMS force 8 in preview: -20 %); the table takes each
+    # summary.md's bold rows.
+    for p in float oracle; do
+      mkdir -p "$tmp/cp/preview_$p/runs"
+      task_a_runs "$tmp/cp/preview_$p/runs" preview
+    done
+    for s in 1 2 3; do sed -i 's/"rms_interaction_force_n": 9,/"rms_interaction_force_n": 8,/' "$tmp/cp/preview_oracle/runs/a_s${s}_preview.json"; done
+    tools/compare_predictors.sh --out "$tmp/cp" --modes preview --predictors "float oracle" \
+      --table-only --tandem /bin/true > "$tmp/out" 2> "$tmp/err"
+    expect_rc $? 0
+    expect_out "| preview | float | motion model tasks | 3 | 0 / 0 | -10.0 % | -41.7 % | -10.0 % | 0.300 | 0.200 |"
+    expect_out "| preview | oracle | motion model tasks | 3 | 0 / 0 | -20.0 % | -41.7 % | -10.0 % | 0.300 | 0.200 |"
+    grep -q '^  predictor: oracle ' "$tmp/cp/config_oracle.yaml" || fail "config_oracle.yaml does not set the predictor"
+    cp "$tmp/cp/preview_float/summary.md" "$tmp/out"
+    expect_out "| task | runs | faulted (follow / preview) | RMS force follow N | RMS force preview N | preview vs follow, per seed |"
+    tools/compare_predictors.sh --out "$tmp/cp" --modes "preview lead" > "$tmp/out" 2> "$tmp/err"
+    expect_rc $? 2
+    expect_err "compare_predictors.sh: --modes: expected intent and/or preview, got 'lead'"
+    tools/compare_predictors.sh --modes preview > "$tmp/out" 2> "$tmp/err"
+    expect_rc $? 2
+    expect_err "compare_predictors.sh: --out DIR is required"
+    tools/compare_modes.sh --mode lead > "$tmp/out" 2> "$tmp/err"
+    expect_rc $? 2
+    expect_err "compare_modes.sh: --mode: expected intent or preview, got 'lead'"
     ;;
   *) fail "unknown case" ;;
 esac
