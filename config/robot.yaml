@@ -106,7 +106,7 @@ robot:
   gripper_offset_m: 0.025
 
 control:
-  mode: follow               # follow | intent
+  mode: follow               # follow | intent | preview
   stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
   damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
   gain_xy_per_s: 6.0          # base velocity per metre of gripper displacement (1/s)

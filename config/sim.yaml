@@ -64,7 +64,7 @@ robot:
   gripper_offset_m: 0.025
 
 control:
-  mode: follow               # follow | intent
+  mode: follow               # follow | intent | preview
   stiffness_nm_per_rad: [30, 30, 20, 20, 8, 8, 4]    # joint impedance of the hold
   damping_nms_per_rad: [3, 3, 2, 2, 0.8, 0.8, 0.4]
   gain_xy_per_s: 6.0          # base velocity per metre of gripper displacement (1/s)
@@ -88,6 +88,8 @@ control:
                              # at k it acts like follow with gain_xy / (1 - k) = 12/s
   ff_horizon_steps: 10
   ff_window_steps: 5
+  preview_smoothing: 100     # preview mode: cost of a velocity change per step in the plan over
+                             # the 50 predicted steps (control/preview.hpp): brakes ~10 steps early
   ff_max_speed_mps: 1.5
   ff_max_disagreement_mps: 0.5
   tank:                      # energy tank on the person-robot port (control/energy_tank.hpp): the
