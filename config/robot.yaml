@@ -125,6 +125,8 @@ control:
                              # intent mode read 0.23 m/s rms base velocity error (0.16 at 0.5)
   ff_horizon_steps: 10
   ff_window_steps: 5
+  preview_smoothing: 100     # preview mode: cost of a velocity change per step in the plan over
+                             # the 50 predicted steps (control/preview.hpp): brakes ~10 steps early
   ff_max_speed_mps: 1.5
   ff_max_disagreement_mps: 0.5
   tank:                      # energy tank on the person-robot port (control/energy_tank.hpp): the
