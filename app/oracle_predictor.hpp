@@ -4,6 +4,8 @@
 // a controller's result with it is the most any prediction could buy that controller. Simulation
 // only; the firmware on a robot has no reference and refuses the setting at start-up. It
 // becomes ready after est::kWindow samples, as the network does, so both start at the same tick.
+// Row k is the intent (k + 1) * est::kSamplePeriodS ahead: the predictors' step, whatever the
+// loop period.
 #include "app/tick.hpp"
 #include "estimator/predictor.hpp"
 
@@ -11,8 +13,7 @@ namespace tandem::app {
 
 class OraclePredictor final : public est::Predictor {
  public:
-  OraclePredictor(const ReferenceVelocity& reference, double period_s)
-      : reference_(reference), period_s_(period_s) {}
+  explicit OraclePredictor(const ReferenceVelocity& reference) : reference_(reference) {}
   const char* name() const override { return "oracle"; }
   void reset() override { pushed_ = 0; }
   void push(const est::Sample&) override {
@@ -23,7 +24,6 @@ class OraclePredictor final : public est::Predictor {
 
  private:
   const ReferenceVelocity& reference_;
-  double period_s_;
   int pushed_ = 0;
 };
 

@@ -58,7 +58,7 @@ bool make_unguarded(const ModelConfig& model, PredictorBundle& out, std::string&
 }  // namespace
 
 bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error,
-                    const ReferenceVelocity* reference, double period_s) {
+                    const ReferenceVelocity* reference) {
   out = PredictorBundle{};
   if (model.predictor == PredictorKind::oracle) {
     if (reference == nullptr) {
@@ -67,7 +67,7 @@ bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string&
           "simulation backend knows; expected float, fixed, constant_velocity or poly8";
       return false;
     }
-    out.predictor = std::make_unique<OraclePredictor>(*reference, period_s);
+    out.predictor = std::make_unique<OraclePredictor>(*reference);
     out.model_description = "oracle (the simulated leader's true future intent)";
     return true;
   }

@@ -23,10 +23,10 @@ struct PredictorBundle {
 
 // Start-up only. model.path empty = the estimator's deterministic reference model (a stand-in
 // until a trained model is shipped); errors name the file and field. Every predictor but
-// constant velocity itself (and the oracle) is wrapped in the guard when model.guard.enabled.
+// constant velocity and the oracle is wrapped in the guard when model.guard.enabled.
 // `reference`: what knows the leader's intent (the simulation backend), else null; the oracle
 // predictor needs it and is refused without it.
 bool make_predictor(const ModelConfig& model, PredictorBundle& out, std::string& error,
-                    const ReferenceVelocity* reference = nullptr, double period_s = 0.005);
+                    const ReferenceVelocity* reference = nullptr);
 
 }  // namespace tandem::app

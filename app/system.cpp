@@ -35,10 +35,7 @@ std::unique_ptr<System> System::create(const Config& config, bool realtime, std:
   s->backend_ = make_backend(c, realtime, error);
   if (!s->backend_) return nullptr;
   // (A sim backend without a reference, should there be one, is refused by make_predictor.)
-  if (!make_predictor(c.model, s->predictor_, error, s->backend_->reference(),
-                      static_cast<double>(c.loop.period_ns) * 1e-9)) {
-    return nullptr;
-  }
+  if (!make_predictor(c.model, s->predictor_, error, s->backend_->reference())) return nullptr;
 
   s->estimator_ = std::make_unique<ctrl::StateEstimator>(c.estimator);
   s->controller_ = std::make_unique<ctrl::Controller>(c.control);

@@ -26,7 +26,7 @@ class RampLeader final : public ReferenceVelocity {
 
 TEST(Oracle, PredictsTheLeadersIntentAtEveryStepAhead) {
   RampLeader leader;
-  OraclePredictor oracle(leader, 0.005);
+  OraclePredictor oracle(leader);
   EXPECT_STREQ(oracle.name(), "oracle");
   for (int k = 0; k < est::kWindow; ++k) {
     EXPECT_FALSE(oracle.ready()) << k;  // starts when the network would, not before
@@ -36,7 +36,7 @@ TEST(Oracle, PredictsTheLeadersIntentAtEveryStepAhead) {
   est::Prediction p{};
   oracle.predict(est::kHorizon, p);
   for (int k = 0; k < est::kHorizon; ++k) {
-    const double t = 3.0 + (k + 1) * 0.005;
+    const double t = 3.0 + (k + 1) * est::kSamplePeriodS;
     EXPECT_FLOAT_EQ(p[static_cast<std::size_t>(k)][0], static_cast<float>(t)) << k;
     EXPECT_FLOAT_EQ(p[static_cast<std::size_t>(k)][1], static_cast<float>(-2.0 * t)) << k;
     EXPECT_FLOAT_EQ(p[static_cast<std::size_t>(k)][4], -2.0f) << k;
@@ -54,7 +54,7 @@ TEST(Oracle, RefusedWithoutTheSimulatedLeader) {
   EXPECT_FALSE(make_predictor(m, b, error));
   EXPECT_NE(error.find("model.predictor: oracle"), std::string::npos) << error;
   RampLeader leader;
-  ASSERT_TRUE(make_predictor(m, b, error, &leader, 0.005)) << error;
+  ASSERT_TRUE(make_predictor(m, b, error, &leader)) << error;
   EXPECT_STREQ(b.predictor->name(), "oracle");  // never behind the guard
   EXPECT_EQ(b.guard, nullptr);
 
