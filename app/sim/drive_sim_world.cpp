@@ -43,23 +43,29 @@ bool DriveSideWorld::all_enabled() const {
 }
 
 bool DriveSideWorld::start_when_enabled(std::int64_t now_ns, std::string& error) {
-  if (world_ || !all_enabled()) return false;
-  const auto lead_in_ns = static_cast<std::int64_t>(std::llround(args_.lead_in_s * 1e9));
-  world_ = std::make_unique<sim::SimWorld>(sim::WorldConfig{}, joints_, wheels_, plan_, now_ns,
-                                           lead_in_ns);
+  if (started_) return false;
+  if (!world_) {
+    if (!all_enabled()) return false;
+    const auto lead_in_ns = static_cast<std::int64_t>(std::llround(args_.lead_in_s * 1e9));
+    world_ = std::make_unique<sim::SimWorld>(sim::WorldConfig{}, joints_, wheels_, plan_, now_ns,
+                                             lead_in_ns, sim::SimWorld::Settle::in_slices);
+  }
+  if (!world_->settle_some(kSettleStepsPerCall)) return false;
   if (!joints_.attach_world(this, error)) {
     world_.reset();
     return false;
   }
+  world_->restart_clock(now_ns);
+  started_ = true;
   return true;
 }
 
 bool DriveSideWorld::done() const {
-  return world_ && world_->elapsed_s() >= plan_.duration_s + args_.settle_after_s;
+  return started_ && world_->elapsed_s() >= plan_.duration_s + args_.settle_after_s;
 }
 
 void DriveSideWorld::advance_to(std::int64_t now_ns) {
-  if (!world_) return;
+  if (!started_) return;
   world_->advance_to(now_ns);
   const double t = world_->elapsed_s();
   if (t < 0.0 || t > plan_.duration_s) return;
@@ -85,7 +91,7 @@ void DriveSideWorld::print_start(std::FILE* out, double t_s) const {
 }
 
 void DriveSideWorld::print_summary(std::FILE* out, const char* tag, double t_s) const {
-  if (!world_) {
+  if (!started_) {
     std::fprintf(out, "%s t=%.3f started=0\n", tag, t_s);
     std::fflush(out);
     return;

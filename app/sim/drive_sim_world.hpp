@@ -8,8 +8,10 @@
 //
 // Start: the world waits until every wheel and joint drive is in operation enabled (before that
 // the joints are braked and the firmware holds nothing), then the table is placed in the
-// grippers and settled (sim_world.hpp), and the human holds the start for lead_in_s (the
-// firmware takes the table's weight and the operator arms it) before the task's plan runs.
+// grippers and settled (sim_world.hpp) a slice per call of start_when_enabled(), so that the
+// drives keep answering their buses (the whole settle at once stalled them 1.25 s under TCG,
+// and the firmware latched its joints' data stale), and the human holds the start for lead_in_s
+// (the firmware takes the table's weight and the operator arms it) before the task's plan runs.
 // From then on it is advanced at every plant step of the JointDriveSim (attach_world).
 //
 // Ground truth, scored at every plant step while the plan runs, the lockstep closed-loop
@@ -47,10 +49,13 @@ class DriveSideWorld final : public sim::SimClock::Listener {
   DriveSideWorld(const WorldArgs& args, sim::JointDriveSim& joints,
                  const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels);
 
-  // Builds and attaches the world once every drive is enabled; true on the call that did.
-  // `error` when the world cannot be attached (then it never starts).
+  // Call at every pass of the drive loop. Once every drive is enabled: builds the world, then
+  // settles it kSettleStepsPerCall steps per call (time frozen, the arms read live), then
+  // attaches it with its clock at `now_ns`; true on the call that attached it. `error` when
+  // the world cannot be attached (then it never starts).
+  static constexpr int kSettleStepsPerCall = 10;  // 5 ms of settling, ~3 ms of a TCG guest
   bool start_when_enabled(std::int64_t now_ns, std::string& error);
-  bool started() const { return world_ != nullptr; }
+  bool started() const { return started_; }
   // The plan has ended and settle_after_s passed.
   bool done() const;
 
@@ -68,6 +73,7 @@ class DriveSideWorld final : public sim::SimClock::Listener {
   std::array<const canopen::DriveEmulator*, model::kMecanumWheels> wheels_;
   sim::TrialPlan plan_;
   std::unique_ptr<sim::SimWorld> world_;
+  bool started_ = false;
   app::RmsAccumulator velocity_error_, force_;
   double peak_force_n_ = 0.0;
   double max_stretch_m_ = 0.0;

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace tandem::sim {
@@ -68,13 +69,16 @@ const char* validate(const WorldConfig& c) {
 
 SimWorld::SimWorld(const WorldConfig& config, ArmPlant& arms,
                    const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels,
-                   LeaderPath path, std::int64_t start_ns, std::int64_t plan_delay_ns)
+                   LeaderPath path, std::int64_t start_ns, std::int64_t plan_delay_ns,
+                   Settle settle)
     : config_(config),
       arms_(arms),
       wheels_(wheels),
       path_(std::move(path)),
       start_ns_(start_ns + plan_delay_ns),
-      now_ns_(start_ns) {
+      now_ns_(start_ns),
+      plan_delay_ns_(plan_delay_ns),
+      plant_(&arms) {
   const std::array<double, 4>& start = plan().start;
   const TableConfig& t = config_.table;
   yaw_inertia_kgm2_ = t.mass_kg * (t.length_m * t.length_m + t.width_m * t.width_m) / 12.0;
@@ -104,12 +108,38 @@ SimWorld::SimWorld(const WorldConfig& config, ArmPlant& arms,
   for (auto& v : grip_pos_) v.setZero();
   for (auto& v : grip_force_) v.setZero();
 
-  // Settle with time frozen at the start: wheels are not read (the base stands still).
+  if (settle == Settle::now) {
+    settle_some(std::numeric_limits<int>::max());
+  } else {
+    held_.hold(arms_);
+    plant_ = &held_;
+  }
+}
+
+void SimWorld::HeldArms::hold(const ArmPlant& arms) {
+  for (int a = 0; a < hal::kArms; ++a) {
+    q_[idx(a)] = arms.position_rad(a);
+    qd_[idx(a)] = arms.velocity_radps(a);
+    tau_[idx(a)].setZero();
+  }
+}
+
+void SimWorld::HeldArms::step(double /*dt_s*/,
+                              const std::array<model::JointVector, hal::kArms>& tau_nm) {
+  tau_ = tau_nm;
+}
+
+bool SimWorld::settle_some(int max_steps) {
+  // Time frozen at the start: wheels are not read (the base stands still).
+  const int n = static_cast<int>(std::lround(config_.settle_s / config_.settle_step_s));
+  if (settle_steps_done_ >= n && settled_) return true;
   const auto saved = wheels_;
   wheels_.fill(nullptr);
-  const int n = static_cast<int>(std::lround(config_.settle_s / config_.settle_step_s));
-  for (int i = 0; i < n; ++i) step(config_.settle_step_s);
+  for (int i = 0; i < max_steps && settle_steps_done_ < n; ++i, ++settle_steps_done_) {
+    step(config_.settle_step_s);
+  }
   wheels_ = saved;
+  if (settle_steps_done_ < n) return false;
   // Re-anchor the human on the settled table: what they pushed with at the end of settling
   // becomes a constant feed-forward (holding their share of the weight against the arms'
   // compliance), and the intent is shifted so it starts exactly at the table. Equilibrium is
@@ -122,6 +152,17 @@ SimWorld::SimWorld(const WorldConfig& config, ArmPlant& arms,
   table_.acceleration_mps2.setZero();
   table_.yaw_acc_radps2 = 0.0;
   steps_ = 0;
+  settled_ = true;
+  if (plant_ == &held_) {
+    plant_ = &arms_;
+    arms_.step(0.0, held_.torque_nm());
+  }
+  return true;
+}
+
+void SimWorld::restart_clock(std::int64_t now_ns) {
+  now_ns_ = now_ns;
+  start_ns_ = now_ns + plan_delay_ns_;
 }
 
 double SimWorld::elapsed_s() const { return 1e-9 * static_cast<double>(now_ns_ - start_ns_); }
@@ -222,12 +263,12 @@ void SimWorld::step(double dt) {
     const auto k = idx(a);
     model::ArmPose pose;
     model::Jacobian6x7 jac;
-    model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), arms_.position_rad(a),
+    model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), plant_->position_rad(a),
                                      g.gripper_offset_m, pose, jac);
     const Eigen::Vector3d r_w = rb * (pose.position_m + Eigen::Vector3d(0.0, 0.0, g.arm_base_height_m));
     const Eigen::Vector3d p_grip = pb + r_w;
-    const Eigen::Vector3d v_grip = vb + yaw_cross(twist_.wz_radps, r_w) +
-                                   rb * (jac.topRows<3>() * arms_.velocity_radps(a));
+    const Eigen::Vector3d v_grip =
+        vb + yaw_cross(twist_.wz_radps, r_w) + rb * (jac.topRows<3>() * plant_->velocity_radps(a));
     const Eigen::Vector3d r_t = rt * grasp_local_m_[k];
     const Eigen::Vector3d p_grasp = table_.position_m + r_t;
     const Eigen::Vector3d v_grasp = table_.velocity_mps + yaw_cross(table_.yaw_rate_radps, r_t);
@@ -277,7 +318,7 @@ void SimWorld::step(double dt) {
   table_.position_m += table_.velocity_mps * dt;
   table_.yaw_rad += table_.yaw_rate_radps * dt;
 
-  arms_.step(dt, tau_ext);
+  plant_->step(dt, tau_ext);
 
   // Base pose: the twist is constant over the step; midpoint heading.
   const double yaw_mid = base_.yaw_rad + 0.5 * twist_.wz_radps * dt;

@@ -115,9 +115,26 @@ class SimWorld final : public SimClock::Listener {
   // `plan_delay_ns`: the world runs from start_ns, the leader's path from start_ns +
   // plan_delay_ns; until then the human holds the start (a robot whose drives just came up
   // takes the table's weight, and its operator arms it, before the person walks off).
+  // `settle`: now (in the constructor: the lockstep simulator, whose clock waits), or
+  // in_slices: settle_some() from the caller's loop, which keeps serving its drives meanwhile
+  // (tandem-drive-sim: 4000 settle steps at once stalled its buses for 1.25 s under TCG),
+  // then restart_clock() at the time it finished.
+  enum class Settle { now, in_slices };
   SimWorld(const WorldConfig& config, ArmPlant& arms,
            const std::array<const canopen::DriveEmulator*, model::kMecanumWheels>& wheels,
-           LeaderPath path, std::int64_t start_ns, std::int64_t plan_delay_ns = 0);
+           LeaderPath path, std::int64_t start_ns, std::int64_t plan_delay_ns = 0,
+           Settle settle = Settle::now);
+  SimWorld(const SimWorld&) = delete;  // plant_ may point at its own held_
+  SimWorld& operator=(const SimWorld&) = delete;
+
+  // Up to `max_steps` more settle steps; true once settled (then the human is re-anchored and
+  // the settled table's torques handed to the arms). In slices the arms are held as they were
+  // at construction (the lockstep settle's frozen time: the drive side's plants would otherwise
+  // sag under the table for real while it settles). Do not advance_to() before.
+  bool settle_some(int max_steps);
+  bool settled() const { return settled_; }
+  // The world's time restarts at `now_ns`, the path's t = 0 at now_ns + plan_delay_ns.
+  void restart_clock(std::int64_t now_ns);
 
   void advance_to(std::int64_t now_ns) override;
 
@@ -171,6 +188,19 @@ class SimWorld final : public SimClock::Listener {
   const WorldConfig& config() const { return config_; }
 
  private:
+  // The arms as they were when the sliced settle began; step() keeps the torques.
+  class HeldArms final : public ArmPlant {
+   public:
+    void hold(const ArmPlant& arms);
+    const model::JointVector& position_rad(int arm) const override { return q_[idx(arm)]; }
+    const model::JointVector& velocity_radps(int arm) const override { return qd_[idx(arm)]; }
+    void step(double dt_s, const std::array<model::JointVector, hal::kArms>& tau_nm) override;
+    const std::array<model::JointVector, hal::kArms>& torque_nm() const { return tau_; }
+
+   private:
+    std::array<model::JointVector, hal::kArms> q_{}, qd_{}, tau_{};
+  };
+
   static std::size_t idx(int arm) { return static_cast<std::size_t>(arm); }
   void step(double dt_s);
   Eigen::Matrix3d base_rotation() const;
@@ -182,6 +212,11 @@ class SimWorld final : public SimClock::Listener {
   LeaderPath path_;
   std::int64_t start_ns_;  // the path's t = 0
   std::int64_t now_ns_;
+  std::int64_t plan_delay_ns_;
+  int settle_steps_done_ = 0;
+  bool settled_ = false;
+  HeldArms held_;
+  ArmPlant* plant_;                        // &arms_, or &held_ during a sliced settle
   std::array<double, 4> intent_offset_{};  // added to the plan's x, y, z, yaw
   Eigen::Vector3d human_ff_force_n_ = Eigen::Vector3d::Zero();
   double human_ff_torque_nm_ = 0.0;

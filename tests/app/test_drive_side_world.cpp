@@ -29,6 +29,17 @@ Eigen::Vector3d firmware_gripper_m(const Rig& r, int a) {
       .position_m;
 }
 
+// start_when_enabled() at every 5 ms pass of the rig, as tandem-drive-sim's loop calls it, until
+// the settled world attaches; how many passes that took (-1: not within 5 s).
+int start_world(Rig& r, DriveSideWorld& world, std::string& error) {
+  for (int pass = 1; pass <= 1000; ++pass) {
+    if (world.start_when_enabled(r.clock.now, error)) return pass;
+    if (!error.empty()) return -1;
+    r.run_s(0.005);
+  }
+  return -1;
+}
+
 WorldArgs forward_task(double lead_in_s) {
   WorldArgs w;
   w.task = "forward";
@@ -46,7 +57,10 @@ TEST(DriveSideWorld, WaitsForEnabledDrivesThenHoldsTheTableAndTheHumanPullsTheAr
   EXPECT_FALSE(world.started());
   ASSERT_TRUE(r.start());
   r.run_s(0.5);
-  ASSERT_TRUE(world.start_when_enabled(r.clock.now, error)) << error;
+  // Settled in slices (2 s at 0.5 ms steps, 10 steps a pass) while the drives keep running.
+  const int passes = start_world(r, world, error);
+  EXPECT_EQ(passes, 400) << error;
+  EXPECT_TRUE(world.started());
   EXPECT_FALSE(world.start_when_enabled(r.clock.now, error));  // once
   const std::array<Eigen::Vector3d, 2> held{firmware_gripper_m(r, 0), firmware_gripper_m(r, 1)};
 
@@ -110,7 +124,7 @@ TEST(DriveSideWorld, AdvancingTheWorldDoesNotAllocate) {
   ASSERT_TRUE(r.start());
   r.run_s(0.2);
   std::string error;
-  ASSERT_TRUE(world.start_when_enabled(r.clock.now, error)) << error;
+  ASSERT_GT(start_world(r, world, error), 0) << error;
   r.run_s(0.5);
   long allocations = -1;
   {

@@ -131,7 +131,8 @@ want joint_frozen && arms_fault joint_frozen "--fault freeze:12@6" "" 'grip_span
 # The whole robot in ONE drive process, because the world couples both arms and the base
 # (app/sim/drive_sim_world.hpp): the four wheels, the 14 joints, and the table the grippers hold
 # with the simulated human leading the dyad-motion task on the far end. Once every drive is
-# enabled the table is placed in the grippers and the human waits 3 s (the arms take its
+# enabled the table is placed in the grippers and settled (in slices between the drive loop's
+# passes: at once it stalled the buses 1.25 s under TCG, docs/timing.md) and the human waits 3 s (the arms take its
 # weight, the operator arms the firmware), then walks the task. The firmware is the production
 # `tandem` on config/robot.yaml (robot-tcg.yaml: run_hil.sh), in follow or intent mode (the
 # intent runs use the constant-velocity predictor: the MLP is slower than the period under TCG;

@@ -146,6 +146,63 @@ TEST(World, StartsAtRestHoldingTheTable) {
   EXPECT_NEAR(grip_z + w.human_force_n().z(), 10.0 * 9.81, 0.2);  // the weight is carried
 }
 
+// Arms that do not integrate (as tandem-drive-sim's joint drives, which move with their own
+// time): step() keeps the last torques.
+struct StaticArms final : ArmPlant {
+  std::array<model::JointVector, hal::kArms> q{}, qd{}, tau{};
+  int steps = 0;
+  StaticArms() {
+    for (int a = 0; a < hal::kArms; ++a) {
+      q[static_cast<std::size_t>(a)] = nominal_arm_configuration(static_cast<model::Arm>(a));
+      qd[static_cast<std::size_t>(a)].setZero();
+    }
+  }
+  const model::JointVector& position_rad(int a) const override {
+    return q[static_cast<std::size_t>(a)];
+  }
+  const model::JointVector& velocity_radps(int a) const override {
+    return qd[static_cast<std::size_t>(a)];
+  }
+  void step(double, const std::array<model::JointVector, hal::kArms>& t) override {
+    tau = t;
+    ++steps;
+  }
+};
+
+// The drive side settles in slices between serving its buses; on arms that do not move it is
+// the settle of the constructor, bit for bit, and the arms get the settled table's torques
+// once, at the end (not 4000 times while it settles).
+TEST(World, SettlingInSlicesEqualsSettlingAtOnce) {
+  constexpr std::array<const canopen::DriveEmulator*, model::kMecanumWheels> no_wheels{};
+  StaticArms a_once, a_sliced;
+  SimWorld once(WorldConfig{}, a_once, no_wheels, still_plan(), 0, 1'000'000'000);
+  SimWorld sliced(WorldConfig{}, a_sliced, no_wheels, still_plan(), 0, 1'000'000'000,
+                  SimWorld::Settle::in_slices);
+  EXPECT_TRUE(once.settled());
+  EXPECT_FALSE(sliced.settled());
+  int calls = 1;
+  while (!sliced.settle_some(7)) ++calls;
+  EXPECT_EQ(calls, (4000 + 6) / 7);    // 2 s at 0.5 ms
+  EXPECT_TRUE(sliced.settle_some(7));  // stays settled, no more steps
+  EXPECT_EQ(a_sliced.steps, 1);
+  EXPECT_EQ(a_once.steps, 4000);
+  for (int a = 0; a < hal::kArms; ++a) {
+    const auto k = static_cast<std::size_t>(a);
+    EXPECT_TRUE(a_sliced.tau[k] == a_once.tau[k]) << a;
+    EXPECT_GT(a_sliced.tau[k].norm(), 1.0) << a;  // the table's weight on the joints
+  }
+  sliced.restart_clock(0);
+  StateHash h_once, h_sliced;
+  once.hash_into(h_once);
+  sliced.hash_into(h_sliced);
+  EXPECT_EQ(h_once.value(), h_sliced.value());
+  EXPECT_EQ(sliced.table().position_m, once.table().position_m);
+  EXPECT_EQ(sliced.human_force_n(), once.human_force_n());
+  // The clock restarts where the caller finished settling; the plan's delay follows it.
+  sliced.restart_clock(3'000'000'000);
+  EXPECT_DOUBLE_EQ(sliced.elapsed_s(), -1.0);
+}
+
 TEST(World, SameSeedSameHashDifferentSeedDifferentHash) {
   auto run = [](std::uint64_t seed) {
     Rig rig(std::make_unique<SimRobot>(SimRobotConfig{}, seed, Task::lateral_left));
