@@ -89,6 +89,17 @@ void matvec_wide(const std::int16_t* w, const std::int64_t* bias, const std::int
     out[o] = static_cast<std::int64_t>(s_hi[o]) * 32768 + s_lo[o] + bias[o];
 }
 
+// Layer 0's residual weight (mlp_fixed.hpp): what the int16 weight `v` rounded away, in
+// 2^-kResidualBits of its LSB.
+std::int16_t residual_q(const MlpWeights& w, const QuantParams& q, int index, std::int16_t v) {
+  const int row = index / kSizes[0];
+  const double exact = static_cast<double>(w.w[0][static_cast<std::size_t>(index)]) /
+                       static_cast<double>(q.weight_scale[0][static_cast<std::size_t>(row)]);
+  return static_cast<std::int16_t>(
+      round_saturate(std::ldexp(exact - v, FixedMlp::kResidualBits),
+                     std::int64_t{1} << (FixedMlp::kResidualBits - 1)));
+}
+
 std::size_t block_index(int o, int i) {
   return ((static_cast<std::size_t>(o / 8) * (kHidden / 2) + static_cast<std::size_t>(i / 2)) * 8 +
           static_cast<std::size_t>(o % 8)) * 2 + static_cast<std::size_t>(i % 2);
@@ -135,7 +146,10 @@ std::string FixedMlp::init(const ModelFile& m) {
         const std::int16_t v = weight_q(w, q, l, o * in + i);
         if (l == 0) {
           const int pos = i / kChannels, c = i % kChannels;
-          w0_[((static_cast<std::size_t>(pos) * kPairs + c / 2) * kAccLen + o) * 2 + c % 2] = v;
+          const std::size_t at =
+              ((static_cast<std::size_t>(pos) * kPairs + c / 2) * kAccLen + o) * 2 + c % 2;
+          w0_[at] = v;
+          w0_[at + 2 * kRowLen] = residual_q(w, q, o * in + i, v);
         } else if (l + 1 < kLayers) {
           wh_[l - 1][block_index(o, i)] = v;
         } else {
@@ -176,8 +190,9 @@ Sample FixedMlp::dequantize_sample(const std::int16_t* q) const {
 
 void FixedMlp::Requant::set(double multiplier_real) {
   int e = 0;
-  // The sum arrives with kCarryFracBits more fractional bits (carried predictions).
-  const double f = std::frexp(std::ldexp(multiplier_real, -kCarryFracBits), &e);
+  // The sum arrives with kCarryFracBits (carried predictions) and kResidualBits (the residual
+  // weights) more fractional bits.
+  const double f = std::frexp(std::ldexp(multiplier_real, -kCarryFracBits - kResidualBits), &e);
   std::int64_t m = std::llround(std::ldexp(f, kMultiplierBits));
   if (m == (std::int64_t{1} << kMultiplierBits)) {
     m >>= 1;
@@ -187,7 +202,7 @@ void FixedMlp::Requant::set(double multiplier_real) {
   shift = kMultiplierBits - e;
 }
 
-template <bool kSimd>
+template <bool kSimd, int kRows>
 void FixedMlp::accumulate_impl(int position, const std::int16_t* q, std::int32_t* acc) const {
   const std::int16_t* wk = &w0_[static_cast<std::size_t>(position) * kPairs * kAccLen * 2];
 #if defined(__AVX2__)
@@ -198,7 +213,7 @@ void FixedMlp::accumulate_impl(int position, const std::int16_t* q, std::int32_t
       std::memcpy(&xp, q + 2 * p, sizeof xp);
       x[p] = _mm256_set1_epi32(xp);
     }
-    for (int o = 0; o < kAccLen; o += 8) {
+    for (int o = 0; o < kRows; o += 8) {
       __m256i a = load256(acc + o);
       for (int p = 0; p < kPairs; ++p)
         a = _mm256_add_epi32(a, _mm256_madd_epi16(load256(wk + (p * kAccLen + o) * 2), x[p]));
@@ -210,16 +225,16 @@ void FixedMlp::accumulate_impl(int position, const std::int16_t* q, std::int32_t
   for (int p = 0; p < kPairs; ++p) {
     const std::int32_t x0 = q[2 * p], x1 = q[2 * p + 1];
     const std::int16_t* wp = wk + p * kAccLen * 2;
-    for (int o = 0; o < kAccLen; ++o) acc[o] += wp[2 * o] * x0 + wp[2 * o + 1] * x1;
+    for (int o = 0; o < kRows; ++o) acc[o] += wp[2 * o] * x0 + wp[2 * o + 1] * x1;
   }
 }
 
 void FixedMlp::accumulate_position(int position, const std::int16_t* q, std::int32_t* acc) const {
-  accumulate_impl<true>(position, q, acc);
+  accumulate_impl<true, kAccLen>(position, q, acc);
 }
 void FixedMlp::accumulate_position_portable(int position, const std::int16_t* q,
                                             std::int32_t* acc) const {
-  accumulate_impl<false>(position, q, acc);
+  accumulate_impl<false, kAccLen>(position, q, acc);
 }
 
 std::int16_t FixedMlp::tanh_q15(std::int32_t q20) const {
@@ -252,24 +267,31 @@ void FixedMlp::accumulate_wide(int position, const std::int32_t* x, std::int32_t
     hi[c] = static_cast<std::int16_t>(x[c] >> kCarryFracBits);
     lo[c] = static_cast<std::int16_t>(x[c] & ((1 << kCarryFracBits) - 1));
   }
+  // The fraction pass takes the int16 rows only: the residuals would refine by 2^-7 a term
+  // that is already below one input LSB per sample (a quarter less work per predicted sample).
+  // Carry and plain both do so, so they still agree bit for bit.
   if (portable_) {
-    accumulate_impl<false>(position, hi, acc);
-    accumulate_impl<false>(position, lo, acc_lo);
+    accumulate_impl<false, kAccLen>(position, hi, acc);
+    accumulate_impl<false, kRowLen>(position, lo, acc_lo);
   } else {
-    accumulate_position(position, hi, acc);
-    accumulate_position(position, lo, acc_lo);
+    accumulate_impl<true, kAccLen>(position, hi, acc);
+    accumulate_impl<true, kRowLen>(position, lo, acc_lo);
   }
 }
 
 void FixedMlp::finish(const std::int32_t* acc, const std::int32_t* acc_lo, std::int32_t* out,
                       SaturationCounts* sat) const {
-  constexpr int kBlocks = kAccLen / 8;
-  std::array<std::int32_t, kAccLen> h{};
-  std::array<std::int64_t, kAccLen> sum;
+  constexpr int kBlocks = kRowLen / 8;
+  std::array<std::int32_t, kRowLen> h{};
+  std::array<std::int64_t, kRowLen> sum;
   for (int o = 0; o < kHidden; ++o) {
-    // |acc + bias| < 2^31 by check_quant()'s worst-case bound; acc_lo < 2^25 (see quant.hpp).
-    const std::int64_t a = (static_cast<std::int64_t>(acc[o]) + b0_[o]) * (std::int64_t{1} << kCarryFracBits) + acc_lo[o];
-    h[o] = activate(rq0_[o].apply(a), 0, sat);
+    // |acc + bias| < 2^31 by check_quant()'s worst-case bound, the residual sums < 2^31 by
+    // theirs; the fraction sums (acc_lo) < 2^25 (see quant.hpp). In all < 2^46.
+    const std::int64_t whole =
+        ((static_cast<std::int64_t>(acc[o]) + b0_[o]) << kResidualBits) + acc[o + kRowLen];
+    const std::int64_t frac =
+        (static_cast<std::int64_t>(acc_lo[o]) << kResidualBits) + acc_lo[o + kRowLen];
+    h[o] = activate(rq0_[o].apply(whole * (std::int64_t{1} << kCarryFracBits) + frac), 0, sat);
   }
   for (int l = 1; l < kHiddenLayers; ++l) {
     matvec_wide<kBlocks>(wh_[l - 1].data(), bh_[l - 1].data(), h.data(), sum.data(), portable_);

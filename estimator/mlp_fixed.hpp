@@ -32,19 +32,28 @@ struct SaturationCounts {
   }
 };
 
-// ~100 KB: place it in static storage (or allocate it once at start-up), never on the stack.
+// ~420 KB: place it in static storage (or allocate it once at start-up), never on the stack.
 // Layer 0's kernel uses AVX2 (pmaddwd) when compiled for it and a portable loop otherwise;
 // both give the same bits. Layers 1-3 are portable int64 loops the compiler vectorizes.
 class FixedMlp {
  public:
-  // Layer-0 sums are padded to a multiple of 8 outputs so the SIMD kernel needs no tail;
-  // callers' accumulators for accumulate_position() / finish() hold kAccLen int32.
-  static constexpr int kAccLen = 104;
+  // Layer 0's int16 weights are coarse: the int32 budget over 900 inputs at the +-128 sigma
+  // range leaves most of them a few bits (float vs fixed differed by +2.3 % of MSE on a real
+  // recording). Each weight therefore also has a residual row, round((w / scale - w_q) *
+  // 2^kResidualBits), |r| <= 2^(kResidualBits - 1): its worst-case sum, 900 * 64 * 32767, fits
+  // an int32 too, so both halves stay exact in any order and can be carried. An accumulator
+  // holds kRowLen sums of the int16 weights, then kRowLen of the residuals (padded to a
+  // multiple of 8 outputs so the SIMD kernel needs no tail): kAccLen int32 for
+  // accumulate_position() / finish().
+  static constexpr int kResidualBits = 7;
+  static constexpr int kRowLen = 104;
+  static constexpr int kAccLen = 2 * kRowLen;
   static constexpr int kTanhStepBits = 7;  // table step 2^-7: interpolation error < 0.2 LSB
   // Predicted samples are carried with kCarryFracBits (quant.hpp) fraction bits: their
   // rounding, fed back 50 times, dominated the error on small real motion (measured: 0.7 % of
   // the float MSE on a recording with |z| < 0.4, against 0.05 % for the measured window's).
-  static constexpr int kMultiplierBits = 23;  // layer 0: |sum * 2^8| < 2^39, product < 2^62
+  // layer 0: |sum * 2^(8 + kResidualBits)| < 2^46, product < 2^62
+  static constexpr int kMultiplierBits = 16;
   static constexpr std::int32_t kTanhInMax = (8 << kTanhInFracBits) - 1;
   static constexpr int kTanhTableSize = (8 << kTanhStepBits) + 1;
 
@@ -66,7 +75,8 @@ class FixedMlp {
   // outputs stay 0.
   void accumulate_position(int position, const std::int16_t* q, std::int32_t* acc) const;
   // A wide sample (int16 value * 2^kCarryFracBits + fraction, |x| <= kInputQMax * 2^8) at
-  // window `position`: the integer part into acc, the fraction into acc_lo.
+  // window `position`: the integer part into acc, the fraction into acc_lo (its first kRowLen
+  // sums: the residual rows' 2^-7 correction of a sub-LSB fraction is left out).
   void accumulate_wide(int position, const std::int32_t* x, std::int32_t* acc, std::int32_t* acc_lo) const;
   // From layer 0's bias-free sums over all positions to the wide output sample; clamps are
   // counted in *sat when set.
@@ -88,7 +98,7 @@ class FixedMlp {
   // Layer 0's requantization, round(acc * multiplier / 2^shift) (round half up): the int64
   // product (|p| < 2^62) plus the rounding constant never overflows.
   struct Requant {
-    std::int32_t multiplier = 0;  // in [2^22, 2^23); 0 for padding rows
+    std::int32_t multiplier = 0;  // in [2^15, 2^16); 0 for padding rows
     int shift = 1;                // 1..62
     void set(double multiplier_real);  // the real multiplier of the int16-unit sum
     std::int64_t apply(std::int64_t acc) const {
@@ -96,7 +106,7 @@ class FixedMlp {
       return (p + (std::int64_t{1} << (shift - 1))) >> shift;
     }
   };
-  template <bool kSimd>
+  template <bool kSimd, int kRows>  // kRows: kAccLen, or kRowLen (the int16 weights only)
   void accumulate_impl(int position, const std::int16_t* q, std::int32_t* acc) const;
   // Clamp and activate one hidden value (the requantized sum) of layer l.
   std::int32_t activate(std::int64_t v, int layer, SaturationCounts* sat) const;
@@ -111,13 +121,13 @@ class FixedMlp {
   // broadcast pair of inputs is one multiply-add of int16 pairs into int32 (x86 pmaddwd).
   static constexpr int kPairs = kChannels / 2;
   std::array<std::int16_t, kWindow * kPairs * kAccLen * 2> w0_{};
-  std::array<std::int32_t, kAccLen> b0_{};
+  std::array<std::int32_t, kRowLen> b0_{};
   std::array<Requant, kHidden> rq0_{};
   // Layers 1-2 and the output layer in blocks of 8 outputs, [o/8][i/2][o%8][i%2], so 8
   // outputs times one broadcast input pair is one pmaddwd; int64 biases and right shifts.
   static constexpr int kBlockLen = (kHidden / 2) * 16;
-  std::array<std::array<std::int16_t, kAccLen / 8 * kBlockLen>, kHiddenLayers - 1> wh_{};
-  std::array<std::array<std::int64_t, kAccLen>, kHiddenLayers - 1> bh_{};
+  std::array<std::array<std::int16_t, kRowLen / 8 * kBlockLen>, kHiddenLayers - 1> wh_{};
+  std::array<std::array<std::int64_t, kRowLen>, kHiddenLayers - 1> bh_{};
   std::array<std::array<std::uint8_t, kHidden>, kHiddenLayers - 1> shift_h_{};
   std::array<std::int16_t, kBlockLen> w_out_{};
   std::array<std::int64_t, 8> b_out_{};
@@ -129,7 +139,7 @@ class FixedMlp {
 // the last kWindow start times, the running layer-0 sum of the measured samples, so a tick
 // costs one 150 x 600 update on push plus the predicted samples and layers 1-3 per step;
 // `plain` recomputes 50 full forward passes and exists to prove the two are equal.
-// ~68 KB of state: static storage or one start-up allocation. `net` must outlive it.
+// ~135 KB of state: static storage or one start-up allocation. `net` must outlive it.
 class FixedIteratedPredictor final : public Predictor {
  public:
   enum class Mode : std::uint8_t { carry, plain };

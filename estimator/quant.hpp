@@ -6,7 +6,9 @@
 //     training set's (measured: |z| 73 on a mocap recording against +-14 in format v1);
 //   - layer 0: int16 weights with one scale per output row, chosen so that the worst case
 //     sum_i |w_q| * kInputQMax + |b_q| fits an int32: its sums are exact in any order and
-//     may be carried from tick to tick;
+//     may be carried from tick to tick; the runtime adds what rounding took from each weight
+//     as a second int16 row of 2^-7 LSB (FixedMlp::kResidualBits; derived from the floats and
+//     scales, not stored), whose worst-case sum fits an int32 by construction;
 //   - hidden layers: int32 activations (relu: hidden_scale from a calibration pass with
 //     kHiddenHeadroom, so both tiny and out-of-distribution motion keep ~2^-23 relative
 //     resolution; tanh: Q15 in an int32, the tanh LUT input a Q3.20);
@@ -15,8 +17,8 @@
 //     joined with the bias in int64; per-row weight scales make the requantization a pure
 //     rounding right shift: in_scale * weight_scale / out_scale = 2^-shift exactly (checked
 //     at load; the output layer's shift is at least kCarryFracBits);
-//   - layer 0 requantization: the sum with kCarryFracBits extra fraction bits (< 2^39) times
-//     a 23-bit multiplier (< 2^62) and a rounding shift.
+//   - layer 0 requantization: the sum with kCarryFracBits + kResidualBits extra fraction bits
+//     (< 2^46) times a 16-bit multiplier (< 2^62) and a rounding shift.
 // Every clamp (input, hidden, output) is a saturation the runtime counts (SaturationCounts).
 #include <array>
 #include <cstdint>

@@ -50,9 +50,12 @@ case $VARIANT in mixed|real|synth|model) ;; *) die "--variant expects mixed, rea
 [[ -f $SYNTH/manifest.csv ]] || [[ $VARIANT == real || $VARIANT == model ]] || die "SYNTH_DIR '$SYNTH': no manifest.csv"
 [[ -f $REAL/manifest.csv ]] || die "REAL_ALL_DIR '$REAL': no manifest.csv"
 SYNTH=$(realpath "$SYNTH") REAL=$(realpath "$REAL") LAB=$(realpath "$LAB")
+# The runtime row's config, by absolute path: the evals must not depend on the caller's cwd
+# (run from outside the repository, every eval failed on config/sim.yaml).
+CONFIG=$(realpath "$(dirname "$0")/../config/sim.yaml")
 mkdir -p "$OUT/$VARIANT"
 OUT=$(realpath "$OUT")
-export SYNTH REAL OUT VARIANT SW RW MIN STRIDE REAL_TO EXTRA LAB
+export SYNTH REAL OUT VARIANT SW RW MIN STRIDE REAL_TO EXTRA LAB CONFIG
 
 # The settings of the shipped model (docs/results.md), under the per-training budget.
 export TRAIN_COMMON="--method engel --freeze-linear --threshold 0.05 --accel-weight 0.1 \
@@ -85,7 +88,7 @@ evaluate() {  # $1 = held-out dyad, $2 = model
   local w=$OUT/$VARIANT/rec$1
   mkdir -p "$w"
   "$LAB" eval --whole --data "$OUT/data/rec$1" --model "$2" --out "$w/eval" --stride "$STRIDE" \
-    --threads 1 > "$w/eval.log" 2>&1 || { echo "loro.sh: eval of rec$1 failed, see $w/eval.log" >&2; return 1; }
+    --threads 1 --config "$CONFIG" > "$w/eval.log" 2>&1 || { echo "loro.sh: eval of rec$1 failed, see $w/eval.log" >&2; return 1; }
 }
 export -f one evaluate
 

@@ -134,6 +134,45 @@ TEST(FixedMlp, QuantizeSampleSaturatesAndMapsNaNToTheMean) {
   EXPECT_NEAR(n.dequantize_sample(q)[3], x[3], 2e-3f * s.std[3]);
 }
 
+// Layer 0 as the kernel sees it, probed one input at a time (one position, one channel at
+// kInputQMax): the int16 weight plus its residual row must stand for the float weight within
+// 2^-8 of the weight's LSB, where the int16 weight alone is off by up to 1/2 LSB. Those LSBs are
+// coarse (the int32 worst-case budget over 900 inputs), which is what made fixed and float
+// differ by up to 2.7 % on nearly still real recordings (docs/results.md B2).
+TEST(FixedMlp, Layer0WeightsKeepTheirResidual) {
+  for (Activation a : {Activation::relu, Activation::tanh}) {
+    const ModelFile& m = model(a);
+    const FixedMlp& n = net(a);
+    double worst_int16 = 0.0, worst_joined = 0.0;
+    for (int position : {0, 77, kWindow - 1}) {
+      for (int c = 0; c < kChannels; ++c) {
+        std::int16_t q[kChannels] = {};
+        q[c] = kInputQMax;
+        std::array<std::int32_t, FixedMlp::kAccLen> acc{};
+        n.accumulate_position(position, q, acc.data());
+        for (int o = 0; o < kHidden; ++o) {
+          const double lsb =
+              static_cast<double>(m.quant.weight_scale[0][static_cast<std::size_t>(o)]);
+          const double w = static_cast<double>(m.weights.w[0][static_cast<std::size_t>(
+                               o * kInputs + position * kChannels + c)]) /
+                           lsb;
+          const double w16 = static_cast<double>(acc[static_cast<std::size_t>(o)]) / kInputQMax;
+          const double r =
+              static_cast<double>(acc[static_cast<std::size_t>(FixedMlp::kRowLen + o)]) /
+              kInputQMax;
+          worst_int16 = std::max(worst_int16, std::fabs(w16 - w));
+          worst_joined =
+              std::max(worst_joined, std::fabs(w16 + std::ldexp(r, -FixedMlp::kResidualBits) - w));
+        }
+      }
+    }
+    std::printf("layer 0: worst |weight error| int16 %.4f LSB, with the residual %.5f LSB\n",
+                worst_int16, worst_joined);
+    EXPECT_GT(worst_int16, 0.3);  // the probe sees real rounding
+    EXPECT_LE(worst_joined, std::ldexp(1.0, -FixedMlp::kResidualBits - 1) + 1e-9);
+  }
+}
+
 // The AVX2 kernel and the portable loop (what aarch64 runs) must agree bit for bit.
 TEST(FixedMlp, SimdAndPortableKernelsAgree) {
   std::mt19937_64 gen(99);
@@ -145,13 +184,16 @@ TEST(FixedMlp, SimdAndPortableKernelsAgree) {
     for (int trial = 0; trial < 2000; ++trial) {
       std::array<std::int32_t, FixedMlp::kAccLen> acc{};
       const int mode = trial % 4;
-      for (int o = 0; o < kHidden; ++o) {
-        const auto r = static_cast<std::int64_t>(gen() % 4000001) - 2000000;
-        acc[o] = mode == 0   ? static_cast<std::int32_t>(r)
-                 : mode == 1 ? static_cast<std::int32_t>(r * 500)
-                 : mode == 2 ? (gen() % 2 ? 1500000000 : -1500000000)
-                             : static_cast<std::int32_t>(r * 50);
-      }
+      // The int16 weights' sums, then the residuals' (kRowLen on).
+      for (int half = 0; half < 2; ++half)
+        for (int o = 0; o < kHidden; ++o) {
+          const auto r = static_cast<std::int64_t>(gen() % 4000001) - 2000000;
+          acc[static_cast<std::size_t>(half * FixedMlp::kRowLen + o)] =
+              mode == 0   ? static_cast<std::int32_t>(r)
+              : mode == 1 ? static_cast<std::int32_t>(r * 500)
+              : mode == 2 ? (gen() % 2 ? 1500000000 : -1500000000)
+                          : static_cast<std::int32_t>(r * 50);
+        }
       std::int16_t q[kChannels];
       for (auto& v : q) v = static_cast<std::int16_t>(static_cast<int>(gen() % (2 * kInputQMax + 1)) - kInputQMax);
       auto acc2 = acc;
@@ -163,7 +205,10 @@ TEST(FixedMlp, SimdAndPortableKernelsAgree) {
       }
       // Layers 1-3 (pmaddwd on AVX2), from wide sums of every size up to the int32 bounds.
       std::array<std::int32_t, FixedMlp::kAccLen> lo{};
-      for (int o = 0; o < kHidden; ++o) lo[o] = static_cast<std::int32_t>(gen() % (1u << 20));
+      for (int half = 0; half < 2; ++half)
+        for (int o = 0; o < kHidden; ++o)
+          lo[static_cast<std::size_t>(half * FixedMlp::kRowLen + o)] =
+              static_cast<std::int32_t>(gen() % (1u << 20));
       std::int32_t y1[kChannels], y2[kChannels];
       n.finish(acc.data(), lo.data(), y1);
       portable.finish(acc.data(), lo.data(), y2);
