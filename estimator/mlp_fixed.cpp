@@ -286,7 +286,7 @@ void FixedMlp::finish(const std::int32_t* acc, const std::int32_t* acc_lo, std::
   std::array<std::int64_t, kRowLen> sum;
   for (int o = 0; o < kHidden; ++o) {
     // |acc + bias| < 2^31 by check_quant()'s worst-case bound, the residual sums < 2^31 by
-    // theirs; the fraction sums (acc_lo) < 2^25 (see quant.hpp). In all < 2^46.
+    // theirs; the fraction sums (acc_lo) < 2^25 (see quant.hpp). In all < 2^46 + 2^40.
     const std::int64_t whole =
         ((static_cast<std::int64_t>(acc[o]) + b0_[o]) << kResidualBits) + acc[o + kRowLen];
     const std::int64_t frac =

@@ -52,7 +52,8 @@ class FixedMlp {
   // Predicted samples are carried with kCarryFracBits (quant.hpp) fraction bits: their
   // rounding, fed back 50 times, dominated the error on small real motion (measured: 0.7 % of
   // the float MSE on a recording with |z| < 0.4, against 0.05 % for the measured window's).
-  // layer 0: |sum * 2^(8 + kResidualBits)| < 2^46, product < 2^62
+  // layer 0: the sum with 8 + kResidualBits fraction bits is < 2^46 + 2^40; its product with a
+  // multiplier < 2^16, plus the rounding constant (<= 2^60), < 2^63
   static constexpr int kMultiplierBits = 16;
   static constexpr std::int32_t kTanhInMax = (8 << kTanhInFracBits) - 1;
   static constexpr int kTanhTableSize = (8 << kTanhStepBits) + 1;

@@ -18,7 +18,8 @@
 //     rounding right shift: in_scale * weight_scale / out_scale = 2^-shift exactly (checked
 //     at load; the output layer's shift is at least kCarryFracBits);
 //   - layer 0 requantization: the sum with kCarryFracBits + kResidualBits extra fraction bits
-//     (< 2^46) times a 16-bit multiplier (< 2^62) and a rounding shift.
+//     (< 2^46 + 2^40) times a 16-bit multiplier (with the rounding constant < 2^63) and a
+//     rounding shift.
 // Every clamp (input, hidden, output) is a saturation the runtime counts (SaturationCounts).
 #include <array>
 #include <cstdint>
