@@ -130,9 +130,9 @@ void SimWorld::HeldArms::step(double /*dt_s*/,
 }
 
 bool SimWorld::settle_some(int max_steps) {
+  if (settled_) return true;
   // Time frozen at the start: wheels are not read (the base stands still).
   const int n = static_cast<int>(std::lround(config_.settle_s / config_.settle_step_s));
-  if (settle_steps_done_ >= n && settled_) return true;
   const auto saved = wheels_;
   wheels_.fill(nullptr);
   for (int i = 0; i < max_steps && settle_steps_done_ < n; ++i, ++settle_steps_done_) {
