@@ -111,14 +111,11 @@ void StateEstimator::integrate_odometry(const SensorFrame& frame) {
 
 namespace {
 
-// F = (Jv Jv^T)^-1 Jv tau; false when the reading is not finite or the arm is singular.
-bool gripper_force(int arm, const hal::JointState& js, double gripper_offset_m, Vec3& out) {
+// F = (Jv Jv^T)^-1 Jv tau; false when the torques are not finite or the arm is singular.
+bool gripper_force(const model::Jacobian6x7& j, const hal::JointState& js, Vec3& out) {
   out = Vec3{};
-  const model::JointVector q = model::to_joint_vector(js.position_rad);
   const model::JointVector tau = model::to_joint_vector(js.effort_nm);
-  if (!q.allFinite() || !tau.allFinite()) return false;
-  const model::Jacobian6x7 j =
-      model::gripper_jacobian(static_cast<model::Arm>(arm), q, gripper_offset_m);
+  if (!tau.allFinite()) return false;
   const Eigen::Matrix<double, 3, 7> jv = j.topRows<3>();
   const Eigen::Matrix3d a = jv * jv.transpose();
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(a);
@@ -132,34 +129,32 @@ bool gripper_force(int arm, const hal::JointState& js, double gripper_offset_m, 
 }  // namespace
 
 void StateEstimator::update_arms(const SensorFrame& frame) {
+  // One chain walk per arm gives both the gripper's pose and its Jacobian (the trigonometry is
+  // most of the tick's arithmetic where floating point is slow, as under QEMU in the HIL).
+  std::array<Vec3, hal::kArms> g{};
   est_.forces_valid = true;
+  est_.arms_valid = true;
   for (int a = 0; a < hal::kArms; ++a) {
     const auto i = static_cast<std::size_t>(a);
-    const bool ok =
-        frame.arm_status[i] == hal::Status::ok &&
-        gripper_force(a, frame.arm[i], config_.gripper_offset_m, est_.gripper_force_n[i]);
+    bool ok = frame.arm_status[i] == hal::Status::ok && finite_all(frame.arm[i].position_rad);
+    if (ok) {
+      model::ArmPose pose;
+      model::Jacobian6x7 jac;
+      model::gripper_pose_and_jacobian(static_cast<model::Arm>(a),
+                                       model::to_joint_vector(frame.arm[i].position_rad),
+                                       config_.gripper_offset_m, pose, jac);
+      g[i] = {pose.position_m.x(), pose.position_m.y(), pose.position_m.z()};
+      ok = gripper_force(jac, frame.arm[i], est_.gripper_force_n[i]);
+    } else {
+      est_.arms_valid = false;
+    }
     if (!ok) {
       est_.gripper_force_n[i] = Vec3{};
       est_.forces_valid = false;
     }
   }
-  est_.arms_valid = true;
-  for (int a = 0; a < hal::kArms; ++a) {
-    const auto i = static_cast<std::size_t>(a);
-    if (frame.arm_status[i] != hal::Status::ok || !finite_all(frame.arm[i].position_rad)) {
-      est_.arms_valid = false;
-    }
-  }
   // A half-valid pair is not used: the handle is the mid-point of both grippers.
   if (!est_.arms_valid) return;
-  std::array<Vec3, hal::kArms> g{};
-  for (int a = 0; a < hal::kArms; ++a) {
-    const auto i = static_cast<std::size_t>(a);
-    const model::ArmPose pose = model::gripper_pose(
-        static_cast<model::Arm>(a), model::to_joint_vector(frame.arm[i].position_rad),
-        config_.gripper_offset_m);
-    g[i] = {pose.position_m.x(), pose.position_m.y(), pose.position_m.z()};
-  }
   est_.gripper_position_m = g;
   have_arms_ = true;
   if (want_reference_) {

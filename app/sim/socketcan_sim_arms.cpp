@@ -38,10 +38,19 @@ class SocketCanSimArms final : public SimulatedArms {
       catch_up_skipped_ns_ += now - last_arm_ns_ - keep;
       last_arm_ns_ = now - keep;
     }
+    // The grippers' Jacobians are taken once per call and held over its substeps (the arms move
+    // well under a millimetre in one tick): the kinematics were 14 of the tick's 24 chain walks,
+    // and under QEMU's TCG (the HIL) trigonometry dominated a tick that no longer fit 5 ms.
+    bool have_jacobians = false;
+    std::array<Eigen::Matrix<double, 7, 3>, hal::kArms> jt;
     while (now - last_arm_ns_ >= substep_ns_) {
-      if (push_.enabled()) {
-        push_torques(static_cast<double>(last_arm_ns_ - start_ns_) * 1e-9, tau_ext);
+      const double share =
+          push_.enabled() ? push_share(static_cast<double>(last_arm_ns_ - start_ns_) * 1e-9) : 0.0;
+      if (share != 0.0 && !have_jacobians) {
+        linear_jacobians_transposed(jt);
+        have_jacobians = true;
       }
+      push_torques(share, jt, tau_ext);
       arms_.step(static_cast<double>(substep_ns_) * 1e-9, tau_ext);
       last_arm_ns_ += substep_ns_;
     }
@@ -59,19 +68,24 @@ class SocketCanSimArms final : public SimulatedArms {
     const double down = (push_.stop_s - t_s) / push_.ramp_s;
     return std::min(1.0, std::min(up, down));
   }
-  // The push enters each arm as tau = J^T F (J: gripper Jacobian at the current joint angles,
-  // linear rows, URDF base frame), as the world's grasp force does in the sim backend.
-  void push_torques(double t_s, std::array<model::JointVector, hal::kArms>& tau) const {
-    const double share = push_share(t_s);
+  // J^T of each gripper's linear rows at the current joint angles (URDF base frame).
+  void linear_jacobians_transposed(std::array<Eigen::Matrix<double, 7, 3>, hal::kArms>& jt) const {
+    for (int a = 0; a < hal::kArms; ++a) {
+      const model::Jacobian6x7 jac = model::gripper_jacobian(
+          static_cast<model::Arm>(a), arms_.position_rad(a), gripper_offset_m_);
+      jt[static_cast<std::size_t>(a)] = jac.topRows<3>().transpose();
+    }
+  }
+  // The push enters each arm as tau = J^T F, as the world's grasp force does in the sim backend.
+  void push_torques(double share, const std::array<Eigen::Matrix<double, 7, 3>, hal::kArms>& jt,
+                    std::array<model::JointVector, hal::kArms>& tau) const {
+    if (share == 0.0) {
+      for (model::JointVector& t : tau) t.setZero();
+      return;
+    }
     const Eigen::Vector3d f(share * push_.force_n[0], share * push_.force_n[1],
                             share * push_.force_n[2]);
-    for (int a = 0; a < hal::kArms; ++a) {
-      model::ArmPose pose;
-      model::Jacobian6x7 jac;
-      model::gripper_pose_and_jacobian(static_cast<model::Arm>(a), arms_.position_rad(a),
-                                       gripper_offset_m_, pose, jac);
-      tau[static_cast<std::size_t>(a)] = jac.topRows<3>().transpose() * f;
-    }
+    for (std::size_t a = 0; a < tau.size(); ++a) tau[a] = jt[a] * f;
   }
 
   std::int64_t substep_ns_;

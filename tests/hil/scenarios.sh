@@ -130,10 +130,13 @@ field() {  # FILE LINE-PREFIX KEY -> value of KEY=... on the last line starting 
   grep "^$2" "$1" | tail -n 1 | tr ' ' '\n' | grep "^$3=" | head -n 1 | cut -d= -f2
 }
 counters() { field $L/$1.err 'socketcan vcan0: syncs=' $2; }  # PREFIX KEY (firmware stderr)
+statms() {  # FILE KEY STAT -> that statistic of a timing object, in ms
+  jget "$1" "$2" | sed -n "s/.*\"$3\": \([0-9.e+]*\).*/\1/p" | awk '{ printf "%.1f", $1 / 1000 }'
+}
 maxms() { jget "$1" "$2" | sed -n 's/.*"max": \([0-9.e+]*\).*/\1/p' | awk '{ printf "%.0f", $1 / 1000 }'; }
 summary() {  # PREFIX -> one-line digest of the run for the result detail
   j=$L/$1.json
-  echo "state=$(jget $j safety_state) ticks=$(jget $j ticks) wd=$(jget $j watchdog_trips) wake_max_ms=$(maxms $j wakeup_latency_us) tick_max_ms=$(maxms $j tick_compute_us) first=[$(first_fault $j)]"
+  echo "state=$(jget $j safety_state) ticks=$(jget $j ticks) wd=$(jget $j watchdog_trips) wake_max_ms=$(maxms $j wakeup_latency_us) tick_max_ms=$(maxms $j tick_compute_us) tick_p50/p99_ms=$(statms $j tick_compute_us median)/$(statms $j tick_compute_us p99) overruns=$(jget $j overruns) skipped=$(jget $j skipped_periods) first=[$(first_fault $j)]"
 }
 
 # ---------------------------------------------------- nominal (10 s, pushed from 3 s to 9 s)

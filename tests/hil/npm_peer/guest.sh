@@ -12,10 +12,11 @@ here=$(cd "$(dirname "$0")" && pwd)
 export NODE_PATH=$npm/node_modules PATH=$bin:/usr/local/bin:/usr/bin:/bin:/usr/sbin:/sbin
 GUARD_S=200
 # The JavaScript peer starts at a higher priority than the firmware: on a robot each drive has
-# its own processor; here both share the guest's one vCPU, and the firmware's start-up polls the
-# bus every millisecond, which under TCG delayed the peer's answers past the master's 50 ms SDO
-# timeout. Once the firmware is armed the peer goes back to the default priority: at -10 it
-# took the vCPU from the 5 ms loop (loop_overrun, a 14 s run took 97 s of wall time).
+# its own processor; here both share the guest's vCPUs (one until 18 Dec 2026, two now), and the
+# firmware's start-up polls the bus every millisecond, which under TCG delayed the peer's answers
+# past the master's 50 ms SDO timeout. Once the firmware is armed the peer goes back to the
+# default priority: at -10 on one vCPU it took the 5 ms loop's time (loop_overrun, a 14 s run
+# took 97 s of wall time).
 now_ms() { awk '{ printf "%d", $1 * 1000 }' /proc/uptime; }
 mark() { echo "$1 $(now_ms)" >> "$out/times"; }
 wait_line() {  # FILE PATTERN TIMEOUT_MS PID: until FILE has a line matching PATTERN

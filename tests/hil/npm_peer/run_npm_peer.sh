@@ -131,12 +131,16 @@ chmod +x "$root/init"
 
 console=$work/console.log
 start=$(date +%s)
-# One vCPU (see run_hil.sh: two make the TCG guest fall back to the HPET and stall).
-timeout 300 qemu-system-x86_64 -accel tcg -cpu max -smp 1 -m 1024 -nographic -no-reboot -net none \
+# Two vCPUs with the TSC trusted as clocksource, as run_hil.sh (its comment has the measurements).
+# With one, the JavaScript drives and the firmware shared it: on a slow CI host the loop overran
+# 400 ticks in a row (loop_overrun); here the firmware's tick p99 fell from 229 ms to 9.5 ms and
+# the skipped periods from 2520 to 548 of ~2960 ticks. NPM_PEER_SMP=1 brings back the old guest.
+smp=${NPM_PEER_SMP:-2}
+timeout 300 qemu-system-x86_64 -accel tcg,thread=multi -cpu max -smp $smp -m 1024 -nographic -no-reboot -net none \
   -kernel /boot/vmlinuz-$kver -initrd "$work/init.cpio.gz" \
   -virtfs local,path=/,mount_tag=host,security_model=none,readonly=on \
   -virtfs local,path="$out",mount_tag=out,security_model=none \
-  -append "console=ttyS0 quiet panic=-1" > "$console" 2>&1
+  -append "console=ttyS0 quiet panic=-1 tsc=reliable clocksource=tsc" > "$console" 2>&1
 qrc=$?
 elapsed=$(( $(date +%s) - start ))
 tr -d '\r' < "$console" > "$console.txt"
