@@ -39,6 +39,7 @@ struct Args {
   sim::PushProfile push;
   int first_arm = 0;                       // --joint-arm: 0 left, 1 right
   std::int64_t plant_step_ns = 1'000'000;  // --plant-step-ms: the arms' gravity / push hold
+  std::int64_t coalesce_ns = 0;            // --coalesce-us: wait after a wake-up for the burst
 };
 
 // "1,2,3" -> ids 1..127; false on anything else.

@@ -9,7 +9,11 @@
 //         kill:NODE@SECONDS        the node stops answering (no frames in or out)
 //         noheartbeat:NODE@SECONDS the node stops its heartbeat producer
 //         freeze:NODE@SECONDS      the node's encoder stops (position held, velocity 0; alive)
-//         (a wheel or a joint node; with the same id on two interfaces, both)
+//         (a wheel or a joint node; with the same id on two interfaces, both). SECONDS count
+//         from `drive-sim ready` for a wheel node, and for a joint node from when all of this
+//         process's joint drives were first operation enabled, as --push does: the arms'
+//         start-up (18 drives configured by SDO) took up to 8 s under TCG, and a joint fault
+//         at 6 s then hit a start-up, not a running robot.
 //   --joint-bus IFACE:ID,ID,...: arm joint drives (DriveKind::joint, CST / CSP) on IFACE, s0..w2
 //         in that order; 7 ids = one arm (the first --joint-bus is the left arm, a second the
 //         right), 14 ids = both arms on one interface (left's 7, then right's). Each arm is
@@ -21,11 +25,17 @@
 //         --joint-bus of 7 ids: one process per arm bus (the HIL's arms_can), each arm with its
 //         own gravity, Jacobian and start pose.
 //   --fifo PRIO: run at SCHED_FIFO PRIO (above a SCHED_FIFO controller on the same CPU).
+//   --coalesce-us US: after poll() wakes on a frame, wait US (0..2000, default 0) before draining
+//         the buses, so a master's burst (SYNC and RPDOs) is one pass, not a wake-up per frame
+//         (under TCG each wake-up is costly; the HIL's robot scenarios use 500).
 //   --plant-step-ms N: how often the arms' gravity and push are recomputed (a zero-order hold,
 //         default 1 ms; the HIL under TCG uses the SYNC period, 5 ms: the model is most of a
 //         joint process's own CPU time there).
 //   --push FX,FY,FZ@START-STOP[:RAMP]: a force in N (URDF base frame, x forward) on each
-//         gripper from START to STOP seconds after `drive-sim ready`, ramped over RAMP s
+//         gripper from START to STOP seconds after all of this process's joint drives were
+//         first operation enabled (not after `drive-sim ready`: under TCG the master's start-up
+//         took up to 8 s, and a 3-9 s push was then over before the arms were controlled),
+//         ramped over RAMP s
 //         (default 0), as J^T F on the joints (the socketcan backend's hil_push for these arms).
 //   --panel ID --panel-file FILE: also the operator's panel (hal/canopen/input_node.hpp) as node
 //         ID; its input byte (e-stop released 0x01, enable 0x02, arm 0x04, reset 0x08, disarm
@@ -109,15 +119,16 @@ std::uint8_t read_panel(const std::string& path, std::uint8_t last) {
 }
 
 int usage(const std::string& msg) {
-  std::fprintf(stderr,
-               "tandem-drive-sim: %s\nusage: tandem-drive-sim [--can IFACE --nodes 1,2,3,4] "
-               "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--joint-arm left|right] "
-               "[--plant-step-ms MS] [--fifo PRIO] [--push FX,FY,FZ@START-STOP[:RAMP]] "
-               "[--duration S] [--step-ms MS] [--fault "
-               "emcy:N:CODE@S|kill:N@S|noheartbeat:N@S|freeze:N@S]... "
-               "[--panel ID --panel-file FILE] [--world TASK [--world-seed N] "
-               "[--world-dyad D] [--world-lead-in S] [--world-settle S]]\n",
-               msg.c_str());
+  std::fprintf(
+      stderr,
+      "tandem-drive-sim: %s\nusage: tandem-drive-sim [--can IFACE --nodes 1,2,3,4] "
+      "[--joint-bus IFACE:ID,...(7 or 14 ids)]... [--joint-arm left|right] "
+      "[--plant-step-ms MS] [--coalesce-us US] [--fifo PRIO] [--push FX,FY,FZ@START-STOP[:RAMP]] "
+      "[--duration S] [--step-ms MS] [--fault "
+      "emcy:N:CODE@S|kill:N@S|noheartbeat:N@S|freeze:N@S]... "
+      "[--panel ID --panel-file FILE] [--world TASK [--world-seed N] "
+      "[--world-dyad D] [--world-lead-in S] [--world-settle S]]\n",
+      msg.c_str());
   return 2;
 }
 
@@ -292,6 +303,10 @@ int main(int argc, char** argv) {
       long ms = 0;
       if (!parse_int(v, 1, 20, ms)) return usage("--plant-step-ms " + v + ": expected 1..20");
       a.plant_step_ns = ms * 1'000'000;
+    } else if (k == "--coalesce-us") {
+      long us = 0;
+      if (!parse_int(v, 0, 2000, us)) return usage("--coalesce-us " + v + ": expected 0..2000");
+      a.coalesce_ns = us * 1'000;
     } else if (k == "--fifo") {
       long prio = 0;
       if (!parse_int(v, 1, 99, prio))
@@ -434,6 +449,15 @@ int main(int argc, char** argv) {
               joints ? joints->drive_count() : 0);
   std::fflush(stdout);
   auto rel = [&](std::int64_t t) { return static_cast<double>(t - t0) * 1e-9; };
+  // The time a fault's @SECONDS is compared with (see the usage above); -1: not started yet.
+  auto fault_time_s = [&](const Fault& f, std::int64_t t) {
+    for (int k = 0; joints && k < joints->drive_count(); ++k) {
+      if (joints->drive(k).node_id() != f.node) continue;
+      const std::int64_t origin = joints->push_origin_ns();
+      return origin < 0 ? -1.0 : static_cast<double>(t - t0 - origin) * 1e-9;
+    }
+    return rel(t);
+  };
   auto report = [&](std::int64_t now) {
     for (std::size_t i = 0; i < drives.size(); ++i) {
       const auto& d = *drives[i];
@@ -460,7 +484,7 @@ int main(int argc, char** argv) {
     const std::int64_t now = clock.now_ns();
     if (a.duration_s > 0.0 && rel(now) >= a.duration_s) break;
     for (Fault& f : a.faults) {
-      if (f.done || rel(now) < f.at_s) continue;
+      if (f.done || fault_time_s(f, now) < f.at_s) continue;
       f.done = true;
       for (auto& d : drives) {
         if (d->node_id() == f.node) inject(f, *d, rel(now));
@@ -477,6 +501,7 @@ int main(int argc, char** argv) {
     // (later stamps) pushed the time past the joint buses' frames, so a backlog of several
     // SYNCs on a joint bus ran at one instant: their TPDOs reported no motion and no torque
     // between them (a drive enabled in CST answered 0 N m with the arm's weight on it).
+    if (ready > 0 && a.coalesce_ns > 0) clock.sleep_until_ns(clock.now_ns() + a.coalesce_ns);
     rx.clear();
     hal::CanFrame f;
     while (rx.size() < kRxBatch && bus && bus->receive(f)) rx.push_back({f, -1});

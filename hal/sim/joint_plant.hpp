@@ -73,7 +73,7 @@ class JointPlant {
   // Reads the joints' angles and rates (what position_rad() / velocity_radps() give).
   void read();
   // Reads the joints and sets the external torques for the coming interval; t_s is the push's
-  // time (seconds since the simulation started).
+  // time (seconds on the push profile's clock; negative: before its origin, no push).
   void step(double t_s);
   // A world's torque on the joints (the table's pull, URDF frame), added from the next step on.
   void set_world_torque_nm(const model::JointVector& tau) { tau_world_ = tau; }
@@ -119,7 +119,10 @@ struct JointDriveSimConfig {
                                                        model::JointVector::Zero()};
   double gripper_offset_m = model::kGripperOffsetShortM;
   double payload_kg = 0.0;
-  PushProfile push;  // on every gripper
+  // On every gripper; its start_s / stop_s count from the first plant step at which every
+  // drive of this sim was operation enabled (a push on an arm not yet under control tests
+  // nothing, and how long start-up takes depends on the host: under TCG up to ~8 s).
+  PushProfile push;
   std::int64_t plant_step_ns = 1'000'000;
   // The arm of the first bus's first 7 ids: 0 left, 1 right (then the specs hold one arm
   // only). One arm per process, e.g. one tandem-drive-sim per bus: the right arm's own gravity,
@@ -171,6 +174,9 @@ class JointDriveSim final : public ArmPlant {
   const std::string& bus_name(int i) const { return drives_[static_cast<std::size_t>(i)].name; }
   // URDF angle of drive i (polarity applied).
   double drive_position_rad(int i) const;
+  // The push profile's time origin (ns on advance_to's clock): the first plant step at which
+  // every drive was operation enabled; -1 until then.
+  std::int64_t push_origin_ns() const { return push_origin_ns_; }
 
  private:
   struct Slot {
@@ -185,6 +191,7 @@ class JointDriveSim final : public ArmPlant {
   std::vector<std::unique_ptr<JointPlant>> plants_;
   std::int64_t plant_step_ns_ = 1'000'000;
   std::int64_t next_plant_ns_ = 0;
+  std::int64_t push_origin_ns_ = -1;
   int first_arm_ = 0;
   SimClock::Listener* world_ = nullptr;
 };

@@ -33,15 +33,20 @@
 # are not queued behind the other buses' in one process on the guest's one vCPU. Extra
 # tandem-drive-sim arguments per arm (a --fault). Sets $idle: the guest's idle share over the run
 # (the one vCPU: what was left for the drives to catch up).
+# --coalesce-us 500: a drive process woken by a frame waits 0.5 ms for the rest of the burst
+# (the firmware writes SYNC and 7 RPDOs per arm bus in one go) and handles it in one pass, not
+# one wake-up per frame: measured 18 Dec 2026, arms_can on a quiet host, the arms' drive lag p99
+# 452 / 383 ms -> 35 / 30 ms; with a busy loop beside QEMU arms_can failed before and passed
+# after (guest 12 % idle). The 0.5 ms are well inside the 5 ms a drive has to answer a SYNC.
 arms_run() {  # PREFIX DURATION_S "LEFT_ARGS" "RIGHT_ARGS"
   candump -L vcan0 > $L/$1.can 2>&1 &
   DUMP=$!
-  tandem-drive-sim --step-ms 5 --can vcan0 --nodes 1,2,3,4 > $L/$1.d.log 2>&1 &
+  tandem-drive-sim --coalesce-us 500 --step-ms 5 --can vcan0 --nodes 1,2,3,4 > $L/$1.d.log 2>&1 &
   DRIVES=$!
-  tandem-drive-sim --step-ms 5 --plant-step-ms 5 --joint-bus vcan1:11,12,13,14,15,16,17 \
+  tandem-drive-sim --coalesce-us 500 --step-ms 5 --plant-step-ms 5 --joint-bus vcan1:11,12,13,14,15,16,17 \
     --joint-arm left --push 2.5,0,0@3-9:0.5 $3 > $L/$1.dl.log 2>&1 &
   DRIVES_L=$!
-  tandem-drive-sim --step-ms 5 --plant-step-ms 5 --joint-bus vcan2:21,22,23,24,25,26,27 \
+  tandem-drive-sim --coalesce-us 500 --step-ms 5 --plant-step-ms 5 --joint-bus vcan2:21,22,23,24,25,26,27 \
     --joint-arm right --push 2.5,0,0@3-9:0.5 $4 > $L/$1.dr.log 2>&1 &
   DRIVES_R=$!
   # The firmware's NMT reset must find them listening.
@@ -146,7 +151,7 @@ want joint_frozen && arms_fault joint_frozen "--fault freeze:12@6" "" 'grip_span
 # predictor: 0.8 cm/s), with the loop's TCG wake-up delays and the coarser drive-side steps
 # (5 ms) in between, not separated.
 task_run() {  # NAME TASK MODE
-  tandem-drive-sim --step-ms 5 --plant-step-ms 5 --can vcan0 --nodes 1,2,3,4 \
+  tandem-drive-sim --coalesce-us 500 --step-ms 5 --plant-step-ms 5 --can vcan0 --nodes 1,2,3,4 \
     --joint-bus vcan1:11,12,13,14,15,16,17 --joint-bus vcan2:21,22,23,24,25,26,27 \
     --world $2 --world-seed 1 --world-lead-in 3 --world-settle 2 $TASK_DRIVE_ARGS > $L/$1.d.log 2>&1 &
   DRIVES=$!

@@ -127,7 +127,8 @@ struct Rig {
     const int n = static_cast<int>(std::lround(s / 0.005));
     for (int i = 0; i < n; ++i) tick();
   }
-  // Until the simulation's own time (the push's time base: from the drives' power-on).
+  // Until the simulation's own time (from the drives' power-on; the push counts from when
+  // every drive was enabled, JointDriveSim::push_origin_ns).
   void run_until_s(double t_s) {
     while (static_cast<double>(clock.now) * 1e-9 < t_s) tick();
   }

@@ -68,12 +68,16 @@ TEST(JointPlant, APushAlongXMovesTheGripperAlongX) {
   constexpr double kArm = 150.0, kWrist = 30.0;
   r.set_gains(kArm, 15.0, kWrist, 1.5, c);
   ASSERT_TRUE(r.start());
-  ASSERT_LT(static_cast<double>(r.clock.now) * 1e-9, 1.9);  // enabled before the push
-  r.run_until_s(1.95);
+  // The push's clock starts when the last drive is enabled, not at the simulation's start.
+  while (r.sim->push_origin_ns() < 0 && r.clock.now < 2 * 1'000'000'000LL) r.tick();
+  const std::int64_t origin_ns = r.sim->push_origin_ns();
+  ASSERT_GT(origin_ns, 0) << "not enabled within 2 s";
+  const double t0 = static_cast<double>(origin_ns) * 1e-9;
+  r.run_until_s(t0 + 1.95);
   std::array<Eigen::Vector3d, 2> before{r.sim->plant(0).gripper_position_m(),
                                         r.sim->plant(1).gripper_position_m()};
   EXPECT_EQ(r.sim->plant(0).push_force_n().norm(), 0.0);
-  r.run_until_s(4.5);  // pushed at full force for 2.3 s, settled
+  r.run_until_s(t0 + 4.5);  // pushed at full force for 2.3 s, settled
   for (int a = 0; a < hal::kArms; ++a) {
     const JointPlant& p = r.sim->plant(a);
     EXPECT_NEAR(p.push_force_n().x(), 20.0, 1e-9);
@@ -93,12 +97,38 @@ TEST(JointPlant, APushAlongXMovesTheGripperAlongX) {
     EXPECT_GT(d.x(), 0.01) << "arm " << a;
     EXPECT_NEAR(d.x(), want.x(), 0.25 * want.x()) << "arm " << a;
   }
-  r.run_until_s(6.5);  // released at 5 s: back where it was
+  r.run_until_s(t0 + 6.5);  // released at 5 s: back where it was
   for (int a = 0; a < hal::kArms; ++a) {
     const Eigen::Vector3d d =
         r.sim->plant(a).gripper_position_m() - before[static_cast<std::size_t>(a)];
     EXPECT_LT(d.norm(), 0.005) << "arm " << a;
   }
+}
+
+// Under TCG the master took up to 8 s to enable the 18 drives; a push timed from the process's
+// start was then over before the arms were under control (HIL arms_can: the wheels never moved).
+TEST(JointPlant, APushWaitsUntilEveryDriveIsEnabled) {
+  JointDriveSimConfig c = default_joint_drive_sim_config();
+  c.push.force_n = {20.0, 0.0, 0.0};
+  c.push.start_s = 0.0;
+  c.push.stop_s = 100.0;
+  Rig r(false, c);
+  ASSERT_TRUE(r.start());
+  int ticks_enabling = 0;
+  while (r.sim->push_origin_ns() < 0 && r.clock.now < 5 * 1'000'000'000LL) {
+    EXPECT_EQ(r.sim->plant(0).push_force_n().norm(), 0.0) << "pushed at tick " << ticks_enabling;
+    r.tick();
+    ++ticks_enabling;
+  }
+  const std::int64_t origin_ns = r.sim->push_origin_ns();
+  ASSERT_GT(origin_ns, 0);
+  EXPECT_GT(ticks_enabling, 1);  // the push's start_s = 0 did not mean the simulation's t = 0
+  for (int i = 0; i < r.sim->drive_count(); ++i) {
+    EXPECT_EQ(r.sim->drive(i).state(), canopen::DriveState::operation_enabled) << "drive " << i;
+  }
+  r.run_s(0.1);
+  EXPECT_NEAR(r.sim->plant(0).push_force_n().x(), 20.0, 1e-9);
+  EXPECT_EQ(r.sim->push_origin_ns(), origin_ns);  // set once
 }
 
 TEST(JointPlant, StepsDoNotAllocate) {
