@@ -190,7 +190,10 @@ task_run() {  # NAME TASK MODE
   lt 0 "$f" && lt "$f" 40 || no interaction_force
   if [ "$3" = intent ]; then lt 0 "$(jget $L/$1.json intent_ticks)" || no intent_ticks; fi
   lag=$(grep -h '^drive-sim-lag' $L/$1.d.log | sed 's/.*p99_ms=\([0-9]*\) max_ms=\([0-9.]*\).*/\1\/\2/')
-  detail="$(summary $1) mode=$3 rms_force_n=$f intent_ticks=$(jget $L/$1.json intent_ticks) $(echo "$w" | sed 's/^world done t=[0-9.]* started=1 //') drive_lag_p99/max_ms=$lag guest_idle=${idle}% failed=[$why]"
+  # Frames the firmware's sockets lost (receive queue full), per bus: a loss froze its readings
+  # once (the velocity jump after it tripped base_accel_limit).
+  rxd=$(sed -n 's/^socketcan \(vcan[0-9]\):.* rx_dropped=\([0-9]*\).*/\1:\2/p' $L/$1.err | tr '\n' ' ' | sed 's/ $//')
+  detail="$(summary $1) mode=$3 rms_force_n=$f intent_ticks=$(jget $L/$1.json intent_ticks) $(echo "$w" | sed 's/^world done t=[0-9.]* started=1 //') drive_lag_p99/max_ms=$lag guest_idle=${idle}% rx_dropped=[$rxd] failed=[$why]"
   if [ $ok = 0 ] && [ -n "$(first_fault $L/$1.json)" ]; then  # the telemetry around the first fault
     ft=$(fault_tick "$(first_fault $L/$1.json)")
     awk -F, -v t="$ft" 'NR == 1 || ($1 >= t - 20 && $1 <= t + 2)' $L/$1.csv > $L/$1.around
