@@ -39,7 +39,7 @@ class SocketCanSimArms final : public SimulatedArms {
       last_arm_ns_ = now - keep;
     }
     // The grippers' Jacobians are taken once per call and held over its substeps (the arms move
-    // well under a millimetre in one tick): the kinematics were 14 of the tick's 24 chain walks,
+    // well under a millimetre in one tick): the push's were 10 of the tick's 14 chain walks,
     // and under QEMU's TCG (the HIL) trigonometry dominated a tick that no longer fit 5 ms.
     bool have_jacobians = false;
     std::array<Eigen::Matrix<double, 7, 3>, hal::kArms> jt;
