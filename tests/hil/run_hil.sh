@@ -90,6 +90,11 @@ widen_tcg() {  # FILE
   widen_in "$1" max_consecutive_overruns 3 400
   widen_in "$1" sdo_timeout_ms 50 500   # 18 drives served by TCG processes: an SDO answer may take longer
   widen_in "$1" predictor float constant_velocity
+  # The base's acceleration over 200 ms instead of 50 ms (the limit stays 3 m/s^2): under a
+  # loaded host the simulated robot fell 60-110 ms behind, its wheel readings froze and then
+  # caught up in one go, and over 50 ms that catch-up read as 4-6 m/s^2 (base_accel_limit in
+  # the robot tasks, 18 Dec 2026). A real drive does not fall behind its SYNCs.
+  widen_in "$1" accel_window_ticks 10 40
 }
 widen() { widen_in "$root/config/vcan-tcg.yaml" "$@"; }
 cp "$config" "$root/config/vcan-tcg.yaml"
