@@ -36,10 +36,7 @@ bool DriveSideWorld::all_enabled() const {
   for (const canopen::DriveEmulator* w : wheels_) {
     if (w != nullptr && w->state() != canopen::DriveState::operation_enabled) return false;
   }
-  for (int k = 0; k < joints_.drive_count(); ++k) {
-    if (joints_.drive(k).state() != canopen::DriveState::operation_enabled) return false;
-  }
-  return true;
+  return joints_.all_enabled();
 }
 
 bool DriveSideWorld::start_when_enabled(std::int64_t now_ns, std::string& error) {

@@ -35,8 +35,8 @@
 //         gripper from START to STOP seconds after all of this process's joint drives were
 //         first operation enabled (not after `drive-sim ready`: under TCG the master's start-up
 //         took up to 8 s, and a 3-9 s push was then over before the arms were controlled),
-//         ramped over RAMP s
-//         (default 0), as J^T F on the joints (the socketcan backend's hil_push for these arms).
+//         ramped over RAMP s (default 0), as J^T F on the joints (the socketcan backend's
+//         hil_push for these arms).
 //   --panel ID --panel-file FILE: also the operator's panel (hal/canopen/input_node.hpp) as node
 //         ID; its input byte (e-stop released 0x01, enable 0x02, arm 0x04, reset 0x08, disarm
 //         0x10) is read from FILE (a number, e.g. 3) every 20 ms, so a script presses buttons
@@ -453,7 +453,7 @@ int main(int argc, char** argv) {
   auto fault_time_s = [&](const Fault& f, std::int64_t t) {
     for (int k = 0; joints && k < joints->drive_count(); ++k) {
       if (joints->drive(k).node_id() != f.node) continue;
-      const std::int64_t origin = joints->push_origin_ns();
+      const std::int64_t origin = joints->enabled_at_ns();
       return origin < 0 ? -1.0 : static_cast<double>(t - t0 - origin) * 1e-9;
     }
     return rel(t);

@@ -227,17 +227,19 @@ void JointDriveSim::advance_to(std::int64_t now_ns) {
       for (auto& p : plants_) p->read();
       world_->advance_to(next_plant_ns_);
     }
-    if (push_origin_ns_ < 0 && std::all_of(drives_.begin(), drives_.end(), [](const Slot& s) {
-          return s.drive->state() == canopen::DriveState::operation_enabled;
-        })) {
-      push_origin_ns_ = next_plant_ns_;
-    }
+    if (enabled_at_ns_ < 0 && all_enabled()) enabled_at_ns_ = next_plant_ns_;
     const double push_t_s =
-        push_origin_ns_ < 0 ? -1.0 : static_cast<double>(next_plant_ns_ - push_origin_ns_) * 1e-9;
+        enabled_at_ns_ < 0 ? -1.0 : static_cast<double>(next_plant_ns_ - enabled_at_ns_) * 1e-9;
     for (auto& p : plants_) p->step(push_t_s);
     next_plant_ns_ += plant_step_ns_;
   }
   for (Slot& s : drives_) s.drive->advance_to(now_ns);
+}
+
+bool JointDriveSim::all_enabled() const {
+  return std::all_of(drives_.begin(), drives_.end(), [](const Slot& s) {
+    return s.drive->state() == canopen::DriveState::operation_enabled;
+  });
 }
 
 double JointDriveSim::drive_position_rad(int i) const {

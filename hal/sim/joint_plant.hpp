@@ -174,9 +174,11 @@ class JointDriveSim final : public ArmPlant {
   const std::string& bus_name(int i) const { return drives_[static_cast<std::size_t>(i)].name; }
   // URDF angle of drive i (polarity applied).
   double drive_position_rad(int i) const;
-  // The push profile's time origin (ns on advance_to's clock): the first plant step at which
-  // every drive was operation enabled; -1 until then.
-  std::int64_t push_origin_ns() const { return push_origin_ns_; }
+  // Every drive of this sim operation enabled now.
+  bool all_enabled() const;
+  // The first plant step (ns on advance_to's clock) at which all_enabled() held, -1 until
+  // then: the origin of the push profile's times (and of tandem-drive-sim's joint faults).
+  std::int64_t enabled_at_ns() const { return enabled_at_ns_; }
 
  private:
   struct Slot {
@@ -191,7 +193,7 @@ class JointDriveSim final : public ArmPlant {
   std::vector<std::unique_ptr<JointPlant>> plants_;
   std::int64_t plant_step_ns_ = 1'000'000;
   std::int64_t next_plant_ns_ = 0;
-  std::int64_t push_origin_ns_ = -1;
+  std::int64_t enabled_at_ns_ = -1;
   int first_arm_ = 0;
   SimClock::Listener* world_ = nullptr;
 };

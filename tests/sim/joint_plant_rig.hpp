@@ -128,7 +128,7 @@ struct Rig {
     for (int i = 0; i < n; ++i) tick();
   }
   // Until the simulation's own time (from the drives' power-on; the push counts from when
-  // every drive was enabled, JointDriveSim::push_origin_ns).
+  // every drive was enabled, JointDriveSim::enabled_at_ns).
   void run_until_s(double t_s) {
     while (static_cast<double>(clock.now) * 1e-9 < t_s) tick();
   }

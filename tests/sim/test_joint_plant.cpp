@@ -69,8 +69,8 @@ TEST(JointPlant, APushAlongXMovesTheGripperAlongX) {
   r.set_gains(kArm, 15.0, kWrist, 1.5, c);
   ASSERT_TRUE(r.start());
   // The push's clock starts when the last drive is enabled, not at the simulation's start.
-  while (r.sim->push_origin_ns() < 0 && r.clock.now < 2 * 1'000'000'000LL) r.tick();
-  const std::int64_t origin_ns = r.sim->push_origin_ns();
+  while (r.sim->enabled_at_ns() < 0 && r.clock.now < 2 * 1'000'000'000LL) r.tick();
+  const std::int64_t origin_ns = r.sim->enabled_at_ns();
   ASSERT_GT(origin_ns, 0) << "not enabled within 2 s";
   const double t0 = static_cast<double>(origin_ns) * 1e-9;
   r.run_until_s(t0 + 1.95);
@@ -115,12 +115,12 @@ TEST(JointPlant, APushWaitsUntilEveryDriveIsEnabled) {
   Rig r(false, c);
   ASSERT_TRUE(r.start());
   int ticks_enabling = 0;
-  while (r.sim->push_origin_ns() < 0 && r.clock.now < 5 * 1'000'000'000LL) {
+  while (r.sim->enabled_at_ns() < 0 && r.clock.now < 5 * 1'000'000'000LL) {
     EXPECT_EQ(r.sim->plant(0).push_force_n().norm(), 0.0) << "pushed at tick " << ticks_enabling;
     r.tick();
     ++ticks_enabling;
   }
-  const std::int64_t origin_ns = r.sim->push_origin_ns();
+  const std::int64_t origin_ns = r.sim->enabled_at_ns();
   ASSERT_GT(origin_ns, 0);
   EXPECT_GT(ticks_enabling, 1);  // the push's start_s = 0 did not mean the simulation's t = 0
   for (int i = 0; i < r.sim->drive_count(); ++i) {
@@ -128,7 +128,7 @@ TEST(JointPlant, APushWaitsUntilEveryDriveIsEnabled) {
   }
   r.run_s(0.1);
   EXPECT_NEAR(r.sim->plant(0).push_force_n().x(), 20.0, 1e-9);
-  EXPECT_EQ(r.sim->push_origin_ns(), origin_ns);  // set once
+  EXPECT_EQ(r.sim->enabled_at_ns(), origin_ns);  // set once
 }
 
 TEST(JointPlant, StepsDoNotAllocate) {
