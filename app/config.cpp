@@ -174,6 +174,8 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
       g.number("alarm_budget_s", gc.alarm_budget_s, 0.0, 10.0);
       g.number("min_gain", gc.min_gain, 0.0, 1.0);
       g.number("min_evidence_s", gc.min_evidence_s, 0.0, 600.0);
+      g.number("risk_allowance", gc.risk_allowance, 0.0, 1.0);
+      g.number("risk_sigmas", gc.risk_sigmas, 0.0, 100.0);
       g.finish();
     }
     r.finish();

@@ -63,10 +63,13 @@ std::string list(const std::vector<std::string>& v) {
 
 std::string guard(const RunSummary::Guard& g) {
   if (!g.enabled) return "null";
-  return "{\"fallback_fraction\": " + num(g.fallback_fraction) + ", \"const_vel_fraction\": " +
-         num(g.const_vel_fraction) + ", \"mean_weight\": " + num(g.mean_weight) +
-         ", \"net_mse_mps2\": " + num(g.net_mse_mps2) + ", \"const_vel_mse_mps2\": " +
-         num(g.const_vel_mse_mps2) + ", \"guarded_mse_mps2\": " + num(g.guarded_mse_mps2) +
+  return "{\"fallback_fraction\": " + num(g.fallback_fraction) +
+         ", \"const_vel_fraction\": " + num(g.const_vel_fraction) +
+         ", \"mean_weight\": " + num(g.mean_weight) +
+         ", \"risk_limited_fraction\": " + num(g.risk_limited_fraction) +
+         ", \"net_mse_mps2\": " + num(g.net_mse_mps2) +
+         ", \"const_vel_mse_mps2\": " + num(g.const_vel_mse_mps2) +
+         ", \"guarded_mse_mps2\": " + num(g.guarded_mse_mps2) +
          ", \"scored_steps\": " + std::to_string(g.scored_steps) + "}";
 }
 
@@ -175,10 +178,13 @@ std::string to_text(const RunSummary& s) {
       << f.hidden[2] << ", output " << f.output << "\n";
   }
   if (s.guard.enabled) {
-    o << "  guard: fallback on " << num(100.0 * s.guard.fallback_fraction) << " %, constant velocity on "
-      << num(100.0 * s.guard.const_vel_fraction) << " % of predicting ticks, mean weight "
-      << num(s.guard.mean_weight) << ", mse network " << num(s.guard.net_mse_mps2) << " / const vel "
-      << num(s.guard.const_vel_mse_mps2) << " / guarded " << num(s.guard.guarded_mse_mps2) << " (m/s)^2\n";
+    o << "  guard: fallback on " << num(100.0 * s.guard.fallback_fraction)
+      << " %, constant velocity on " << num(100.0 * s.guard.const_vel_fraction)
+      << " % of predicting ticks, mean weight " << num(s.guard.mean_weight)
+      << " (cut by the risk budget on " << num(100.0 * s.guard.risk_limited_fraction)
+      << " %), mse network " << num(s.guard.net_mse_mps2) << " / const vel "
+      << num(s.guard.const_vel_mse_mps2) << " / guarded " << num(s.guard.guarded_mse_mps2)
+      << " (m/s)^2\n";
   }
   o << "  intent feed-forward on " << s.intent_ticks << " of " << s.running_ticks
     << " running ticks; energy tank " << (s.tank.enabled ? "on" : "off") << ": delivered "

@@ -59,6 +59,7 @@ struct RunSummary {
     double fallback_fraction = 0;  // of the predicting ticks
     double const_vel_fraction = 0;  // ticks on pure constant velocity (fallback, gate, start-up)
     double mean_weight = 0;        // 0 = constant velocity, 1 = the network
+    double risk_limited_fraction = 0;  // of the predicting ticks: deviation cut by the risk budget
     double net_mse_mps2 = 0, const_vel_mse_mps2 = 0, guarded_mse_mps2 = 0;
     std::uint64_t scored_steps = 0;
   } guard;

@@ -257,6 +257,7 @@ RunSummary System::summary() const {
     s.guard.fallback_fraction = static_cast<double>(gs.fallback_predictions) / preds;
     s.guard.const_vel_fraction = static_cast<double>(gs.held_predictions) / preds;
     s.guard.mean_weight = gs.weight_sum / preds;
+    s.guard.risk_limited_fraction = static_cast<double>(gs.risk_limited_predictions) / preds;
     s.guard.net_mse_mps2 = gs.total_net_se / steps;
     s.guard.const_vel_mse_mps2 = gs.total_const_vel_se / steps;
     s.guard.guarded_mse_mps2 = gs.total_guarded_se / steps;

@@ -32,6 +32,10 @@ std::string validate(const GuardConfig& c) {
   if (!(c.min_gain >= 0.0 && c.min_gain <= 1.0)) return out_of_range("min_gain", "a number in [0, 1]", c.min_gain);
   if (!(c.min_evidence_s >= 0.0 && c.min_evidence_s <= 600.0))
     return out_of_range("min_evidence_s", "a number in [0, 600]", c.min_evidence_s);
+  if (!(c.risk_allowance >= 0.0 && c.risk_allowance <= 1.0))
+    return out_of_range("risk_allowance", "a number in [0, 1]", c.risk_allowance);
+  if (!(c.risk_sigmas >= 0.0 && c.risk_sigmas <= 100.0))
+    return out_of_range("risk_sigmas", "a number in [0, 100]", c.risk_sigmas);
   return "";
 }
 
@@ -47,7 +51,10 @@ GuardedPredictor::GuardedPredictor(std::unique_ptr<Predictor> inner, const Guard
 
 void GuardedPredictor::reset() {
   inner_->reset();
-  for (Pending& p : *pending_) p.made_at = 0;
+  for (Pending& p : *pending_) {
+    p.made_at = 0;
+    p.risk_left = 0;
+  }
   stats_ = Stats{};
   last_ = Sample{};
   pushes_ = 0;
@@ -82,6 +89,10 @@ void GuardedPredictor::push(const Sample& x) {
       r.cross[i] *= d;
       r.net_sq[i] *= d;
     }
+    for (std::size_t i = 0; i < kSteps; ++i) {
+      r.held_sq[i] *= d;
+      r.count[i] *= d;
+    }
     r.blend_level *= d;
     r.held_level *= d;
   }
@@ -95,13 +106,15 @@ void GuardedPredictor::push(const Sample& x) {
   std::array<int, kHorizon> bin_now{};
   bin_now.fill(-1);  // -1: step not scored by this push
   for (std::uint64_t k = 1; k <= kSteps && k < pushes_; ++k) {
-    const Pending& e = (*pending_)[(pushes_ - k) % kSteps];
+    Pending& e = (*pending_)[(pushes_ - k) % kSteps];
     if (e.made_at != pushes_ - k || static_cast<std::uint64_t>(e.rows) < k) continue;
     const std::size_t h = k - 1;
+    e.risk_left =
+        k == static_cast<std::uint64_t>(e.rows) ? 0.0 : std::max(e.risk_left - e.risk[h], 0.0);
     const auto& n = e.net[h];
     if (!std::isfinite(n[0]) || !std::isfinite(n[1]) || !std::isfinite(n[2])) continue;
-    const double w = static_cast<double>(e.w[h]);
-    double cross = 0, net_sq = 0, held_se = 0, net_se = 0, blend_se = 0;
+    const double w = static_cast<double>(e.w[h]), ow = static_cast<double>(e.out_w[h]);
+    double cross = 0, net_sq = 0, held_se = 0, net_se = 0, blend_se = 0, out_se = 0;
     for (std::size_t c = 0; c < 3; ++c) {
       const double dy = static_cast<double>(x[c]) - static_cast<double>(e.held[c]);
       const double dn = static_cast<double>(n[c]) - static_cast<double>(e.held[c]);
@@ -110,6 +123,7 @@ void GuardedPredictor::push(const Sample& x) {
       held_se += dy * dy;
       net_se += (dy - dn) * (dy - dn);
       blend_se += (dy - w * dn) * (dy - w * dn);
+      out_se += (dy - ow * dn) * (dy - ow * dn);
     }
     cross_now[h] = cross;
     net_sq_now[h] = net_sq;
@@ -119,7 +133,7 @@ void GuardedPredictor::push(const Sample& x) {
     s_net += net_se;
     s_held += held_se;
     s_blend += blend_se;
-    s_out += e.fallback ? held_se : blend_se;
+    s_out += out_se;
     ++items;
   }
   if (items == 0) return;
@@ -132,6 +146,8 @@ void GuardedPredictor::push(const Sample& x) {
   s.out = d * s.out + s_out;
   s.pushes = d * s.pushes + 1.0;
   s.items = d * s.items + static_cast<double>(items);
+  s.earned += s_held - s_out;
+  s.held_total += s_held;
   // The weights' statistics and the gate's record count each push by 1 / the recent error level
   // (both predictors' mean per push before this one), and no push for more than kMaxPushWeight
   // typical ones: a weighted least squares in which a second of slow motion counts as much as a
@@ -149,6 +165,8 @@ void GuardedPredictor::push(const Sample& x) {
     r.net_sq[i] += net_sq_now[i] * inv_level;
     r.blend_level += blend_now[i] * inv_level;
     r.held_level += held_now[i] * inv_level;
+    r.held_sq[i] += held_now[i];
+    r.count[i] += 1.0;
     ++r.scored_items;
   }
   for (Regime& r : s.regime) r.gate = r.blend_level < (1.0 - config_.min_gain) * r.held_level;
@@ -178,27 +196,65 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
   e.made_at = pushes_;
   e.rows = rows;
   e.bin = speed_bin(last_);
-  const bool off = fallback_ || !stats_.regime[static_cast<std::size_t>(e.bin)].gate;
+  e.risk_left = 0;  // a prediction made again at the same push replaces the earlier one
+  const Regime& regime = stats_.regime[static_cast<std::size_t>(e.bin)];
+  const bool off = fallback_ || !regime.gate;
   e.fallback = off;
   for (std::size_t c = 0; c < 3; ++c) e.held[c] = last_[c];
+  // The budget's worst case for scale s on the deviations u_h: s^2 a + s b.
+  double a = 0, b = 0;
+  std::array<double, kHorizon> dev_sq{}, dev_bound{};
+  for (int h = 0; h < rows; ++h) {
+    const auto i = static_cast<std::size_t>(h);
+    const float w = weight(h);
+    e.net[i] = {out[i][0], out[i][1], out[i][2]};
+    e.w[i] = w;
+    const double use = off ? 0.0 : static_cast<double>(w);
+    double u2 = 0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      const double u = use * (static_cast<double>(out[i][c]) - static_cast<double>(last_[c]));
+      u2 += u * u;
+    }
+    if (!std::isfinite(u2)) u2 = 0;  // not scored, and passed on as it is (see the class comment)
+    const double held_rms =
+        regime.count[i] > 0.0 ? std::sqrt(regime.held_sq[i] / regime.count[i]) : 0.0;
+    dev_sq[i] = u2;
+    dev_bound[i] = 2.0 * std::sqrt(u2) * config_.risk_sigmas * held_rms;
+    a += dev_sq[i];
+    b += dev_bound[i];
+  }
+  double committed = 0;
+  for (const Pending& p : *pending_)
+    if (&p != &e && p.made_at != 0 && p.made_at + static_cast<std::uint64_t>(p.rows) > pushes_)
+      committed += p.risk_left;
+  const double available =
+      std::max(stats_.earned + config_.risk_allowance * stats_.held_total - committed, 0.0);
+  double scale = 1.0;
+  if (a + b > available)
+    scale = a > 0.0 ? 2.0 * available / (b + std::sqrt(b * b + 4.0 * a * available))
+                    : (b > 0.0 ? available / b : 1.0);
+  scale = std::clamp(scale, 0.0, 1.0);
   double weight_sum = 0;
   for (int h = 0; h < steps; ++h) {
     const auto i = static_cast<std::size_t>(h);
     auto& row = out[i];
-    const float w = weight(h);
+    const double w = static_cast<double>(weight(h));
+    const float use = off ? 0.0f : static_cast<float>(scale * w);
     if (h < rows) {
-      for (std::size_t c = 0; c < 3; ++c) e.net[i][c] = row[c];
-      e.w[i] = w;
+      e.out_w[i] = use;
+      e.risk[i] = scale * scale * dev_sq[i] + scale * dev_bound[i];
+      e.risk_left += e.risk[i];
+      weight_sum += static_cast<double>(use);
     }
-    const float use = off ? 0.0f : w;
-    if (h < rows) weight_sum += static_cast<double>(use);
     for (std::size_t c = 0; c < 3; ++c) row[c] = last_[c] + use * (row[c] - last_[c]);
     for (std::size_t c = 3; c < static_cast<std::size_t>(kChannels); ++c) row[c] = use * row[c];
   }
   state_.mean_weight = static_cast<float>(weight_sum / rows);
+  state_.risk_scale = static_cast<float>(scale);
   ++state_.predictions;
   if (fallback_) ++state_.fallback_predictions;
   if (weight_sum == 0.0) ++state_.held_predictions;
+  if (!off && scale < 1.0) ++state_.risk_limited_predictions;
   state_.weight_sum += static_cast<double>(state_.mean_weight);
 }
 

@@ -21,11 +21,24 @@ struct GuardConfig {
   double margin = 0.03;
   double alarm_budget_s = 0.2;
   // The blend is used only while its recent record, each moment counted alike (squared errors
-  // divided by their recent level), beats constant velocity's by this fraction.
-  double min_gain = 0.05;
+  // divided by their recent level), beats constant velocity's by this fraction. 0 since the
+  // risk budget below bounds what a wrong bet can cost (0.05 before it: the synthetic study's
+  // test dyads 0.9982x constant velocity with 0.05, 0.9962x with 0).
+  double min_gain = 0.0;
   // Pure constant velocity in a speed regime (see kSpeedBins) until this much of the predictions
   // made in it have been scored since reset().
   double min_evidence_s = 1.0;
+  // The risk budget: the output may deviate from constant velocity only as far as the worst
+  // case of its unscored deviations is covered by what the output has earned against constant
+  // velocity since reset() plus risk_allowance times constant velocity's scored squared error.
+  // The worst case of a deviation u at a step whose constant-velocity error is unknown is
+  // |u|^2 + 2 |u| E, with E = risk_sigmas times that error's recent RMS in the regime.
+  // The output's squared error then stays within (1 + risk_allowance) of constant velocity's over
+  // any stream, as long as constant velocity's errors keep to risk_sigmas times their recent RMS
+  // in the direction of the deviation: the allowance is the seed capital, which a network that
+  // is never right loses once; what it earns is spent on larger deviations.
+  double risk_allowance = 0.0005;
+  double risk_sigmas = 2.0;
 };
 // "" when usable, else "<field>: expected ..., got ...".
 std::string validate(const GuardConfig& c);
@@ -43,6 +56,10 @@ struct GuardState {
   std::uint64_t predictions = 0, fallback_predictions = 0;
   std::uint64_t held_predictions = 0;  // pure constant velocity (fallback, closed gate, no evidence yet)
   double weight_sum = 0;   // sum of mean_weight over predictions
+  // The risk budget (GuardConfig::risk_allowance): the last prediction's scale on the blend's
+  // deviation (1 = not limited), and the run's count of predictions it limited.
+  float risk_scale = 1;
+  std::uint64_t risk_limited_predictions = 0;
 };
 
 // Never lets the output be much worse than constant velocity (the newest sample held). Wraps a
@@ -62,6 +79,13 @@ struct GuardState {
 //   seconds of constant velocity's mean error: the answer to a network that turns bad suddenly,
 //   faster than any mean with a memory of the good past. It ends when the CUSUM is back at zero,
 //   i.e. when the blend has earned back what it lost (the hysteresis).
+// Neither can stop a bet that was already placed: the truth of step h arrives h pushes later,
+// and on a short real recording one lost burst of predictions decides the whole score (cmu
+// 131_01 lost 2.3 % in 0.15 s just after its gate opened). So a third layer scales every
+// prediction's deviation from constant velocity by the largest s in [0, 1] whose worst case
+// (GuardConfig::risk_allowance), added to that of the predictions still unscored, is covered by
+// what the output has earned plus the allowance. A network that is never right loses the
+// allowance once; one that earns lets its deviations grow with what it earned.
 // Acceleration rows are blended with the same w_h against constant velocity's zero
 // acceleration, so they stay the derivative of the blended velocity. Steps past kHorizon (the
 // evaluator asks for 100) use w of step kHorizon. A non-finite network row is passed on as it is
@@ -103,10 +127,14 @@ class GuardedPredictor final : public Predictor {
     std::array<float, 3> held{};                 // constant velocity's prediction
     std::array<std::array<float, 3>, kHorizon> net{};
     std::array<float, kHorizon> w{};             // the blend's weight (before fallback)
+    std::array<float, kHorizon> out_w{};         // the weight put out (gate, fallback, budget)
+    std::array<double, kHorizon> risk{};         // worst case of the output's excess, per step
+    double risk_left = 0;                        // of the steps not scored yet
   };
   struct Regime {
     std::array<double, kHorizon> cross{}, net_sq{};  // per step, decayed
     double blend_level = 0, held_level = 0;  // blend's and held's, divided by the recent level
+    std::array<double, kHorizon> held_sq{}, count{};  // constant velocity's squared error, decayed
     std::uint64_t scored_items = 0;          // (prediction, step) pairs scored, not decayed
     bool gate = false;  // the blend's level-weighted record beats constant velocity by min_gain
   };
@@ -115,6 +143,9 @@ class GuardedPredictor final : public Predictor {
     // Per push sums of squared error (network, held, blend, output), pushes and items, decayed.
     double net = 0, held = 0, blend = 0, out = 0, pushes = 0, items = 0;
     double cusum = 0;
+    // Since reset(), not decayed: the output's scored squared error below constant velocity's
+    // (what it has earned, negative when it lost), and constant velocity's.
+    double earned = 0, held_total = 0;
   };
 
   std::unique_ptr<Predictor> inner_;

@@ -343,7 +343,9 @@ TEST(Config, EnergyTankIsOnInEveryShippedConfigAndValidated) {
 TEST(Config, GuardValuesAreRead) {
   const auto r = load_config_string(
       "model:\n  guard:\n    enabled: false\n    time_constant_s: 3.5\n    margin: 0.05\n"
-      "    alarm_budget_s: 0.1\n    min_gain: 0.2\n    min_evidence_s: 0.5\n",
+      "    alarm_budget_s: 0.1\n    min_gain: 0.2\n    min_evidence_s: 0.5\n    risk_allowance: "
+      "0.01\n"
+      "    risk_sigmas: 3\n",
       "t.yaml");
   ASSERT_TRUE(r.ok()) << r.errors[0];
   const tandem::est::GuardConfig& g = r.config.model.guard;
@@ -353,6 +355,8 @@ TEST(Config, GuardValuesAreRead) {
   EXPECT_DOUBLE_EQ(g.alarm_budget_s, 0.1);
   EXPECT_DOUBLE_EQ(g.min_gain, 0.2);
   EXPECT_DOUBLE_EQ(g.min_evidence_s, 0.5);
+  EXPECT_DOUBLE_EQ(g.risk_allowance, 0.01);
+  EXPECT_DOUBLE_EQ(g.risk_sigmas, 3.0);
 }
 
 TEST(Config, GuardKeysAreValidated) {
@@ -372,9 +376,18 @@ TEST(Config, GuardKeysAreValidated) {
       << e;
   e = only_error(m + "    min_gain: 2\n");
   EXPECT_NE(e.find("'model.guard.min_gain': expected a number in [0, 1], got \"2\""), std::string::npos) << e;
+  e = only_error(m + "    risk_allowance: 1.5\n");
+  EXPECT_NE(e.find("'model.guard.risk_allowance': expected a number in [0, 1], got \"1.5\""),
+            std::string::npos)
+      << e;
+  e = only_error(m + "    risk_sigmas: -2\n");
+  EXPECT_NE(e.find("'model.guard.risk_sigmas': expected a number in [0, 100], got \"-2\""),
+            std::string::npos)
+      << e;
   e = only_error(m + "    tau: 2\n");
-  EXPECT_NE(e.find("t.yaml:3: unknown key 'model.guard.tau' (expected one of: enabled, time_constant_s, margin, "
-                   "alarm_budget_s, min_gain, min_evidence_s)"),
+  EXPECT_NE(e.find("t.yaml:3: unknown key 'model.guard.tau' (expected one of: enabled, "
+                   "time_constant_s, margin, "
+                   "alarm_budget_s, min_gain, min_evidence_s, risk_allowance, risk_sigmas)"),
             std::string::npos)
       << e;
   e = only_error("model:\n  guard: on\n");

@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "estimator/baselines.hpp"
@@ -182,8 +183,9 @@ TEST(GuardedPredictor, PureNoiseNetworkNeverCostsMoreThanAFewPercent) {
 TEST(GuardedPredictor, OracleKeepsNearlyAllOfItsAdvantage) {
   const Score s = run(oracle, 60, 3);
   EXPECT_EQ(s.net_ratio, 0.0);
-  // The first second is constant velocity by design (min_evidence_s); after that w = 1.
-  EXPECT_LE(s.total_ratio, 0.05);
+  // The first second is constant velocity by design (min_evidence_s), the next two the risk
+  // budget's ramp (0.081 when written); after that w = 1.
+  EXPECT_LE(s.total_ratio, 0.10);
   EXPECT_LE(s.worst_window_ratio, 1.0);
 }
 
@@ -202,8 +204,44 @@ TEST(GuardedPredictor, NoisyButUsefulNetworkKeepsMostOfItsAdvantage) {
 // constant velocity, 0.2 s on 0-3 %. The shipped set: 1.343.)
 TEST(GuardedPredictor, NetworkThatTurnsBadIsCaughtQuickly) {
   const Score s = run(switching(800), 64, 3);
-  EXPECT_LT(s.total_ratio, 0.9);  // it still gains in the good phases
+  EXPECT_LT(s.total_ratio, 0.92);  // it still gains in the good phases (0.9005 when written)
   EXPECT_LE(s.worst_window_ratio, 1.35);
+}
+
+// The lost bet the gate and the fallback cannot prevent: a network that was barely useful (a
+// small true signal in much noise, so the blend's weight is small but positive and its record
+// beats constant velocity) and then, without warning, predicts the opposite of the truth, five
+// times over. The weights take their time constant to follow, the CUSUM is off here, and every
+// prediction already made is lost when the truth arrives. Only the risk budget bounds the cost:
+// the output's squared error stays within (1 + risk_allowance) of constant velocity's, while
+// the same guard without a budget (allowance 1) loses far more.
+Distort treacherous(long period, std::uint64_t seed) {
+  auto rng = std::make_shared<std::mt19937_64>(seed);
+  return [rng, period](long t, int, const Sample& truth, const Sample& held) {
+    std::normal_distribution<double> n(0.0, 0.3);
+    Sample o = truth;
+    const bool good = (t / period) % 2 == 0;
+    for (std::size_t c = 0; c < 3; ++c)
+      o[c] = good ? truth[c] + static_cast<float>(n(*rng)) : held[c] - 5.0f * (truth[c] - held[c]);
+    return o;
+  };
+}
+GuardConfig budget_only(double allowance) {
+  GuardConfig c;
+  c.margin = 1.0;
+  c.alarm_budget_s = 10.0;
+  c.min_gain = 0.0;
+  c.risk_allowance = allowance;
+  return c;
+}
+
+TEST(GuardedPredictor, RiskBudgetBoundsTheLossOfABetThatTurnsBad) {
+  const GuardConfig cfg = budget_only(GuardConfig{}.risk_allowance);
+  const Score unbounded = run(treacherous(1200, 5), 60, 3, budget_only(1.0));
+  // The adversary really does cost an unbudgeted blend: 1.022 when written, 44x the allowance.
+  EXPECT_GT(unbounded.total_ratio, 1.01);
+  const Score s = run(treacherous(1200, 5), 60, 3, cfg);
+  EXPECT_LE(s.total_ratio, 1.0 + cfg.risk_allowance);
 }
 
 // Stop and go: 6 s of the walking signal, then 3 s standing exactly still, repeated. The inner
@@ -303,11 +341,15 @@ TEST(GuardedPredictor, StartsAsConstantVelocityAndAfterResetAgain) {
       for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h)
         for (std::size_t c = 0; c < 6; ++c) ASSERT_EQ(pg[h][c], pc[h][c]) << "round " << round << " t " << t;
     }
-    for (; t < kWindow + evidence + 400; ++t) {
+    // Then the risk budget lets the deviation grow as fast as the oracle earns it.
+    const long start = t;
+    for (; t < start + 2000 && !(g.state().mean_weight > 0.99f); ++t) {
       g.push(signal(t));
       g.predict(kHorizon, pg);
     }
+    std::printf("  weight > 0.99 after %ld pushes of evidence\n", t - start);
     EXPECT_GT(g.state().mean_weight, 0.99f);
+    EXPECT_LT(t - start, 800);  // 650 pushes (3.3 s) when written
     g.reset();
     cv.reset();
     EXPECT_FALSE(g.ready());
@@ -368,22 +410,24 @@ TEST(GuardedPredictor, NonFiniteNetworkRowsPassThroughAndDoNotPoisonTheScores) {
 }
 
 TEST(GuardConfig, ValidateNamesTheField) {
-  GuardConfig c;
-  EXPECT_EQ(validate(c), "");
-  c.time_constant_s = 0;
-  EXPECT_EQ(validate(c).rfind("time_constant_s:", 0), 0u) << validate(c);
-  c = GuardConfig{};
-  c.margin = -0.1;
-  EXPECT_EQ(validate(c).rfind("margin:", 0), 0u);
-  c = GuardConfig{};
-  c.alarm_budget_s = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(validate(c).rfind("alarm_budget_s:", 0), 0u);
-  c = GuardConfig{};
-  c.min_gain = 1.5;
-  EXPECT_EQ(validate(c).rfind("min_gain:", 0), 0u);
-  c = GuardConfig{};
-  c.min_evidence_s = 1e9;
-  EXPECT_EQ(validate(c).rfind("min_evidence_s:", 0), 0u);
+  EXPECT_EQ(validate(GuardConfig{}), "");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const struct {
+    const char* field;
+    double GuardConfig::*member;
+    double bad;
+  } cases[] = {{"time_constant_s", &GuardConfig::time_constant_s, 0.0},
+               {"margin", &GuardConfig::margin, -0.1},
+               {"alarm_budget_s", &GuardConfig::alarm_budget_s, nan},
+               {"min_gain", &GuardConfig::min_gain, 1.5},
+               {"min_evidence_s", &GuardConfig::min_evidence_s, 1e9},
+               {"risk_allowance", &GuardConfig::risk_allowance, -0.1},
+               {"risk_sigmas", &GuardConfig::risk_sigmas, nan}};
+  for (const auto& k : cases) {
+    GuardConfig c;
+    c.*k.member = k.bad;
+    EXPECT_EQ(validate(c).rfind(std::string(k.field) + ":", 0), 0u) << validate(c);
+  }
 }
 
 }  // namespace

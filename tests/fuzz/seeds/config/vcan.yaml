@@ -50,8 +50,10 @@ model:
     time_constant_s: 2.0     # memory of the online scores that set the per-step blend weights
     margin: 0.03             # fall back to constant velocity once the blend's squared error exceeds
     alarm_budget_s: 0.2      # (1 + margin) x constant velocity's by this many seconds of its error
-    min_gain: 0.05           # blend only while its recent record (each moment alike) beats constant velocity by 5 %
+    min_gain: 0.0            # blend only while its recent record (each moment alike) beats constant velocity
     min_evidence_s: 1.0      # constant velocity until this much has been scored since a reset
+    risk_allowance: 0.0005   # risk budget: the output never costs more than this fraction over constant velocity
+    risk_sigmas: 2.0         # (its worst case: constant velocity errs by this x its recent RMS, against the network)
 
 robot:
   wheel_radius_m: 0.0762
