@@ -9,6 +9,7 @@
 
 #include "estimator/baselines.hpp"
 #include "estimator/denormals.hpp"
+#include "estimator/guarded_predictor.hpp"
 #include "estimator/iterated_predictor.hpp"
 #include "estimator/mlp_fixed.hpp"
 #include "estimator/mlp_float.hpp"
@@ -48,6 +49,27 @@ void BM_RolloutFloatPlain(benchmark::State& state) {
   run_ticks(state, p);
 }
 BENCHMARK(BM_RolloutFloatPlain)->Unit(benchmark::kMicrosecond);
+
+// The firmware's default: BM_RolloutFloatReuse behind the runtime guard (shipped GuardConfig),
+// so the pair's ratio is the guard's cost per tick. After the window, 2000 warm-up ticks fill
+// the guard's statistics and open its gate on this signal, as in a running task.
+void BM_RolloutFloatGuarded(benchmark::State& state) {
+  GuardedPredictor p(std::make_unique<FloatIteratedPredictor>(bench_weights()), GuardConfig{});
+  auto out = std::make_unique<Prediction>();
+  long t = 0;
+  for (; t < kWindow + 2000; ++t) {
+    p.push(testing::table_signal(t, 1));
+    if (p.ready()) p.predict(kHorizon, *out);
+  }
+  flush_denormals();
+  for (auto _ : state) {
+    p.push(testing::table_signal(t++, 1));
+    p.predict(kHorizon, *out);
+    benchmark::DoNotOptimize(out->data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_RolloutFloatGuarded)->Unit(benchmark::kMicrosecond);
 
 // e1's integer predictor with its carried layer-0 sums, on a reference model (its tanh table
 // and requantisation make the time value-independent as well).
