@@ -20,6 +20,7 @@ struct TelemetryRow {
   std::array<float, 3> predicted_velocity_mps{};  // estimator, at the feed-forward horizon
   float guard_weight = 0;          // run-time guard: mean blend weight (0 = constant velocity)
   std::uint8_t guard_fallback = 0;  // 1 while the guard's hard fallback is on
+  float guard_risk_scale = 1;       // the guard's risk budget on the deviation (1 = not limited)
   std::array<float, 3> reference_velocity_mps{};  // leader's true velocity when known (sim)
   std::array<float, 3> base_command{};            // vx, vy [m/s], wz [rad/s]
   std::array<float, 3> base_measured{};           // from odometry

@@ -319,6 +319,7 @@ void ControlTick::fill_row(const TickTiming& t, const ctrl::StateEstimate& e,
   if (guard_ != nullptr) {
     r.guard_weight = guard_->state().mean_weight;
     r.guard_fallback = guard_->state().fallback ? 1 : 0;
+    r.guard_risk_scale = guard_->state().risk_scale;
   }
   if (reference_ != nullptr) {
     const ctrl::Vec3 ref = reference_->velocity_mps();
