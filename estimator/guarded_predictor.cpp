@@ -61,6 +61,7 @@ void GuardedPredictor::reset() {
   fallback_ = false;
   state_.mean_weight = 0;
   state_.fallback = false;
+  state_.risk_scale = 1;
   state_.recent_net_mse = state_.recent_const_vel_mse = state_.recent_guarded_mse = 0;
 }
 
@@ -113,6 +114,8 @@ void GuardedPredictor::push(const Sample& x) {
         k == static_cast<std::uint64_t>(e.rows) ? 0.0 : std::max(e.risk_left - e.risk[h], 0.0);
     const auto& n = e.net[h];
     if (!std::isfinite(n[0]) || !std::isfinite(n[1]) || !std::isfinite(n[2])) continue;
+    if (!std::isfinite(e.held[0]) || !std::isfinite(e.held[1]) || !std::isfinite(e.held[2]))
+      continue;
     const double w = static_cast<double>(e.w[h]), ow = static_cast<double>(e.out_w[h]);
     double cross = 0, net_sq = 0, held_se = 0, net_se = 0, blend_se = 0, out_se = 0;
     for (std::size_t c = 0; c < 3; ++c) {
@@ -199,7 +202,6 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
   e.risk_left = 0;  // a prediction made again at the same push replaces the earlier one
   const Regime& regime = stats_.regime[static_cast<std::size_t>(e.bin)];
   const bool off = fallback_ || !regime.gate;
-  e.fallback = off;
   for (std::size_t c = 0; c < 3; ++c) e.held[c] = last_[c];
   // The budget's worst case for scale s on the deviations u_h: s^2 a + s b.
   double a = 0, b = 0;
@@ -227,18 +229,21 @@ void GuardedPredictor::predict(int horizon, Prediction& out) {
   for (const Pending& p : *pending_)
     if (&p != &e && p.made_at != 0 && p.made_at + static_cast<std::uint64_t>(p.rows) > pushes_)
       committed += p.risk_left;
-  const double available =
-      std::max(stats_.earned + config_.risk_allowance * stats_.held_total - committed, 0.0);
+  // Written so that a NaN anywhere closes the budget (constant velocity) instead of opening it.
+  double available = stats_.earned + config_.risk_allowance * stats_.held_total - committed;
+  if (!(available > 0.0)) available = 0.0;
   double scale = 1.0;
-  if (a + b > available)
-    scale = a > 0.0 ? 2.0 * available / (b + std::sqrt(b * b + 4.0 * a * available))
-                    : (b > 0.0 ? available / b : 1.0);
-  scale = std::clamp(scale, 0.0, 1.0);
+  if (!(a + b <= available)) {
+    // The positive root of a s^2 + b s = available, in the form without cancellation.
+    scale = available > 0.0 ? 2.0 * available / (b + std::sqrt(b * b + 4.0 * a * available)) : 0.0;
+    if (!(scale >= 0.0)) scale = 0.0;
+    scale = std::min(scale, 1.0);
+  }
   double weight_sum = 0;
   for (int h = 0; h < steps; ++h) {
     const auto i = static_cast<std::size_t>(h);
     auto& row = out[i];
-    const double w = static_cast<double>(weight(h));
+    const double w = static_cast<double>(h < rows ? e.w[i] : weight(h));
     const float use = off ? 0.0f : static_cast<float>(scale * w);
     if (h < rows) {
       e.out_w[i] = use;

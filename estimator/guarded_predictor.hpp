@@ -33,10 +33,13 @@ struct GuardConfig {
   // velocity since reset() plus risk_allowance times constant velocity's scored squared error.
   // The worst case of a deviation u at a step whose constant-velocity error is unknown is
   // |u|^2 + 2 |u| E, with E = risk_sigmas times that error's recent RMS in the regime.
-  // The output's squared error then stays within (1 + risk_allowance) of constant velocity's over
-  // any stream, as long as constant velocity's errors keep to risk_sigmas times their recent RMS
-  // in the direction of the deviation: the allowance is the seed capital, which a network that
-  // is never right loses once; what it earns is spent on larger deviations.
+  // The output's squared error over steps 1..kHorizon then stays within (1 + risk_allowance) of
+  // constant velocity's, summed since reset(), as long as constant velocity's errors keep to
+  // risk_sigmas times their recent RMS in the direction of the deviation. The allowance is the
+  // seed capital: a network that is never right costs at most risk_allowance times constant
+  // velocity's error; what one earns is spent on larger deviations. The bound is on the sum since
+  // reset(), not on a window: over a window, a network that earned a lot can spend it all, and
+  // the gate and the CUSUM above are what answer that.
   double risk_allowance = 0.0005;
   double risk_sigmas = 2.0;
 };
@@ -54,7 +57,8 @@ struct GuardState {
   double total_net_se = 0, total_const_vel_se = 0, total_guarded_se = 0;
   std::uint64_t scored_steps = 0;
   std::uint64_t predictions = 0, fallback_predictions = 0;
-  std::uint64_t held_predictions = 0;  // pure constant velocity (fallback, closed gate, no evidence yet)
+  std::uint64_t held_predictions =
+      0;  // pure constant velocity (fallback, closed gate, no evidence yet, budget at 0)
   double weight_sum = 0;   // sum of mean_weight over predictions
   // The risk budget (GuardConfig::risk_allowance): the last prediction's scale on the blend's
   // deviation (1 = not limited), and the run's count of predictions it limited.
@@ -82,13 +86,14 @@ struct GuardState {
 // Neither can stop a bet that was already placed: the truth of step h arrives h pushes later,
 // and on a short real recording one lost burst of predictions decides the whole score (cmu
 // 131_01 lost 2.3 % in 0.15 s just after its gate opened). So a third layer scales every
-// prediction's deviation from constant velocity by the largest s in [0, 1] whose worst case
-// (GuardConfig::risk_allowance), added to that of the predictions still unscored, is covered by
-// what the output has earned plus the allowance. A network that is never right loses the
-// allowance once; one that earns lets its deviations grow with what it earned.
+// prediction's deviation from constant velocity by the largest s in [0, 1] whose worst case,
+// added to that of the predictions still unscored, is covered by what the output has earned
+// plus the allowance (GuardConfig::risk_allowance). A network that is never right costs at most
+// the allowance; one that earns lets its deviations grow with what it earned.
 // Acceleration rows are blended with the same w_h against constant velocity's zero
 // acceleration, so they stay the derivative of the blended velocity. Steps past kHorizon (the
-// evaluator asks for 100) use w of step kHorizon. A non-finite network row is passed on as it is
+// evaluator asks for 100; the tick never does) use w of step kHorizon times the budget's scale,
+// are not scored and not in the budget. A non-finite network row is passed on as it is
 // (the safety monitor's invalid-prediction path owns that case) and is not scored.
 // reset() forgets the window, the pending predictions and the statistics: a new stream starts
 // at pure constant velocity again, like start-up (a reset means the history was broken, and the
@@ -122,8 +127,7 @@ class GuardedPredictor final : public Predictor {
   struct Pending {
     std::uint64_t made_at = 0;  // push count when predicted; 0 = empty slot
     int rows = 0;
-    int bin = 0;  // speed_bin() of the newest sample when predicted
-    bool fallback = false;
+    int bin = 0;                                 // speed_bin() of the newest sample when predicted
     std::array<float, 3> held{};                 // constant velocity's prediction
     std::array<std::array<float, 3>, kHorizon> net{};
     std::array<float, kHorizon> w{};             // the blend's weight (before fallback)

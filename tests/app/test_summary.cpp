@@ -36,6 +36,7 @@ TEST(Summary, FixedPointRunReportsItsClampsAndTheGuard) {
   EXPECT_NE(j.find("\"fixed_point_saturation\": {\"input\": 0, \"hidden\": [0, 0, 0], \"output\": 0}"),
             std::string::npos) << j;
   EXPECT_NE(j.find("\"guard\": {\"fallback_fraction\": "), std::string::npos) << j;
+  EXPECT_NE(j.find("\"risk_limited_fraction\": "), std::string::npos) << j;
 }
 
 // A whole forward carry in follow mode: the person leads, so they put work into the robot and

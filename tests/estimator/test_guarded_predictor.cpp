@@ -99,6 +99,8 @@ struct Score {
   double worst_window_ratio = 0;  // guarded / const vel over the worst sliding window
   double total_ratio = 0;
   double net_ratio = 0;           // the inner predictor's own total / const vel
+  double mean_weight = 0;         // the guard's own record: mean weight put out per prediction
+  double own_ratio = 0;           // and its scored squared error / constant velocity's
 };
 
 // Streams `seconds` of the signal, predicting 50 steps after every push as the tick does, and
@@ -144,6 +146,9 @@ Score run(Distort d, double seconds, double window_s, const GuardConfig& cfg = G
   }
   s.total_ratio = tg / tc;
   s.net_ratio = tn / tc;
+  const GuardState& st = g.state();
+  s.mean_weight = st.weight_sum / static_cast<double>(st.predictions);
+  s.own_ratio = st.total_guarded_se / st.total_const_vel_se;
   for (std::size_t start = 0; start + w <= se_g.size(); start += 50) {
     double a = 0, b = 0;
     for (std::size_t i = start; i < start + w; ++i) {
@@ -183,7 +188,7 @@ TEST(GuardedPredictor, PureNoiseNetworkNeverCostsMoreThanAFewPercent) {
 TEST(GuardedPredictor, OracleKeepsNearlyAllOfItsAdvantage) {
   const Score s = run(oracle, 60, 3);
   EXPECT_EQ(s.net_ratio, 0.0);
-  // The first second is constant velocity by design (min_evidence_s), the next two the risk
+  // The first second is constant velocity by design (min_evidence_s), the next ~3 s the risk
   // budget's ramp (0.081 when written); after that w = 1.
   EXPECT_LE(s.total_ratio, 0.10);
   EXPECT_LE(s.worst_window_ratio, 1.0);
@@ -206,6 +211,22 @@ TEST(GuardedPredictor, NetworkThatTurnsBadIsCaughtQuickly) {
   const Score s = run(switching(800), 64, 3);
   EXPECT_LT(s.total_ratio, 0.92);  // it still gains in the good phases (0.9005 when written)
   EXPECT_LE(s.worst_window_ratio, 1.35);
+}
+
+// Pushes x into both and, once the guard is ready, predicts 50 steps with both: the index
+// (step * 6 + channel) of the first value where the guard is not constant velocity bit for bit,
+// else -1.
+int first_difference_from_const_vel(GuardedPredictor& g, ConstVelPredictor& cv, const Sample& x) {
+  g.push(x);
+  cv.push(x);
+  if (!g.ready()) return -1;
+  Prediction pg{}, pc{};
+  g.predict(kHorizon, pg);
+  cv.predict(kHorizon, pc);
+  for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h)
+    for (std::size_t c = 0; c < 6; ++c)
+      if (pg[h][c] != pc[h][c]) return static_cast<int>(h * 6 + c);
+  return -1;
 }
 
 // The lost bet the gate and the fallback cannot prevent: a network that was barely useful (a
@@ -241,7 +262,30 @@ TEST(GuardedPredictor, RiskBudgetBoundsTheLossOfABetThatTurnsBad) {
   // The adversary really does cost an unbudgeted blend: 1.022 when written, 44x the allowance.
   EXPECT_GT(unbounded.total_ratio, 1.01);
   const Score s = run(treacherous(1200, 5), 60, 3, cfg);
-  EXPECT_LE(s.total_ratio, 1.0 + cfg.risk_allowance);
+  EXPECT_LE(s.total_ratio, 1.0 + cfg.risk_allowance);  // 1.0000 when written
+  EXPECT_LE(s.own_ratio, 1.0 + cfg.risk_allowance);    // the guard's own books agree
+  std::printf("  mean weight: %.4f budgeted, %.4f without\n", s.mean_weight, unbounded.mean_weight);
+  // And it did bet (0.0035 against the unbudgeted 0.0117 when written): a guard that never
+  // deviates from constant velocity would pass the bounds above and prove nothing.
+  EXPECT_GT(s.mean_weight, 0.1 * unbounded.mean_weight);
+}
+
+// No capital, no bet: with risk_allowance 0 the output is constant velocity bit for bit whatever
+// the network, and with risk_sigmas 0 as well (a worst case of |u|^2 alone, and a budget that
+// is exactly 0) nothing becomes NaN.
+TEST(GuardedPredictor, NoAllowanceMeansConstantVelocityBitForBit) {
+  for (const double sigmas : {2.0, 0.0}) {
+    GuardConfig cfg = budget_only(0.0);
+    cfg.risk_sigmas = sigmas;
+    GuardedPredictor g(std::make_unique<Scripted>(oracle), cfg);
+    ConstVelPredictor cv;
+    for (long t = 0; t < 3000; ++t)
+      ASSERT_EQ(first_difference_from_const_vel(g, cv, signal(t)), -1)
+          << "sigmas " << sigmas << " t " << t;
+    EXPECT_GT(g.weight(49), 0.99f);  // the blend would have used the oracle
+    EXPECT_EQ(g.state().risk_scale, 0.0f);
+    EXPECT_GT(g.state().risk_limited_predictions, 0u);
+  }
 }
 
 // Stop and go: 6 s of the walking signal, then 3 s standing exactly still, repeated. The inner
@@ -328,19 +372,13 @@ TEST(GuardedPredictor, StartsAsConstantVelocityAndAfterResetAgain) {
   GuardConfig cfg;
   GuardedPredictor g(std::make_unique<Scripted>(oracle), cfg);
   ConstVelPredictor cv;
-  Prediction pg{}, pc{};
+  Prediction pg{};
   const long evidence = std::lround(cfg.min_evidence_s / kSamplePeriodS);
   for (int round = 0; round < 2; ++round) {
     long t = 0;
-    for (; t < kWindow + evidence - 1; ++t) {  // scoring starts one push after the first prediction
-      g.push(signal(t));
-      cv.push(signal(t));
-      if (!g.ready()) continue;
-      g.predict(kHorizon, pg);
-      cv.predict(kHorizon, pc);
-      for (std::size_t h = 0; h < static_cast<std::size_t>(kHorizon); ++h)
-        for (std::size_t c = 0; c < 6; ++c) ASSERT_EQ(pg[h][c], pc[h][c]) << "round " << round << " t " << t;
-    }
+    for (; t < kWindow + evidence - 1; ++t)  // scoring starts one push after the first prediction
+      ASSERT_EQ(first_difference_from_const_vel(g, cv, signal(t)), -1)
+          << "round " << round << " t " << t;
     // Then the risk budget lets the deviation grow as fast as the oracle earns it.
     const long start = t;
     for (; t < start + 2000 && !(g.state().mean_weight > 0.99f); ++t) {
