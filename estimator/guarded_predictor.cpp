@@ -89,8 +89,6 @@ void GuardedPredictor::push(const Sample& x) {
     for (std::size_t i = 0; i < kSteps; ++i) {
       r.cross[i] *= d;
       r.net_sq[i] *= d;
-    }
-    for (std::size_t i = 0; i < kSteps; ++i) {
       r.held_sq[i] *= d;
       r.count[i] *= d;
     }
