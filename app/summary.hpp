@@ -57,8 +57,8 @@ struct RunSummary {
   struct Guard {
     bool enabled = false;
     double fallback_fraction = 0;  // of the predicting ticks
-    double const_vel_fraction =
-        0;  // ticks on pure constant velocity (fallback, gate, start-up, budget at 0)
+    // Ticks on pure constant velocity (fallback, gate, start-up, budget at 0).
+    double const_vel_fraction = 0;
     double mean_weight = 0;        // 0 = constant velocity, 1 = the network
     double risk_limited_fraction = 0;  // of the predicting ticks: deviation cut by the risk budget
     double net_mse_mps2 = 0, const_vel_mse_mps2 = 0, guarded_mse_mps2 = 0;

@@ -57,8 +57,8 @@ struct GuardState {
   double total_net_se = 0, total_const_vel_se = 0, total_guarded_se = 0;
   std::uint64_t scored_steps = 0;
   std::uint64_t predictions = 0, fallback_predictions = 0;
-  std::uint64_t held_predictions =
-      0;  // pure constant velocity (fallback, closed gate, no evidence yet, budget at 0)
+  // Pure constant velocity (fallback, closed gate, no evidence yet, budget at 0).
+  std::uint64_t held_predictions = 0;
   double weight_sum = 0;   // sum of mean_weight over predictions
   // The risk budget (GuardConfig::risk_allowance): the last prediction's scale on the blend's
   // deviation (1 = not limited), and the run's count of predictions it limited.
