@@ -247,6 +247,16 @@ void read_config(const YAML::Node& root, const std::string& file, Config& c,
       t.number("harvest_fraction", k.tank.harvest_fraction, 0.0, 1.0);
       t.finish();
     }
+    {
+      MapReader t = r.section("lift");
+      t.boolean("enabled", k.lift.enabled);
+      t.number("gain", k.lift.gain, 0.0, 1.0);
+      t.number("carried_force_n", k.lift.carried_force_n, 0.0, 500.0);
+      t.number("force_time_s", k.lift.force_time_s, 0.05, 100.0);
+      t.number("deflection_band_m", k.lift.deflection_band_m, 0.0, 0.2);
+      t.number("max_lift_m", k.lift.max_lift_m, 0.0, 0.5);
+      t.finish();
+    }
     r.finish();
   }
   {
@@ -336,6 +346,8 @@ void sync_shared_fields(Config& c) {
   c.control.period_s = period_s;
   c.safety.period_s = period_s;
   c.estimator.geometry = c.control.geometry;
+  c.control.lift.gripper_offset_m = c.estimator.gripper_offset_m;
+  c.control.lift.stiffness_nm_per_rad = c.control.stiffness_nm_per_rad;
   c.estimator.max_bridged_gap_periods = static_cast<int>(std::max<std::int64_t>(
       1, static_cast<std::int64_t>(c.loop.max_bridged_gap_ms) * 1'000'000 / c.loop.period_ns));
 }

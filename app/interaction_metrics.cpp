@@ -8,9 +8,9 @@ namespace tandem::app {
 namespace {
 
 bool finite(const InteractionTruth& t) {
-  for (double v :
-       {t.elapsed_s, t.human_power_w, t.intent_vx_mps, t.intent_vy_mps, t.robot_vx_mps,
-        t.robot_vy_mps, t.base_vx_mps, t.base_vy_mps, t.goal_error_m, t.goal_yaw_error_rad}) {
+  for (double v : {t.elapsed_s, t.human_power_w, t.human_force_z_n, t.intent_vx_mps,
+                   t.intent_vy_mps, t.robot_vx_mps, t.robot_vy_mps, t.base_vx_mps, t.base_vy_mps,
+                   t.goal_error_m, t.goal_yaw_error_rad}) {
     if (!std::isfinite(v)) return false;
   }
   return true;
@@ -30,6 +30,7 @@ void InteractionMetrics::add_truth(const InteractionTruth& t) {
   ++truth_samples_;
   work_j_ += t.human_power_w * period_s_;
   positive_work_j_ += std::max(t.human_power_w, 0.0) * period_s_;
+  human_force_z_sum_n_ += t.human_force_z_n;
   add_lag_pairs({t.intent_vx_mps, t.intent_vy_mps}, {t.robot_vx_mps, t.robot_vy_mps});
   add_jerk({t.base_vx_mps, t.base_vy_mps});
   const bool inside =
@@ -91,6 +92,11 @@ std::optional<double> InteractionMetrics::human_work_j() const {
 std::optional<double> InteractionMetrics::human_positive_work_j() const {
   if (truth_samples_ == 0) return std::nullopt;
   return positive_work_j_;
+}
+
+std::optional<double> InteractionMetrics::human_vertical_force_mean_n() const {
+  if (truth_samples_ == 0) return std::nullopt;
+  return human_force_z_sum_n_ / static_cast<double>(truth_samples_);
 }
 
 std::optional<InteractionMetrics::Lag> InteractionMetrics::lag() const {

@@ -12,6 +12,7 @@ namespace tandem::app {
 struct InteractionTruth {
   double elapsed_s = 0;      // since the leader path's t = 0
   double human_power_w = 0;  // F_h . v_hold + tau_h * yaw rate (hal/sim/sim_world.hpp)
+  double human_force_z_n = 0;  // the human's upward force on the table (their share of the load)
   double intent_vx_mps = 0, intent_vy_mps = 0;  // the leader's intent for the table centre
   // The base's rigid-body velocity at the table centre. The base, not the table: the table
   // also moves with the human's own pull through the grasp compliance, so its velocity would
@@ -49,6 +50,9 @@ class InteractionMetrics {
   // Each sample stands for one period. nullopt: no ground truth (the real robot).
   std::optional<double> human_work_j() const;
   std::optional<double> human_positive_work_j() const;
+  // The mean of the human's upward force: how much of the table's weight the person carries. A
+  // robot whose gripper force falls because it carries less shows here as a rise.
+  std::optional<double> human_vertical_force_mean_n() const;
   // The lag of the robot's velocity behind the intent (s, > 0: the robot is late) at the peak of
   // their normalized cross-correlation over +-kMaxLagTicks, and that peak's value. Each lag is
   // normalized by the energies of exactly the samples it paired, so a copy delayed by N ticks
@@ -83,7 +87,7 @@ class InteractionMetrics {
   double period_s_ = est::kSamplePeriodS;
   double peak_force_n_ = 0;
   std::uint64_t truth_samples_ = 0;
-  double work_j_ = 0, positive_work_j_ = 0;
+  double work_j_ = 0, positive_work_j_ = 0, human_force_z_sum_n_ = 0;
   // Mirrored rings (every sample written at i and i + kRing): the last kRing samples are always
   // one contiguous run ending at head_ + kRing, newest last.
   std::array<Planar, 2 * kRing> intent_{}, robot_{};

@@ -122,6 +122,7 @@ std::string to_json(const RunSummary& s) {
     << "  \"rms_planar_force_n\": " << num(s.rms_planar_force_n) << ",\n"
     << "  \"human_work_j\": " << num(s.human_work_j) << ",\n"
     << "  \"human_positive_work_j\": " << num(s.human_positive_work_j) << ",\n"
+    << "  \"human_vertical_force_mean_n\": " << num(s.human_vertical_force_mean_n) << ",\n"
     << "  \"lag_s\": " << num(s.lag_s) << ",\n"
     << "  \"lag_correlation\": " << num(s.lag_correlation) << ",\n"
     << "  \"base_jerk_rms_mps3\": " << num(s.base_jerk_rms_mps3) << ",\n"
@@ -167,8 +168,9 @@ std::string to_text(const RunSummary& s) {
     << " N, rms planar (net horizontal) force " << num(s.rms_planar_force_n) << " N";
   if (s.human_work_j) {
     o << ", human work " << num(s.human_work_j) << " J (positive " << num(s.human_positive_work_j)
-      << " J), lag " << num(s.lag_s, "n/a") << " s (r " << num(s.lag_correlation, "n/a")
-      << "), base jerk rms " << num(s.base_jerk_rms_mps3, "n/a") << " m/s^3, time to complete "
+      << " J), human vertical force mean " << num(s.human_vertical_force_mean_n) << " N, lag "
+      << num(s.lag_s, "n/a") << " s (r " << num(s.lag_correlation, "n/a") << "), base jerk rms "
+      << num(s.base_jerk_rms_mps3, "n/a") << " m/s^3, time to complete "
       << (s.time_to_complete_s ? num(*s.time_to_complete_s) + " s" : "not settled");
   }
   o << "\n";

@@ -46,7 +46,7 @@ struct RunSummary {
   double rms_planar_force_n = 0;  // net horizontal force of the grippers on the table
   // From the simulator's ground truth (app/interaction_metrics.hpp); unset on the real robot, and
   // time_to_complete_s also when the table did not end the run within the goal tolerances.
-  std::optional<double> human_work_j, human_positive_work_j;
+  std::optional<double> human_work_j, human_positive_work_j, human_vertical_force_mean_n;
   std::optional<double> lag_s, lag_correlation;
   std::optional<double> base_jerk_rms_mps3;
   std::optional<double> time_to_complete_s;

@@ -241,6 +241,7 @@ RunSummary System::summary() const {
   s.peak_interaction_force_n = m.interaction.peak_force_n();
   s.human_work_j = m.interaction.human_work_j();
   s.human_positive_work_j = m.interaction.human_positive_work_j();
+  s.human_vertical_force_mean_n = m.interaction.human_vertical_force_mean_n();
   if (const auto lag = m.interaction.lag()) {
     s.lag_s = lag->lag_s;
     s.lag_correlation = lag->correlation;

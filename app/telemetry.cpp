@@ -13,7 +13,7 @@ const char* telemetry_csv_header() {
          "wheel_fl_radps,wheel_fr_radps,wheel_rl_radps,wheel_rr_radps,"
          "force_left_n,force_right_n,effort_left_nm,effort_right_nm,"
          "safety_state,intent_used,fault_count,wakeup_latency_us,prev_compute_us,overruns,"
-         "tank_energy_j,tank_scale,guard_risk_scale";
+         "tank_energy_j,tank_scale,guard_risk_scale,lift_m,force_z_n";
 }
 
 int format_row(const TelemetryRow& r, char* buf, int size) {
@@ -22,7 +22,7 @@ int format_row(const TelemetryRow& r, char* buf, int size) {
       buf, static_cast<std::size_t>(size),
       "%llu,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4f,%u,%.6g,%.6g,%.6g,"
       "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
-      "%u,%u,%u,%.1f,%.1f,%u,%.4g,%.4g,%.4g",
+      "%u,%u,%u,%.1f,%.1f,%u,%.4g,%.4g,%.4g,%.6g,%.6g",
       static_cast<unsigned long long>(r.tick), r.time_s, d(r.table_velocity_mps[0]),
       d(r.table_velocity_mps[1]), d(r.table_velocity_mps[2]), d(r.table_accel_mps2[0]),
       d(r.table_accel_mps2[1]), d(r.table_accel_mps2[2]), d(r.predicted_velocity_mps[0]),
@@ -35,7 +35,7 @@ int format_row(const TelemetryRow& r, char* buf, int size) {
       d(r.max_abs_effort_nm[0]), d(r.max_abs_effort_nm[1]), unsigned{r.safety_state},
       unsigned{r.intent_used}, static_cast<unsigned>(r.fault_count), d(r.wakeup_latency_us),
       d(r.prev_compute_us), static_cast<unsigned>(r.overruns), d(r.tank_energy_j), d(r.tank_scale),
-      d(r.guard_risk_scale));
+      d(r.guard_risk_scale), d(r.lift_m), d(r.force_z_n));
   if (n < 0) return 0;
   return n < size ? n : size - 1;
 }

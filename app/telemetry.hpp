@@ -35,6 +35,8 @@ struct TelemetryRow {
   std::uint32_t overruns = 0;
   float tank_energy_j = 0;  // the energy tank of the intent term (control/energy_tank.hpp)
   float tank_scale = 1;     // its factor on the feed-forward this tick (1 = untouched)
+  float lift_m = 0;         // the arms' hold above the start pose (control/arm_lift.hpp)
+  float force_z_n = 0;      // both grippers' upward force on the table (what the lift regulates)
 };
 
 // The column names, in the order write_row() prints them.

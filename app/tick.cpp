@@ -70,6 +70,7 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   st.write_refused = last_write_ == hal::Status::invalid_arg;
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
   controller_.commanded(s.wheels);
+  controller_.arms_commanded(s.arm);
 
   if (s.state == ctrl::SafetyState::fault) disarming_ = false;
   if (disarming_ && s.state == ctrl::SafetyState::safe_stop && s.stop_complete) {
@@ -340,6 +341,9 @@ void ControlTick::fill_row(const TickTiming& t, const ctrl::StateEstimate& e,
   r.intent_used = c.feedforward_used ? 1 : 0;
   r.tank_energy_j = static_cast<float>(c.tank.energy_j);
   r.tank_scale = static_cast<float>(c.tank.scale);
+  r.lift_m = static_cast<float>(c.lift_m);
+  r.force_z_n =
+      e.forces_valid ? static_cast<float>(e.gripper_force_n[0][2] + e.gripper_force_n[1][2]) : 0.0f;
   r.fault_count = static_cast<std::uint32_t>(safety_.fault_count());
   r.wakeup_latency_us = static_cast<float>(static_cast<double>(t.wakeup_latency_ns) * 1e-3);
   r.prev_compute_us = static_cast<float>(static_cast<double>(t.last_compute_ns) * 1e-3);

@@ -109,6 +109,7 @@ const char* validate(const ControllerConfig& c) {
   if (!finite_pos(c.ff_max_disagreement_mps))
     return "ff_max_disagreement_mps: expected a finite number > 0";
   if (const char* e = validate(c.tank)) return e;
+  if (const char* e = validate(c.lift)) return e;
   return nullptr;
 }
 
@@ -129,18 +130,29 @@ bool prediction_finite(const est::Prediction& prediction, int steps) {
   return true;
 }
 
-Controller::Controller(const ControllerConfig& config) : config_(config), tank_(config.tank) {
+Controller::Controller(const ControllerConfig& config)
+    : config_(config), tank_(config.tank), lift_(config.lift) {
   reset();
 }
 
 void Controller::reset() {
   tank_.reset();
+  lift_.reset();
   out_ = ControlOutput{};
   out_.tank = tank_.state();
   last_cmd_ = model::BaseTwist{};
   was_fallback_ = false;
+  arms_followed_ = true;
   preview_vx_world_ = 0.0;
   preview_vy_world_ = 0.0;
+}
+
+void Controller::arms_commanded(const std::array<hal::JointCommand, hal::kArms>& sent) {
+  arms_followed_ = true;
+  for (std::size_t a = 0; a < hal::kArms; ++a) {
+    arms_followed_ = arms_followed_ && sent[a].position_rad == out_.arm[a].position_rad &&
+                     sent[a].stiffness_nm_per_rad == out_.arm[a].stiffness_nm_per_rad;
+  }
 }
 
 void Controller::commanded(const hal::WheelCommand& sent) {
@@ -150,7 +162,7 @@ void Controller::commanded(const hal::WheelCommand& sent) {
 
 bool Controller::trusted_feedforward(const StateEstimate& estimate,
                                      const est::Prediction& prediction, int prediction_steps,
-                                     double& vx_world, double& vy_world) {
+                                     double& vx_world, double& vy_world, double& vz_world) {
   FallbackReason& why = out_.fallback_reason;
   const bool preview = config_.mode == ControlMode::preview;
   // preview needs every step of the horizon; intent its slice.
@@ -166,6 +178,7 @@ bool Controller::trusted_feedforward(const StateEstimate& estimate,
   }
   double sx = 0.0;
   double sy = 0.0;
+  double sz = 0.0;
   for (int h = first; h < last; ++h) {
     const est::Sample& row = prediction[static_cast<std::size_t>(h)];
     for (float v : row) {
@@ -182,12 +195,14 @@ bool Controller::trusted_feedforward(const StateEstimate& estimate,
     }
     sx += vx;
     sy += vy;
+    sz += static_cast<double>(row[2]);
   }
   // The prediction (its mean over the rows used) must agree with the measurement. For preview
   // that is not the plan's output: after a fallback the plan ramps in from zero, and that ramp
   // must not count as disagreeing with a fast-moving table.
   vx_world = sx / (last - first);
   vy_world = sy / (last - first);
+  vz_world = sz / (last - first);
   const double ex = vx_world - static_cast<double>(estimate.sample[0]);
   const double ey = vy_world - static_cast<double>(estimate.sample[1]);
   if (std::hypot(ex, ey) > config_.ff_max_disagreement_mps) {
@@ -203,18 +218,6 @@ bool Controller::trusted_feedforward(const StateEstimate& estimate,
 
 const ControlOutput& Controller::step(const StateEstimate& estimate,
                                       const est::Prediction& prediction, int prediction_steps) {
-  // Arms: hold the start pose with the configured (low) impedance.
-  for (std::size_t a = 0; a < hal::kArms; ++a) {
-    hal::JointCommand& j = out_.arm[a];
-    j.damping_nms_per_rad = config_.damping_nms_per_rad;
-    if (estimate.reference_set) {
-      j.position_rad = estimate.reference_q_rad[a];
-      j.stiffness_nm_per_rad = config_.stiffness_nm_per_rad;
-    } else {
-      j.stiffness_nm_per_rad = hal::JointArray{};
-    }
-  }
-
   // Feedback: the base moves by the displacement the human imposed on the grippers, taken as the
   // planar rigid motion that maps the handle's start pose (p0, line yaw 0) onto its current pose
   // (p, dyaw): base rotation dyaw and base translation t = p - R(dyaw) p0. Using the mean
@@ -247,10 +250,12 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   out_.feedforward_used = false;
   out_.fallback = false;
   out_.fallback_reason = FallbackReason::none;
+  double lift_vz_mps = std::numeric_limits<double>::quiet_NaN();  // NaN: no prediction for it
   if (config_.mode != ControlMode::follow) {
     double vxw = 0.0;
     double vyw = 0.0;
-    const bool used = trusted_feedforward(estimate, prediction, prediction_steps, vxw, vyw);
+    double vzw = 0.0;
+    const bool used = trusted_feedforward(estimate, prediction, prediction_steps, vxw, vyw, vzw);
     // The plan starts where the last feed-forward left off: zero after a fallback, so it ramps in.
     preview_vx_world_ = used ? vxw : 0.0;
     preview_vy_world_ = used ? vyw : 0.0;
@@ -261,6 +266,11 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
       out_.feedforward.vy_mps = config_.ff_gain * (-s * vxw + c * vyw);
       out_.feedforward_used = true;
       was_fallback_ = false;
+      // The base cannot follow z, so the measured vz must agree on its own as well.
+      if (std::fabs(vzw - static_cast<double>(estimate.sample[2])) <=
+          config_.ff_max_disagreement_mps) {
+        lift_vz_mps = vzw;
+      }
     } else {
       out_.fallback = true;
       ++out_.fallback_ticks;
@@ -268,6 +278,9 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
       was_fallback_ = true;
     }
   }
+
+  const bool lift_active = config_.mode != ControlMode::follow && arms_followed_;
+  double lift_rate_mps = lift_active ? lift_.rate_mps(estimate, lift_vz_mps) : 0.0;
 
   // The port's power: what each term's base velocity does against the force the grippers apply
   // to the table (planar). The follower's is <= 0 by construction (it yields to the pull); the
@@ -278,13 +291,31 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
     const double fy = f[0][1] + f[1][1];
     const bool known = estimate.forces_valid && estimate.arms_valid;
     const double passive_w = known ? fx * out_.feedback.vx_mps + fy * out_.feedback.vy_mps : 0.0;
+    // The lift works against the vertical force less the carried share: raising that share
+    // stores energy in the table's height, which comes back when it is lowered.
     const double intent_w =
-        known ? fx * out_.feedforward.vx_mps + fy * out_.feedforward.vy_mps
+        known ? fx * out_.feedforward.vx_mps + fy * out_.feedforward.vy_mps +
+                    lift_.force_error_z_n(estimate) * lift_rate_mps
               : (out_.feedforward_used ? std::numeric_limits<double>::quiet_NaN() : 0.0);
     const double scale = tank_.step(passive_w, intent_w, config_.period_s);
     out_.feedforward.vx_mps *= scale;
     out_.feedforward.vy_mps *= scale;
+    lift_rate_mps *= scale;
     out_.tank = tank_.state();
+  }
+
+  // Arms: hold the start pose, raised by the lift, with the configured (low) impedance.
+  lift_.update(estimate, lift_rate_mps, config_.period_s, lift_active);
+  out_.lift_m = lift_.lift_m();
+  for (std::size_t a = 0; a < hal::kArms; ++a) {
+    hal::JointCommand& j = out_.arm[a];
+    j.damping_nms_per_rad = config_.damping_nms_per_rad;
+    if (estimate.reference_set) {
+      j.position_rad = lift_.hold_q_rad(a);
+      j.stiffness_nm_per_rad = config_.stiffness_nm_per_rad;
+    } else {
+      j.stiffness_nm_per_rad = hal::JointArray{};
+    }
   }
 
   model::BaseTwist want{out_.feedback.vx_mps + out_.feedforward.vx_mps,

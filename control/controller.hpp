@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 
+#include "control/arm_lift.hpp"
 #include "control/energy_tank.hpp"
 #include "control/state_estimator.hpp"
 #include "estimator/types.hpp"
@@ -75,6 +76,9 @@ struct ControllerConfig {
   double ff_max_disagreement_mps = 0.5;  // |predicted - measured (vx, vy)|
   // Bounds the energy the intent terms deliver to the person (energy_tank.hpp); intent mode.
   EnergyTankConfig tank{};
+  // intent and preview modes: the arms' hold rises with the predicted vz (arm_lift.hpp), from the
+  // same rows, paid from the same tank; a fallback holds the lift where it is.
+  ArmLiftConfig lift{};
 };
 
 // Returns nullptr when the config is usable, else "field: expected ..." (a string literal).
@@ -91,6 +95,9 @@ struct ControlOutput {
   // yaw below (= mean gripper displacement when the yaw is zero); z = mean gripper z displacement.
   Vec3 displacement_m{};
   double yaw_displacement_rad = 0.0;
+  // Base-frame z of the arms' hold target above the start pose (arm_lift.hpp): the safety
+  // monitor measures the grippers' displacement from the hold, not from the start.
+  double lift_m = 0.0;
   bool saturated = false;     // speed limit cut the command this tick
   bool rate_limited = false;  // acceleration limit cut the command this tick
 
@@ -134,18 +141,25 @@ class Controller {
   // rate limiter continues from it, so the next command that goes through starts where the
   // wheels are and never steps.
   void commanded(const hal::WheelCommand& sent);
+  // What the arms were really commanded this tick. While it is not this controller's hold (a stop
+  // holds the measured pose, a clamp cuts it), the lift stands still: its force error is then no
+  // measure of the hold, and integrating it would run the hold away from the arms.
+  void arms_commanded(const std::array<hal::JointCommand, hal::kArms>& sent);
 
  private:
   // intent: the mean of the configured slice; preview: the plan's first step. false with
   // out_.fallback_reason set when the prediction cannot be used.
   bool trusted_feedforward(const StateEstimate& estimate, const est::Prediction& prediction,
-                           int prediction_steps, double& vx_world, double& vy_world);
+                           int prediction_steps, double& vx_world, double& vy_world,
+                           double& vz_world);
 
   ControllerConfig config_;
   EnergyTank tank_;
+  ArmLift lift_;
   ControlOutput out_{};
   model::BaseTwist last_cmd_{};
   bool was_fallback_ = false;
+  bool arms_followed_ = true;  // the last tick's arm commands went out as this controller sent them
   // preview: the last feed-forward sent, world frame, before the gain and the tank (the plan's u_0)
   double preview_vx_world_ = 0.0;
   double preview_vy_world_ = 0.0;

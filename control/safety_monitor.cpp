@@ -141,7 +141,7 @@ void SafetyMonitor::availability(const char* name, std::uint64_t tick, int index
 }
 
 void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& estimate,
-                               const SafetyTick& tick, bool& available) {
+                               double hold_lift_m, const SafetyTick& tick, bool& available) {
   const SafetyConfig& c = config_;
   for (int a = 0; a < hal::kArms; ++a) {
     const auto ai = static_cast<std::size_t>(a);
@@ -184,7 +184,9 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
     }
     if (estimate.reference_set && estimate.arms_valid) {
       const Vec3& d = estimate.gripper_displacement_m[ai];
-      const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+      // From the hold, which the lift raises (never credited more than the lift's own range).
+      const double dz = d[2] - std::clamp(hold_lift_m, -0.5, 0.5);
+      const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + dz * dz);
       if (!(n <= c.max_gripper_displacement_m)) {
         latch(fault::kGripperDisplacement, tick.tick, a, n);
       }
@@ -505,7 +507,7 @@ const SafetyOutput& SafetyMonitor::step(const SensorFrame& frame, const StateEst
   now_ns_ = frame.now_ns;
   out_.commands_clamped = false;
   bool available = true;
-  check_arms(frame, estimate, tick, available);
+  check_arms(frame, estimate, command.lift_m, tick, available);
   check_base(frame, estimate, tick, available);
   check_drives(frame, tick, available);
   check_estimate(estimate, tick);

@@ -184,8 +184,8 @@ class SafetyMonitor {
  private:
   static constexpr int kSpeedRing = kMaxAccelWindowTicks + 1;
   void availability(const char* name, std::uint64_t tick, int index, double value, bool& available);
-  void check_arms(const SensorFrame& frame, const StateEstimate& estimate, const SafetyTick& tick,
-                  bool& available);
+  void check_arms(const SensorFrame& frame, const StateEstimate& estimate, double hold_lift_m,
+                  const SafetyTick& tick, bool& available);
   void check_base(const SensorFrame& frame, const StateEstimate& estimate, const SafetyTick& tick,
                   bool& available);
   void check_drives(const SensorFrame& frame, const SafetyTick& tick, bool& available);

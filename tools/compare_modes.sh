@@ -6,7 +6,8 @@
 # OUT/changes.csv and OUT/changes.png (intent's change per task, plotted when gnuplot is there) and
 # OUT/summary.md (per task: faults, RMS interaction force per mode, mean +- sd over seeds, and
 # intent's change; then a second table of the pHRI measures per mode: peak force, the human's
-# positive work and intent's change of it, lag behind the leader, base jerk, time to complete).
+# positive work and intent's change of it, lag behind the leader, base jerk, time to complete, the
+# human's mean vertical force: their share of the weight).
 #
 # Usage: tools/compare_modes.sh [--out DIR] [--config FILE] [--tasks "a b ..."] [--seeds "1 2 ..."]
 #                               [--leader-trials "f1.csv f2.csv ..."] [--jobs 2] [--tandem BIN]
@@ -71,7 +72,7 @@ fi
 field() { grep -m1 "\"$2\":" "$1" | sed -E 's/^[^:]*: *//; s/,$//; s/"//g' || true; }
 csv=$out/runs.csv
 # Appended after the first columns, which compare_spread.sh and tests/cli/spread_test.sh read.
-phri_keys="peak_interaction_force_n human_work_j human_positive_work_j lag_s lag_correlation base_jerk_rms_mps3 time_to_complete_s rms_planar_force_n"
+phri_keys="peak_interaction_force_n human_work_j human_positive_work_j lag_s lag_correlation base_jerk_rms_mps3 time_to_complete_s rms_planar_force_n human_vertical_force_mean_n"
 echo "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks,${phri_keys// /,}" > "$csv"
 for json in "$out"/runs/*.json; do
   b=$(basename "$json" .json); mode=${b##*_}; name=${b%_*}
@@ -130,7 +131,7 @@ for g, per in groups.items():
 def value(r, k):
     v = r.get(k)
     return None if v in (None, "", "null") else float(v)
-keys = ["rms_planar_force_n", "peak_interaction_force_n", "human_positive_work_j", "lag_s", "base_jerk_rms_mps3", "time_to_complete_s"]
+keys = ["rms_planar_force_n", "peak_interaction_force_n", "human_positive_work_j", "human_vertical_force_mean_n", "lag_s", "base_jerk_rms_mps3", "time_to_complete_s"]
 pm = collections.defaultdict(dict)  # task -> seed -> mode -> row
 for r in csv.DictReader(open(sys.argv[1])):
     m = re.match(r"(.*)_s(\d+)$", r["name"])
@@ -154,7 +155,10 @@ cols = [("rms planar force", "N", "rms_planar_force_n", "%.2f"),
         ("positive work", "J", "human_positive_work_j", "%.1f"),
         ("lag", "s", "lag_s", "%.3f"),
         ("base jerk rms", "m/s^3", "base_jerk_rms_mps3", "%.2f"),
-        ("time to complete", "s", "time_to_complete_s", "%.2f")]
+        ("time to complete", "s", "time_to_complete_s", "%.2f"),
+        # what the person carries of the table's weight: a lower robot-side force must not be
+        # load handed to the person (last, so the columns before it keep their places)
+        ("human vertical force", "N", "human_vertical_force_mean_n", "%.1f")]
 head = ["task", "runs"]
 for name, unit, k, _ in cols:
     head += [f"{name} follow {unit}", f"{name} {M} {unit}"]

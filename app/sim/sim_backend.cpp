@@ -155,6 +155,7 @@ InteractionTruth SimBackend::truth() const {
   InteractionTruth t;
   t.elapsed_s = w.elapsed_s();
   t.human_power_w = w.human_power_w();
+  t.human_force_z_n = w.human_force_n().z();
   t.intent_vx_mps = intent.vx_mps;
   t.intent_vy_mps = intent.vy_mps;
   t.robot_vx_mps = at_centre.x();

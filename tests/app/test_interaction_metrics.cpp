@@ -79,6 +79,17 @@ TEST(InteractionMetrics, WorkOfAConstantPower) {
   EXPECT_NEAR(m.human_positive_work_j().value_or(0), 12.5 * 400 * kDt, 1e-9);
 }
 
+TEST(InteractionMetrics, HumanVerticalForceIsTheMeanOverTheSamples) {
+  InteractionMetrics m(kDt);
+  EXPECT_FALSE(m.human_vertical_force_mean_n().has_value());
+  for (int i = 0; i < 400; ++i) {
+    InteractionTruth s = away(i * kDt);
+    s.human_force_z_n = i < 100 ? 80.0 : 40.0;
+    m.add_truth(s);
+  }
+  EXPECT_NEAR(m.human_vertical_force_mean_n().value_or(0), (100 * 80.0 + 300 * 40.0) / 400, 1e-9);
+}
+
 // +3 W and -1 W on alternate ticks: the human puts in 3 W half the time and takes back 1 W the
 // other half.
 TEST(InteractionMetrics, PositiveWorkOfAnAlternatingPower) {

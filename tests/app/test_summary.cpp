@@ -56,6 +56,10 @@ TEST(Summary, ReportsTheInteractionMeasuresOfAWholeTask) {
   ASSERT_TRUE(s.human_work_j && s.human_positive_work_j);
   EXPECT_GT(*s.human_work_j, 0.0);
   EXPECT_GE(*s.human_positive_work_j, *s.human_work_j);
+  // The person carries most of the 10 kg table: the soft arms hold ~10 N of its 98 N.
+  ASSERT_TRUE(s.human_vertical_force_mean_n);
+  EXPECT_GT(*s.human_vertical_force_mean_n, 70.0);
+  EXPECT_LT(*s.human_vertical_force_mean_n, 98.1);
   ASSERT_TRUE(s.lag_s && s.lag_correlation);
   EXPECT_GT(*s.lag_s, 0.0);  // the follower is late, never early
   EXPECT_LT(*s.lag_s, 0.6);
@@ -69,9 +73,9 @@ TEST(Summary, ReportsTheInteractionMeasuresOfAWholeTask) {
   EXPECT_GT(*s.time_to_complete_s, 0.5 * plan_s);
   EXPECT_LT(*s.time_to_complete_s, plan_s + 1.0);
   const std::string j = to_json(s);
-  for (const char* key :
-       {"peak_interaction_force_n", "rms_planar_force_n", "human_work_j", "human_positive_work_j",
-        "lag_s", "lag_correlation", "base_jerk_rms_mps3", "time_to_complete_s"}) {
+  for (const char* key : {"peak_interaction_force_n", "rms_planar_force_n", "human_work_j",
+                          "human_positive_work_j", "human_vertical_force_mean_n", "lag_s",
+                          "lag_correlation", "base_jerk_rms_mps3", "time_to_complete_s"}) {
     const std::string line = "\n  \"" + std::string(key) + "\": ";
     const std::size_t at = j.find(line);
     ASSERT_NE(at, std::string::npos) << key << " in " << j;
@@ -82,8 +86,8 @@ TEST(Summary, ReportsTheInteractionMeasuresOfAWholeTask) {
 // Without ground truth (the real robot) the simulator's measures are null, not 0.
 TEST(Summary, GroundTruthMeasuresAreNullWithoutAReference) {
   const std::string j = to_json(RunSummary{});
-  for (const char* key : {"human_work_j", "human_positive_work_j", "lag_s", "lag_correlation",
-                          "base_jerk_rms_mps3", "time_to_complete_s"}) {
+  for (const char* key : {"human_work_j", "human_positive_work_j", "human_vertical_force_mean_n",
+                          "lag_s", "lag_correlation", "base_jerk_rms_mps3", "time_to_complete_s"}) {
     EXPECT_NE(j.find("\n  \"" + std::string(key) + "\": null,\n"), std::string::npos) << key;
   }
   EXPECT_NE(j.find("\n  \"peak_interaction_force_n\": 0,\n"), std::string::npos) << j;

@@ -45,9 +45,11 @@ summary() {  # summary FILE RMS [KEY VALUE]...
 task_a_runs() {  # task_a_runs DIR MODE
   for s in 1 2 3; do
     summary "$1/a_s${s}_follow.json" 10 rms_planar_force_n 12 peak_interaction_force_n $((28 + s)) \
-      human_positive_work_j 10 lag_s 0.3 base_jerk_rms_mps3 $((3 + s)) time_to_complete_s $((14 + s))
+      human_positive_work_j 10 lag_s 0.3 base_jerk_rms_mps3 $((3 + s)) time_to_complete_s $((14 + s)) \
+      human_vertical_force_mean_n 90
     summary "$1/a_s${s}_$2.json" 9 rms_planar_force_n $((5 + s)) peak_interaction_force_n $((18 + s)) \
       human_positive_work_j $((7 + s)) lag_s 0.2 base_jerk_rms_mps3 6 \
+      human_vertical_force_mean_n $((87 + s)) \
       time_to_complete_s "$( ((s == 3)) && echo null || echo $((14 + s)) )"
   done
 }
@@ -143,13 +145,13 @@ PY
     tools/compare_modes.sh --out "$tmp/cm" --table-only --tandem /bin/true > "$tmp/out" 2> "$tmp/err"
     expect_rc $? 0
     head -1 "$tmp/cm/runs.csv" > "$tmp/out"
-    expect_out "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks,peak_interaction_force_n,human_work_j,human_positive_work_j,lag_s,lag_correlation,base_jerk_rms_mps3,time_to_complete_s,rms_planar_force_n"
+    expect_out "name,mode,faults,rms_force_n,rms_base_err_mps,goal_error_m,intent_ticks,running_ticks,peak_interaction_force_n,human_work_j,human_positive_work_j,lag_s,lag_correlation,base_jerk_rms_mps3,time_to_complete_s,rms_planar_force_n,human_vertical_force_mean_n"
     cp "$tmp/cm/summary.md" "$tmp/out"
     expect_out "| a | 3 | 0 / 0 | 10.00 +- 0.00 | 9.00 +- 0.00 | -10.0 +- +0.0 % |"
     # planar: follow 12, intent 6, 7, 8: per seed -50, -41.7, -33.3 %
-    expect_out "| a | 3 | 12.00 +- 0.00 | 7.00 +- 1.00 | -41.7 +- 8.3 % | 30.0 +- 1.0 | 20.0 +- 1.0 | 10.0 +- 0.0 | 9.0 +- 1.0 | -10.0 +- 10.0 % | 0.300 +- 0.000 | 0.200 +- 0.000 | 5.00 +- 1.00 | 6.00 +- 0.00 | 16.00 +- 1.00 | 15.50 +- 0.71 (2 of 3) |"
-    expect_out "| **all motion model tasks** | 3 | 12.00 | 7.00 | -41.7 % | 30.0 | 20.0 | 10.0 | 9.0 | -10.0 % | 0.300 | 0.200 | 5.00 | 6.00 | 16.00 | 15.50 (2 of 3) |"
-    expect_out "| trial_old | 1 | - | - | - | - | - | - | - | - | - | - | - | - | - | - |"
+    expect_out "| a | 3 | 12.00 +- 0.00 | 7.00 +- 1.00 | -41.7 +- 8.3 % | 30.0 +- 1.0 | 20.0 +- 1.0 | 10.0 +- 0.0 | 9.0 +- 1.0 | -10.0 +- 10.0 % | 0.300 +- 0.000 | 0.200 +- 0.000 | 5.00 +- 1.00 | 6.00 +- 0.00 | 16.00 +- 1.00 | 15.50 +- 0.71 (2 of 3) | 90.0 +- 0.0 | 89.0 +- 1.0 |"
+    expect_out "| **all motion model tasks** | 3 | 12.00 | 7.00 | -41.7 % | 30.0 | 20.0 | 10.0 | 9.0 | -10.0 % | 0.300 | 0.200 | 5.00 | 6.00 | 16.00 | 15.50 (2 of 3) | 90.0 | 89.0 |"
+    expect_out "| trial_old | 1 | - | - | - | - | - | - | - | - | - | - | - | - | - | - | - | - |"
     # The plot's data: per task the change of the means (RMS 9 vs 10, planar 7 vs 12, positive
     # work 9 vs 10); the old run has only the RMS force.
     cp "$tmp/cm/changes.csv" "$tmp/out"
