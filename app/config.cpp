@@ -348,6 +348,7 @@ void sync_shared_fields(Config& c) {
   c.estimator.geometry = c.control.geometry;
   c.control.lift.gripper_offset_m = c.estimator.gripper_offset_m;
   c.control.lift.stiffness_nm_per_rad = c.control.stiffness_nm_per_rad;
+  c.control.lift.joint_margin_rad = c.safety.joint_position_margin_rad;
   c.estimator.max_bridged_gap_periods = static_cast<int>(std::max<std::int64_t>(
       1, static_cast<std::int64_t>(c.loop.max_bridged_gap_ms) * 1'000'000 / c.loop.period_ns));
 }

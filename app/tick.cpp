@@ -70,7 +70,7 @@ const ctrl::SafetyOutput& ControlTick::compute(const ctrl::SensorFrame& frame,
   st.write_refused = last_write_ == hal::Status::invalid_arg;
   const ctrl::SafetyOutput& s = safety_.step(frame_, e, c, st);
   controller_.commanded(s.wheels);
-  controller_.arms_commanded(s.arm);
+  controller_.arms_commanded(s.arm, s.state == ctrl::SafetyState::running);
 
   if (s.state == ctrl::SafetyState::fault) disarming_ = false;
   if (disarming_ && s.state == ctrl::SafetyState::safe_stop && s.stop_complete) {

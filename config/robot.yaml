@@ -137,10 +137,9 @@ control:
     max_j: 2.0               # the intent term cannot make the coupled system active
     harvest_fraction: 0.5
   lift:                      # intent and preview modes: the arms lift and lower with the person
-    enabled: true            # (control/arm_lift.hpp); follow mode holds the start pose
-    gain: 0.0                # of the predicted vz: 0.5 and 1 measured no better (docs/partner.md)
-    carried_force_n: 9.7     # the share of the 98 N table the follower's arms carry at rest here,
-                             # so intent carries the same load; on a robot: its share of the table
+    enabled: false           # (control/arm_lift.hpp). Off until carried_force_n is measured on this
+    gain: 0.0                # robot with its table: the telemetry's force_z_n while it holds the
+    carried_force_n: 9.7     # table still in follow mode (9.7: config/sim.yaml's simulated table)
     force_time_s: 0.1        # return to the carried force
     deflection_band_m: 0.05  # the hold within this of the carrying deflection (0.01-0.03: more faults)
     max_lift_m: 0.3

@@ -11,15 +11,22 @@ namespace {
 // Damping of the least-squares step: keeps the step bounded near a singular pose, far below
 // the arms' manipulability in the carry pose (smallest singular value ~0.3 m/rad).
 constexpr double kDampingSq = 1e-4;
-// A load is there once the arms have carried half their share since the start pose, and lost
-// while the vertical force is within a quarter of it of zero (the lift then stands still: with
-// nothing on the grippers the force term would raise the hold, the unloaded arm would follow it,
-// and so on to max_lift). A person lifting faster than the hold follows pulls the force negative
-// (-43 N in lift_forward seed 5), which is a load, not its loss.
+// A load is there once the arms have felt half their share either way since the start pose (a
+// person lifting faster than the hold follows pulls the force negative: -43 N in lift_forward
+// seed 5). While the force is within a quarter of it of zero the lift stands still: with nothing
+// on the grippers the force term would raise the hold, the unloaded arm would follow it, and so
+// on to max_lift. A quarter second of that is a lost load, which must be felt again; a force
+// crossing zero in a fast lift is not. An effort bias of half the share on an unloaded arm would
+// still engage it: the share must be measured on the robot (config/robot.yaml).
 constexpr double kEngageFraction = 0.5;
 constexpr double kLoadLostFraction = 0.25;
+constexpr int kLostTicks = 50;
 // How fast the hold is brought back inside the deflection band (m/s): 1 mm per tick.
 constexpr double kBandRateMps = 0.2;
+// The fastest the hold moves (m/s): above what the force term asked in the motion model's fastest
+// lift (1.6 m/s, lift_forward seed 5), and a one-tick spike of the effort reading moves it 10 mm,
+// not the band's 0.1 m.
+constexpr double kMaxRateMps = 2.0;
 
 bool force_known(const StateEstimate& e) {
   return e.forces_valid && e.arms_valid && std::isfinite(e.gripper_force_n[0][2]) &&
@@ -47,11 +54,13 @@ const char* validate(const ArmLiftConfig& c) {
     return "lift.force_time_s: expected a number in [0.05, 100] s";
   if (!std::isfinite(c.max_lift_m) || c.max_lift_m < 0.0 || c.max_lift_m > 0.5)
     return "lift.max_lift_m: expected a number in [0, 0.5] m";
-  if (!std::isfinite(c.gripper_offset_m) || c.gripper_offset_m < 0.0 || c.gripper_offset_m > 0.5)
-    return "lift.gripper_offset_m: expected a number in [0, 0.5] m";
+  // k_z needs a spring in every joint: one without would make the vertical stiffness zero.
   for (double k : c.stiffness_nm_per_rad) {
-    if (!std::isfinite(k) || k < 0.0) return "lift.stiffness_nm_per_rad: expected finite >= 0";
+    if (c.enabled && !(std::isfinite(k) && k > 0.0))
+      return "stiffness_nm_per_rad: expected every joint > 0 with lift.enabled (the lift's k_z)";
   }
+  if (!std::isfinite(c.joint_margin_rad) || c.joint_margin_rad < 0.0 || c.joint_margin_rad > 0.5)
+    return "joint_margin_rad: expected a number in [0, 0.5] rad (safety.joint_position_margin_rad)";
   return nullptr;
 }
 
@@ -61,13 +70,20 @@ void ArmLift::reset() {
   lift_m_ = 0.0;
 }
 
+void ArmLift::rest() {
+  engaged_ = false;
+  light_ticks_ = 0;
+  lift_m_ = 0.0;
+  hold_q_ = start_q_;
+}
+
 void ArmLift::start(const StateEstimate& estimate) {
   start_q_ = estimate.reference_q_rad;
   hold_q_ = start_q_;
   // k_z: the vertical entry of the grippers' positional stiffness (J_v K^-1 J_v^T)^-1, both arms
-  // in parallel: the table holds the grippers along x and y, so that entry, not 1 / the vertical
-  // compliance, is what a vertical deflection meets (the simulation: 340 N/m, 9.7 N on 2.9 cm).
-  // A joint without stiffness is left out (it only sets the force term's time scale and the band).
+  // in parallel: the table holds the grippers along x and y (the simulated grasp leaves them free
+  // to turn), so that entry, not 1 / the vertical compliance, is what a vertical deflection
+  // meets. The simulation's carry pose: 313 N/m (its 9.7 N share sags 2.9 cm, 340 N/m apparent).
   stiffness_z_n_per_m_ = 0.0;
   for (std::size_t a = 0; a < hal::kArms; ++a) {
     const auto arm = static_cast<model::Arm>(a);
@@ -94,15 +110,16 @@ bool ArmLift::loaded(const StateEstimate& e) const {
          std::fabs(force_z_n(e)) >= kLoadLostFraction * config_.carried_force_n;
 }
 
-double ArmLift::rate_mps(const StateEstimate& e, double predicted_vz_mps) const {
-  if (!config_.enabled || !have_start_ || !loaded(e)) return 0.0;
-  double rate = 0.0;
-  if (stiffness_z_n_per_m_ > 0.0) {
-    // Less upward force than carried: the table rose above the hold, so the hold follows it up.
-    rate = (config_.carried_force_n - force_z_n(e)) / (stiffness_z_n_per_m_ * config_.force_time_s);
-  }
-  if (std::isfinite(predicted_vz_mps)) rate += config_.gain * predicted_vz_mps;
-  return rate;
+double ArmLift::force_rate_mps(const StateEstimate& e) const {
+  if (!config_.enabled || !have_start_ || !loaded(e) || !(stiffness_z_n_per_m_ > 0.0)) return 0.0;
+  // Less upward force than carried: the table rose above the hold, so the hold follows it up.
+  return (config_.carried_force_n - force_z_n(e)) / (stiffness_z_n_per_m_ * config_.force_time_s);
+}
+
+double ArmLift::prediction_rate_mps(const StateEstimate& e, double predicted_vz_mps) const {
+  if (!config_.enabled || !have_start_ || !loaded(e) || !std::isfinite(predicted_vz_mps))
+    return 0.0;
+  return config_.gain * predicted_vz_mps;
 }
 
 double ArmLift::force_error_z_n(const StateEstimate& e) const {
@@ -118,14 +135,20 @@ void ArmLift::update(const StateEstimate& estimate, double rate_mps, double dt_s
   if (!have_start_ || estimate.reference_q_rad != start_q_) start(estimate);
   active = active && config_.enabled;
   if (active && !engaged_ && force_known(estimate) &&
-      force_z_n(estimate) >= kEngageFraction * config_.carried_force_n) {
+      std::fabs(force_z_n(estimate)) >= kEngageFraction * config_.carried_force_n) {
     engaged_ = true;
+    light_ticks_ = 0;
   }
+  if (engaged_ && !loaded(estimate) && ++light_ticks_ >= kLostTicks) engaged_ = false;
+  if (loaded(estimate)) light_ticks_ = 0;
   if (!active || !std::isfinite(dt_s)) {
     step_reference();
     return;
   }
-  const double proposed_m = std::isfinite(rate_mps) ? lift_m_ + rate_mps * dt_s : lift_m_;
+  const double max_step_m = kMaxRateMps * dt_s;
+  const double proposed_m = std::isfinite(rate_mps)
+                                ? lift_m_ + std::clamp(rate_mps * dt_s, -max_step_m, max_step_m)
+                                : lift_m_;
   if (loaded(estimate) && stiffness_z_n_per_m_ > 0.0) {
     // Above the grippers by the deflection that carries F_carried on the start pose's stiffness,
     // +- the band, whatever the force reads: at 0.2 m of horizontal displacement the effort-based
@@ -169,7 +192,11 @@ void ArmLift::step_reference() {
     const Eigen::Matrix<double, 6, 6> jjt =
         jac * jac.transpose() + kDampingSq * Eigen::Matrix<double, 6, 6>::Identity();
     q += jac.transpose() * jjt.ldlt().solve(err);
-    q = model::clamp_to_position_limits(q, limits);
+    for (int j = 0; j < model::kArmJoints; ++j) {
+      const auto ju = static_cast<std::size_t>(j);
+      q(j) = std::clamp(q(j), limits.lower_rad[ju] + config_.joint_margin_rad,
+                        limits.upper_rad[ju] - config_.joint_margin_rad);
+    }
     if (!q.allFinite()) continue;  // keep the last good reference (a NaN must not reach a drive)
     Eigen::Map<model::JointVector>(hold_q_[a].data()) = q;
   }

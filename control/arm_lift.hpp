@@ -15,11 +15,13 @@
 // arms' sag until the springs are slack and hands the whole weight to the person: the robot-side
 // force falls to zero, the load on the person does not. And a share captured from the force after
 // start-up would be taken before the loading transient has settled (5 % low in the simulation).
-// The force term needs no prediction and stays on in a fallback; the prediction's term is paid
-// from the energy tank with the base feed-forward.
+// The force term needs no prediction and stays on in a fallback. It is a spring in series with a
+// damper, so it only absorbs, and the tank is not credited with that: only the prediction's term
+// is paid from the tank (with the base feed-forward) and scaled by it.
 //
 // The joint reference follows the hold target by one damped least-squares step per tick from
-// where it was (the target moves millimetres per tick). The base follower reads x, y only.
+// where it was; the hold moves at most 2 m/s (10 mm per tick). The base follower
+// reads x, y only. While the robot is not running the lift is at rest: lift 0, the start pose.
 // Allocation-free; nothing here throws.
 #include <array>
 
@@ -39,9 +41,12 @@ struct ArmLiftConfig {
   // displacement that reading errs (open_long seed 6: 4 N low).
   double deflection_band_m = 0.05;
   double max_lift_m = 0.3;  // |lift_m| is clamped here (the arms' reach about the start)
-  // Copied from the controller's and the estimator's config (not read from the file twice).
+  // Copied from the controller's, the estimator's and the safety monitor's config (not read from
+  // the file twice): the reference stays this far inside the joint limits, where the safety
+  // monitor would clamp it (and a clamped hold freezes the lift).
   hal::JointArray stiffness_nm_per_rad{30.0, 30.0, 20.0, 20.0, 8.0, 8.0, 4.0};
   double gripper_offset_m = 0.025;
+  double joint_margin_rad = 0.02;
 };
 
 // Returns nullptr when the config is usable, else "field: expected ..." (a string literal).
@@ -52,12 +57,18 @@ class ArmLift {
   explicit ArmLift(const ArmLiftConfig& config) : config_(config) {}
 
   void reset();
-  // The lift's rate this tick (m/s, before the tank's scale). predicted_vz_mps is NaN when the
-  // prediction is not used this tick (the force term alone).
-  double rate_mps(const StateEstimate& estimate, double predicted_vz_mps) const;
+  // Back to lift 0 and the start pose (the robot stopped: a stop holds the measured pose, and the
+  // next start must not step to a stale hold). The start pose and k_z are kept.
+  void rest();
+  // The force term's rate this tick (m/s); 0 without a load.
+  double force_rate_mps(const StateEstimate& estimate) const;
+  // The prediction's term (m/s), gain * vz; 0 without a load or a prediction (NaN).
+  double prediction_rate_mps(const StateEstimate& estimate, double predicted_vz_mps) const;
   // The hold moves by rate_mps * dt_s (clamped), then the joint reference is stepped toward it.
   // A new start pose in the estimate (re-captured reference) restarts from it at lift 0.
   // active = false (follow mode, or the arms are not commanded with this hold): it stands still.
+  // Without a load (|F_z| < a quarter of F_carried) it stands still; after 0.25 s of that the load
+  // is lost, and half of F_carried must be felt again.
   void update(const StateEstimate& estimate, double rate_mps, double dt_s, bool active);
 
   const hal::JointArray& hold_q_rad(std::size_t arm) const { return hold_q_[arm]; }
@@ -81,6 +92,7 @@ class ArmLift {
   double stiffness_z_n_per_m_ = 0.0;
   double lift_m_ = 0.0;
   bool engaged_ = false;  // the arms have felt the table (see kEngageFraction)
+  int light_ticks_ = 0;   // consecutive ticks without a load since engaged
 };
 
 }  // namespace tandem::ctrl

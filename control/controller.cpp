@@ -143,11 +143,14 @@ void Controller::reset() {
   last_cmd_ = model::BaseTwist{};
   was_fallback_ = false;
   arms_followed_ = true;
+  robot_running_ = true;
   preview_vx_world_ = 0.0;
   preview_vy_world_ = 0.0;
 }
 
-void Controller::arms_commanded(const std::array<hal::JointCommand, hal::kArms>& sent) {
+void Controller::arms_commanded(const std::array<hal::JointCommand, hal::kArms>& sent,
+                                bool running) {
+  robot_running_ = running;
   arms_followed_ = true;
   for (std::size_t a = 0; a < hal::kArms; ++a) {
     arms_followed_ = arms_followed_ && sent[a].position_rad == out_.arm[a].position_rad &&
@@ -280,7 +283,9 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
   }
 
   const bool lift_active = config_.mode != ControlMode::follow && arms_followed_;
-  double lift_rate_mps = lift_active ? lift_.rate_mps(estimate, lift_vz_mps) : 0.0;
+  const double lift_force_rate_mps = lift_active ? lift_.force_rate_mps(estimate) : 0.0;
+  double lift_intent_rate_mps =
+      lift_active ? lift_.prediction_rate_mps(estimate, lift_vz_mps) : 0.0;
 
   // The port's power: what each term's base velocity does against the force the grippers apply
   // to the table (planar). The follower's is <= 0 by construction (it yields to the pull); the
@@ -291,21 +296,23 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
     const double fy = f[0][1] + f[1][1];
     const bool known = estimate.forces_valid && estimate.arms_valid;
     const double passive_w = known ? fx * out_.feedback.vx_mps + fy * out_.feedback.vy_mps : 0.0;
-    // The lift works against the vertical force less the carried share: raising that share
-    // stores energy in the table's height, which comes back when it is lowered.
+    // The lift's prediction term works against the vertical force less the carried share:
+    // raising that share stores energy in the table's height, which comes back when it is
+    // lowered. Its force term only absorbs and is not credited (arm_lift.hpp).
     const double intent_w =
         known ? fx * out_.feedforward.vx_mps + fy * out_.feedforward.vy_mps +
-                    lift_.force_error_z_n(estimate) * lift_rate_mps
+                    lift_.force_error_z_n(estimate) * lift_intent_rate_mps
               : (out_.feedforward_used ? std::numeric_limits<double>::quiet_NaN() : 0.0);
     const double scale = tank_.step(passive_w, intent_w, config_.period_s);
     out_.feedforward.vx_mps *= scale;
     out_.feedforward.vy_mps *= scale;
-    lift_rate_mps *= scale;
+    lift_intent_rate_mps *= scale;
     out_.tank = tank_.state();
   }
 
   // Arms: hold the start pose, raised by the lift, with the configured (low) impedance.
-  lift_.update(estimate, lift_rate_mps, config_.period_s, lift_active);
+  if (!robot_running_) lift_.rest();
+  lift_.update(estimate, lift_force_rate_mps + lift_intent_rate_mps, config_.period_s, lift_active);
   out_.lift_m = lift_.lift_m();
   for (std::size_t a = 0; a < hal::kArms; ++a) {
     hal::JointCommand& j = out_.arm[a];

@@ -76,8 +76,9 @@ struct ControllerConfig {
   double ff_max_disagreement_mps = 0.5;  // |predicted - measured (vx, vy)|
   // Bounds the energy the intent terms deliver to the person (energy_tank.hpp); intent mode.
   EnergyTankConfig tank{};
-  // intent and preview modes: the arms' hold rises with the predicted vz (arm_lift.hpp), from the
-  // same rows, paid from the same tank; a fallback holds the lift where it is.
+  // intent and preview modes: the arms' hold follows a carried vertical force (arm_lift.hpp),
+  // and its prediction term the same rows as the base feed-forward, paid from the same tank. In
+  // a fallback the force term goes on.
   ArmLiftConfig lift{};
 };
 
@@ -141,10 +142,12 @@ class Controller {
   // rate limiter continues from it, so the next command that goes through starts where the
   // wheels are and never steps.
   void commanded(const hal::WheelCommand& sent);
-  // What the arms were really commanded this tick. While it is not this controller's hold (a stop
-  // holds the measured pose, a clamp cuts it), the lift stands still: its force error is then no
-  // measure of the hold, and integrating it would run the hold away from the arms.
-  void arms_commanded(const std::array<hal::JointCommand, hal::kArms>& sent);
+  // What the arms were really commanded this tick, and whether the robot is running. While it is
+  // not this controller's hold (a clamp cuts it), the lift stands still: its force error is then
+  // no measure of the hold, and integrating it would run the hold away from the arms. While the
+  // robot is not running (a stop holds the measured pose) the lift rests at 0, so the next start
+  // does not step to a stale hold.
+  void arms_commanded(const std::array<hal::JointCommand, hal::kArms>& sent, bool running);
 
  private:
   // intent: the mean of the configured slice; preview: the plan's first step. false with
@@ -160,6 +163,7 @@ class Controller {
   model::BaseTwist last_cmd_{};
   bool was_fallback_ = false;
   bool arms_followed_ = true;  // the last tick's arm commands went out as this controller sent them
+  bool robot_running_ = true;  // the safety monitor was running on the last tick
   // preview: the last feed-forward sent, world frame, before the gain and the tank (the plan's u_0)
   double preview_vx_world_ = 0.0;
   double preview_vy_world_ = 0.0;

@@ -184,8 +184,9 @@ void SafetyMonitor::check_arms(const SensorFrame& frame, const StateEstimate& es
     }
     if (estimate.reference_set && estimate.arms_valid) {
       const Vec3& d = estimate.gripper_displacement_m[ai];
-      // From the hold, which the lift raises (never credited more than the lift's own range).
-      const double dz = d[2] - std::clamp(hold_lift_m, -0.5, 0.5);
+      // From the lifted hold while running (0.5 m at most); else the arms hold the measured pose.
+      const double dz =
+          d[2] - (state_ == SafetyState::running ? std::clamp(hold_lift_m, -0.5, 0.5) : 0.0);
       const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + dz * dz);
       if (!(n <= c.max_gripper_displacement_m)) {
         latch(fault::kGripperDisplacement, tick.tick, a, n);

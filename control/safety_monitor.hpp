@@ -73,7 +73,8 @@ struct SafetyConfig {
   hal::JointArray joint_max_velocity_radps = model::baxter_joint_limits().velocity_radps;
   // Interaction-force proxy: |measured effort| per joint (the impedance torque).
   hal::JointArray max_effort_nm{25.0, 25.0, 25.0, 25.0, 8.0, 8.0, 8.0};
-  // |per-arm displacement from the start pose|; follow mode stands at v / gain_xy_per_s.
+  // |per-arm displacement from the arms' hold| (the start pose, raised by the controller's lift
+  // while running); follow mode stands at v / gain_xy_per_s.
   double max_gripper_displacement_m = 0.25;
   // Both grippers hold one rigid table, so the distance between them (each arm's FK from its own
   // joint readings) may change only by the grasps' give. A frozen or slipped joint encoder on

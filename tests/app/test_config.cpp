@@ -594,6 +594,12 @@ TEST(Config, TheShippedConfigsRunTheControlLawTheClosedLoopTestsValidate) {
           if (l == "  max_grip_span_change_m: 0") l = "  max_grip_span_change_m: 0.01";
         }
       }
+      // The arms' lift carries a share that is the table's and the robot's, not the law's: off on
+      // the robot and the bench until it is measured there (same law and settings otherwise).
+      for (std::size_t i = 1; i < other.size(); ++i) {
+        if (other[i - 1] == "  lift:" && other[i] == "    enabled: false")
+          other[i] = "    enabled: true";
+      }
       EXPECT_EQ(other, sim) << path << " '" << block << "' differs from config/sim.yaml's";
     }
   }

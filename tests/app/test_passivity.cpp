@@ -149,8 +149,8 @@ TEST_P(Passivity, TheIntentTermDeliversNoMoreThanTheTankHoldsAndNothingFaults) {
 // came out 4.9 / 9.6 under qemu-user aarch64, whose floating point takes another trajectory,
 // inside the bound but under the 2x margin; open_short 0.5 Hz has 2.3x on x86.
 // Measured (whole tasks, seed 1, config/sim.yaml with the arms' lift; J delivered with / without
-// the tank): backward max_ahead 2.01 / 27.0, resonance 1 Hz 3.01 / 11.3; open_short resonance
-// 0.5 Hz 4.01 / 8.98; open_long max_ahead 7.60 / 22.4; 11 of the 72 attack runs over the 12
+// the tank): backward max_ahead 1.92 / 27.2, resonance 1 Hz 2.73 / 11.7; open_short resonance
+// 0.5 Hz 3.84 / 9.51; open_long max_ahead 7.68 / 22.7; 15 of the 72 attack runs over the 12
 // tasks need the tank to stay in the bound, and none faults, with the tank or without. Before the
 // lift, lift_forward max_ahead delivered 82 J without the tank and faulted
 // (gripper_displacement_limit), and lift_lateral max_ahead faulted with the tank as well: the
@@ -159,9 +159,9 @@ TEST_P(Passivity, TheIntentTermDeliversNoMoreThanTheTankHoldsAndNothingFaults) {
 // drains it (within the bound either way). rotate_ccw resonance 2 Hz faulted (base_accel_limit)
 // until the controller's rate limit held in the world frame. The vertical attacks run with the
 // lift's gain on the predicted vz at 1 (the shipped 0 leaves them nothing to act on): over six
-// tasks x ahead and 0.5-4 Hz, none faults, and the tank decides in 8 of the 30, e.g. backward
-// lift_resonance 1 Hz 2.53 / 14.6 J (lift_forward lift_ahead: 6.0 / 8.8 J, inside the bound of
-// 11.9 J without the tank, because the lift's deflection band caps what the attack can move).
+// tasks x ahead and 0.5-4 Hz, none faults, and the tank decides in 22 of the 30, e.g. backward
+// lift_resonance 1 Hz 1.80 / 34.6 J (lift_forward lift_ahead: 8.45 / 14.9 J, short of the 2x
+// margin, so only its bound is checked).
 INSTANTIATE_TEST_SUITE_P(
     Attacks, Passivity,
     ::testing::Values(

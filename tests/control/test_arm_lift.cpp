@@ -8,6 +8,7 @@
 #include "control/arm_lift.hpp"
 #include "control/controller.hpp"
 #include "control/safety_monitor.hpp"
+#include "control/safety_rig.hpp"
 #include "model/baxter_kinematics.hpp"
 
 namespace tandem::ctrl {
@@ -62,7 +63,7 @@ TEST(ArmLift, DisabledHoldsTheStartPoseBitForBit) {
   ArmLift lift(c);
   const StateEstimate e = held(2.0);
   for (int i = 0; i < 100; ++i) {
-    EXPECT_EQ(lift.rate_mps(e, 0.3), 0.0);
+    EXPECT_EQ(lift.force_rate_mps(e) + lift.prediction_rate_mps(e, 0.3), 0.0);
     lift.update(e, 0.1, kDt, true);
   }
   EXPECT_EQ(lift.lift_m(), 0.0);
@@ -99,12 +100,12 @@ TEST(ArmLift, TheForceTermRestoresTheCarriedShare) {
   // Baxter's carry pose with the simulation's joint stiffness: ~310 N/m for both arms.
   EXPECT_GT(k, 200.0);
   EXPECT_LT(k, 500.0);
-  EXPECT_EQ(lift.rate_mps(held(10.0), kNaN), 0.0);
+  EXPECT_EQ(lift.force_rate_mps(held(10.0)), 0.0);
   // Less upward force than carried: the table rose above the hold, the hold follows it up.
-  EXPECT_NEAR(lift.rate_mps(held(6.0), kNaN), 4.0 / (k * 0.1), 1e-12);
-  EXPECT_NEAR(lift.rate_mps(held(13.0), kNaN), -3.0 / (k * 0.1), 1e-12);
+  EXPECT_NEAR(lift.force_rate_mps(held(6.0)), 4.0 / (k * 0.1), 1e-12);
+  EXPECT_NEAR(lift.force_rate_mps(held(13.0)), -3.0 / (k * 0.1), 1e-12);
   // A person lifting faster than the hold pulls the force negative: still a load.
-  EXPECT_GT(lift.rate_mps(held(-40.0), kNaN), 0.0);
+  EXPECT_GT(lift.force_rate_mps(held(-40.0)), 0.0);
   EXPECT_NEAR(lift.force_error_z_n(held(6.0)), -4.0, 1e-12);
 }
 
@@ -113,8 +114,9 @@ TEST(ArmLift, ThePredictionAddsItsGainTimesVz) {
   c.gain = 0.5;
   ArmLift lift(c);
   lift.update(held(10.0), 0.0, kDt, true);
-  EXPECT_NEAR(lift.rate_mps(held(10.0), 0.2), 0.1, 1e-12);
-  EXPECT_EQ(lift.rate_mps(held(10.0), kNaN), 0.0);  // no prediction: the force term alone
+  EXPECT_NEAR(lift.prediction_rate_mps(held(10.0), 0.2), 0.1, 1e-12);
+  EXPECT_EQ(lift.prediction_rate_mps(held(10.0), kNaN), 0.0);  // no prediction
+  EXPECT_EQ(lift.prediction_rate_mps(held(0.5), 0.2), 0.0);    // no load
 }
 
 // With nothing on the grippers the force term would raise the hold, the unloaded arm would follow
@@ -123,12 +125,36 @@ TEST(ArmLift, NoLoadNoLift) {
   ArmLift lift(enabled_config());
   for (int i = 0; i < 200; ++i) {
     const StateEstimate empty = held(0.3);
-    lift.update(empty, lift.rate_mps(empty, kNaN), kDt, true);
+    lift.update(empty, lift.force_rate_mps(empty), kDt, true);
   }
   EXPECT_EQ(lift.lift_m(), 0.0);
   lift.update(held(10.0), 0.0, kDt, true);  // the table is taken
-  EXPECT_GT(lift.rate_mps(held(6.0), kNaN), 0.0);
-  EXPECT_EQ(lift.rate_mps(held(1.0), kNaN), 0.0);  // and let go of
+  EXPECT_GT(lift.force_rate_mps(held(6.0)), 0.0);
+  for (int i = 0; i < 50; ++i) lift.update(held(1.0), 0.0, kDt, true);  // and let go of
+  EXPECT_EQ(lift.force_rate_mps(held(1.0)), 0.0);
+  // An effort bias of 3 N afterwards is above the loss threshold but below the engaging one: the
+  // unloaded arm would follow a rising hold, so the lift must not act on it.
+  for (int i = 0; i < 200; ++i) {
+    const StateEstimate bias = held(3.0, lift.lift_m());
+    lift.update(bias, lift.force_rate_mps(bias), kDt, true);
+  }
+  EXPECT_EQ(lift.lift_m(), 0.0);
+}
+
+// A one-tick spike of the reading moves the hold by at most 10 mm, and a closed loop with the
+// arms' spring (F_z = k_z x deflection, the grippers held) settles back to the carried share.
+TEST(ArmLift, RateLimitedAndSettlesOnTheCarriedShare) {
+  ArmLift lift(enabled_config());
+  lift.update(held(10.0), 0.0, kDt, true);
+  lift.update(held(-500.0), lift.force_rate_mps(held(-500.0)), kDt, true);
+  EXPECT_NEAR(lift.lift_m(), 0.01, 1e-12);
+  const double k = lift.stiffness_z_n_per_m();
+  const double rise_m = -0.02;  // the table held 2 cm below the start
+  for (int i = 0; i < 400; ++i) {
+    const StateEstimate e = held(k * (lift.lift_m() - rise_m), rise_m);
+    lift.update(e, lift.force_rate_mps(e), kDt, true);
+  }
+  EXPECT_NEAR(k * (lift.lift_m() - rise_m), 10.0, 1e-3);
 }
 
 TEST(ArmLift, TheBandBoundsTheHoldWhateverTheForceReads) {
@@ -138,13 +164,13 @@ TEST(ArmLift, TheBandBoundsTheHoldWhateverTheForceReads) {
   const double hi = carry_m(lift) + 0.05;
   for (int i = 0; i < 400; ++i) {  // a reading 90 N too high: the force term wants it far down
     const StateEstimate e = held(100.0);
-    lift.update(e, lift.rate_mps(e, kNaN), kDt, true);
+    lift.update(e, lift.force_rate_mps(e), kDt, true);
     ASSERT_GE(lift.lift_m(), lo - 1e-12) << i;
   }
   EXPECT_NEAR(lift.lift_m(), lo, 1e-12);
   for (int i = 0; i < 400; ++i) {  // and one far too low
     const StateEstimate e = held(-80.0);
-    lift.update(e, lift.rate_mps(e, kNaN), kDt, true);
+    lift.update(e, lift.force_rate_mps(e), kDt, true);
     ASSERT_LE(lift.lift_m(), hi + 1e-12) << i;
   }
   EXPECT_NEAR(lift.lift_m(), hi, 1e-12);
@@ -232,42 +258,49 @@ TEST(ArmLift, InTheController) {
   intent.step(e0, p, 0);
   for (int i = 0; i < 10; ++i) {
     intent.step(e, p, 0);  // no prediction: the force term alone, it needs none
-    intent.arms_commanded(intent.output().arm);
+    intent.arms_commanded(intent.output().arm, true);
   }
   const double raised = intent.output().lift_m;
   EXPECT_GT(raised, 0.0);
   EXPECT_NE(intent.output().arm[1].position_rad, e.reference_q_rad[1]);
   std::array<hal::JointCommand, hal::kArms> stopped = intent.output().arm;
-  stopped[0].position_rad[0] += 0.01;  // a stop holding the measured pose
-  intent.arms_commanded(stopped);
+  stopped[0].position_rad[0] += 0.01;    // a stop holding the measured pose
+  intent.arms_commanded(stopped, true);  // running, but a clamp cut the hold
   intent.step(e, p, 0);
   EXPECT_EQ(intent.output().lift_m, raised);
+  intent.arms_commanded(stopped, false);  // a stop: the lift rests, the next start is the start
+  intent.step(e, p, 0);
+  EXPECT_EQ(intent.output().lift_m, 0.0);
+  EXPECT_EQ(intent.output().arm[1].position_rad, e.reference_q_rad[1]);
 }
 
-// The displacement limit is measured from the hold: a table carried 0.2 m up by the lift is no
-// displacement, the same height without it is.
-TEST(ArmLift, TheSafetyMonitorMeasuresFromTheHold) {
-  for (double lift_m : {0.2, 0.0}) {
-    SafetyConfig sc;
-    sc.max_gripper_displacement_m = 0.1;
-    SafetyMonitor mon(sc);
-    SensorFrame f;
-    f.arm_status = {hal::Status::ok, hal::Status::ok};
-    f.arm[0].position_rad = left_of(kRight);
-    f.arm[1].position_rad = kRight;
-    StateEstimate e = held(10.0, 0.2);
-    e.gripper_displacement_m[0] = {0.0, 0.0, 0.2};
-    e.gripper_displacement_m[1] = {0.0, 0.0, 0.2};
-    ControlOutput cmd;
-    cmd.lift_m = lift_m;
-    SafetyTick t;
-    mon.step(f, e, cmd, t);
-    bool displaced = false;
-    for (int i = 0; i < mon.fault_count(); ++i) {
-      displaced = displaced || std::string(mon.fault_at(i).name) == fault::kGripperDisplacement;
-    }
-    EXPECT_EQ(displaced, lift_m == 0.0) << lift_m;
+// The displacement limit is measured from the hold while running: a table carried 0.2 m up by the
+// lift is no displacement, the same height without it is, and so it is before running (the arms
+// then hold the measured pose). A lift beyond the lift's own range (0.5 m) is not credited, and a
+// NaN is a fault.
+bool displaced_at(double lift_m, double rise_m, bool running) {
+  SafetyConfig sc = safety_test::no_rate_limit();
+  sc.max_gripper_displacement_m = 0.1;
+  safety_test::Rig r(sc);
+  if (running) {
+    r.to_running();
+    if (r.mon.state() != SafetyState::running) return false;
   }
+  r.est.gripper_displacement_m[0] = r.est.gripper_displacement_m[1] = {0.0, 0.0, rise_m};
+  r.cmd.lift_m = lift_m;
+  r.step();
+  for (int i = 0; i < r.mon.fault_count(); ++i) {
+    if (std::string(r.mon.fault_at(i).name) == fault::kGripperDisplacement) return true;
+  }
+  return false;
+}
+
+TEST(ArmLift, TheSafetyMonitorMeasuresFromTheHoldWhileRunning) {
+  EXPECT_FALSE(displaced_at(0.2, 0.2, true));
+  EXPECT_TRUE(displaced_at(0.0, 0.2, true));
+  EXPECT_TRUE(displaced_at(0.2, 0.2, false));  // not running: from the start pose
+  EXPECT_TRUE(displaced_at(0.8, 0.8, true));   // credited 0.5 m at most
+  EXPECT_TRUE(displaced_at(kNaN, 0.0, true));  // a NaN lift is a fault
 }
 
 }  // namespace
