@@ -74,8 +74,9 @@ TEST(Config, UnknownNestedKey) {
 
 TEST(Config, IntegerNotANumber) {
   const std::string e = only_error("loop:\n  period_us: fast\n");
-  EXPECT_NE(e.find("t.yaml:2: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""),
-            std::string::npos)
+  EXPECT_NE(
+      e.find("t.yaml:2: 'loop.period_us': expected an integer in [500, 100000], got \"fast\""),
+      std::string::npos)
       << e;
 }
 
@@ -95,8 +96,9 @@ TEST(Config, NumberOutOfRangeAndNotFinite) {
   EXPECT_NE(only_error("control:\n  ff_gain: 7\n")
                 .find("'control.ff_gain': expected a number in [0, 2], got \"7\""),
             std::string::npos);
-  EXPECT_NE(only_error("safety:\n  max_table_speed_mps: .nan\n").find("'safety.max_table_speed_mps'"),
-            std::string::npos);
+  EXPECT_NE(
+      only_error("safety:\n  max_table_speed_mps: .nan\n").find("'safety.max_table_speed_mps'"),
+      std::string::npos);
 }
 
 TEST(Config, BadChoiceListsTheChoices) {
@@ -156,8 +158,7 @@ TEST(Config, CrossFieldRingNotPowerOfTwo) {
 
 TEST(Config, CrossFieldWaitOnlyInSimulation) {
   const std::string e = only_error("backend: socketcan\ntelemetry:\n  on_full: wait\n");
-  EXPECT_NE(e.find("'telemetry.on_full': expected drop with backend socketcan"),
-            std::string::npos)
+  EXPECT_NE(e.find("'telemetry.on_full': expected drop with backend socketcan"), std::string::npos)
       << e;
 }
 
@@ -290,20 +291,57 @@ TEST(Config, HilPushCrossFieldChecks) {
             std::string::npos)
       << e;
   // A zero force is no push: the times are not judged then.
-  EXPECT_TRUE(load_config_string("backend: sim\nhil_push:\n  force_n: [0, 0, 0]\n  start_s: 9\n",
-                                 "t.yaml")
-                  .ok());
+  EXPECT_TRUE(
+      load_config_string("backend: sim\nhil_push:\n  force_n: [0, 0, 0]\n  start_s: 9\n", "t.yaml")
+          .ok());
 }
 
 TEST(Config, GuardIsOnByDefaultAndInEveryShippedConfig) {
   EXPECT_TRUE(load_config_string("backend: sim\n", "t.yaml").config.model.guard.enabled);
-  for (const char* path : {"config/sim.yaml", "config/vcan.yaml", "tests/fuzz/seeds/config/sim.yaml",
-                           "tests/fuzz/seeds/config/vcan.yaml"}) {
+  for (const char* path :
+       {"config/sim.yaml", "config/vcan.yaml", "tests/fuzz/seeds/config/sim.yaml",
+        "tests/fuzz/seeds/config/vcan.yaml"}) {
     const auto r = load_config_file(path);
     for (const auto& e : r.errors) ADD_FAILURE() << e;
     EXPECT_TRUE(r.config.model.guard.enabled) << path;
     EXPECT_EQ(tandem::est::validate(r.config.model.guard), "") << path;
   }
+}
+
+// The arms' lift (control.lift): on in the simulation, off on the robot and the bench until the
+// carried share is measured there; its values read and its fields checked, the share named.
+TEST(Config, ArmLiftIsReadAndValidated) {
+  for (const char* path : {"config/sim.yaml", "config/vcan.yaml", "config/robot.yaml"}) {
+    const auto r = load_config_file(path);
+    for (const auto& e : r.errors) ADD_FAILURE() << e;
+    EXPECT_EQ(r.config.control.lift.enabled, std::string(path) == "config/sim.yaml") << path;
+  }
+  const auto r = load_config_string(
+      "control:\n  lift:\n    enabled: true\n    gain: 0.5\n    carried_force_n: 12\n"
+      "    force_time_s: 0.2\n    deflection_band_m: 0.04\n    max_lift_m: 0.25\n",
+      "t.yaml");
+  ASSERT_TRUE(r.ok()) << r.errors[0];
+  const tandem::ctrl::ArmLiftConfig& l = r.config.control.lift;
+  EXPECT_TRUE(l.enabled);
+  EXPECT_DOUBLE_EQ(l.gain, 0.5);
+  EXPECT_DOUBLE_EQ(l.carried_force_n, 12.0);
+  EXPECT_DOUBLE_EQ(l.force_time_s, 0.2);
+  EXPECT_DOUBLE_EQ(l.deflection_band_m, 0.04);
+  EXPECT_DOUBLE_EQ(l.max_lift_m, 0.25);
+  // Shared fields come from their own keys, not twice from the file.
+  EXPECT_EQ(l.stiffness_nm_per_rad, r.config.control.stiffness_nm_per_rad);
+  EXPECT_DOUBLE_EQ(l.joint_margin_rad, r.config.safety.joint_position_margin_rad);
+  const std::string m = "control:\n  lift:\n";
+  std::string e = only_error(m + "    enabled: true\n    carried_force_n: 0\n");
+  EXPECT_NE(e.find("control.lift.carried_force_n: expected > 0 with lift.enabled"),
+            std::string::npos)
+      << e;
+  e = only_error(m + "    gain: 3\n");
+  EXPECT_NE(e.find("t.yaml:3: 'control.lift.gain': expected a number in [0, 1], got \"3\""),
+            std::string::npos)
+      << e;
+  e = only_error(m + "    carried_n: 2\n");
+  EXPECT_NE(e.find("unknown key 'control.lift.carried_n'"), std::string::npos) << e;
 }
 
 // The energy tank of the intent term (control.tank): on in every shipped config, its values
@@ -362,20 +400,29 @@ TEST(Config, GuardValuesAreRead) {
 TEST(Config, GuardKeysAreValidated) {
   const std::string m = "model:\n  guard:\n";
   std::string e = only_error(m + "    enabled: yes please\n");
-  EXPECT_NE(e.find("t.yaml:3: 'model.guard.enabled': expected true or false"), std::string::npos) << e;
+  EXPECT_NE(e.find("t.yaml:3: 'model.guard.enabled': expected true or false"), std::string::npos)
+      << e;
   e = only_error(m + "    time_constant_s: 0\n");
-  EXPECT_NE(e.find("t.yaml:3: 'model.guard.time_constant_s': expected a number in [0.05, 600], got \"0\""),
-            std::string::npos)
+  EXPECT_NE(
+      e.find(
+          "t.yaml:3: 'model.guard.time_constant_s': expected a number in [0.05, 600], got \"0\""),
+      std::string::npos)
       << e;
   e = only_error(m + "    margin: 1.5\n");
-  EXPECT_NE(e.find("'model.guard.margin': expected a number in [0, 1], got \"1.5\""), std::string::npos) << e;
+  EXPECT_NE(e.find("'model.guard.margin': expected a number in [0, 1], got \"1.5\""),
+            std::string::npos)
+      << e;
   e = only_error(m + "    alarm_budget_s: .nan\n");
-  EXPECT_NE(e.find("'model.guard.alarm_budget_s': expected a number in [0, 10]"), std::string::npos) << e;
+  EXPECT_NE(e.find("'model.guard.alarm_budget_s': expected a number in [0, 10]"), std::string::npos)
+      << e;
   e = only_error(m + "    min_evidence_s: -1\n");
-  EXPECT_NE(e.find("'model.guard.min_evidence_s': expected a number in [0, 600], got \"-1\""), std::string::npos)
+  EXPECT_NE(e.find("'model.guard.min_evidence_s': expected a number in [0, 600], got \"-1\""),
+            std::string::npos)
       << e;
   e = only_error(m + "    min_gain: 2\n");
-  EXPECT_NE(e.find("'model.guard.min_gain': expected a number in [0, 1], got \"2\""), std::string::npos) << e;
+  EXPECT_NE(e.find("'model.guard.min_gain': expected a number in [0, 1], got \"2\""),
+            std::string::npos)
+      << e;
   e = only_error(m + "    risk_allowance: 1.5\n");
   EXPECT_NE(e.find("'model.guard.risk_allowance': expected a number in [0, 1], got \"1.5\""),
             std::string::npos)
