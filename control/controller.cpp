@@ -288,7 +288,7 @@ const ControlOutput& Controller::step(const StateEstimate& estimate,
       lift_active ? lift_.prediction_rate_mps(estimate, lift_vz_mps) : 0.0;
 
   // The port's power: what each term's base velocity does against the force the grippers apply
-  // to the table (planar). The follower's is <= 0 by construction (it yields to the pull); the
+  // to the table (planar; the lift's term below). The follower's is <= 0 by construction (it yields to the pull); the
   // intent term may only spend what the tank holds. No valid force reading: nothing is paid for.
   {
     const auto& f = estimate.gripper_force_n;

@@ -11,7 +11,9 @@
 // et al. 2015).
 //
 // Power is F . v with F the force the robot's grippers apply to the table and v the base
-// velocity a term commands (planar, base frame): positive = the robot does work on the table.
+// velocity a term commands (planar, base frame), plus for the arms' lift (arm_lift.hpp) its
+// prediction term's rate against the vertical force less the carried share: positive = the
+// robot does work on the table.
 // Allocation-free, never throws.
 #include <cstdint>
 
